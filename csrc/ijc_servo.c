@@ -1,0 +1,346 @@
+/* ijc_servo.c -- the joint servo: nested schemes, equivalent regulators,
+ * feedforward, fault latching, batch step. */
+#include "ijc_internal.h"
+
+static bool scheme_known(ijc_scheme_t sc)
+{
+    return sc == IJC_SCHEME_1 || sc == IJC_SCHEME_2 || sc == IJC_SCHEME_3 ||
+           sc == IJC_REG_PI || sc == IJC_REG_PID || sc == IJC_REG_PIDD2;
+}
+static bool uses_vel_loop(ijc_scheme_t sc)   /* k_tv, K_V used */
+{
+    return sc == IJC_SCHEME_2 || sc == IJC_SCHEME_3 || sc == IJC_REG_PID || sc == IJC_REG_PIDD2;
+}
+static bool uses_acc_loop(ijc_scheme_t sc)   /* k_ta, K_A used */
+{
+    return sc == IJC_SCHEME_3 || sc == IJC_REG_PIDD2;
+}
+static bool is_pi_pos(ijc_scheme_t sc) { return sc == IJC_SCHEME_1 || sc == IJC_REG_PI; }
+static bool is_pi_vel(ijc_scheme_t sc) { return sc == IJC_SCHEME_2 || sc == IJC_REG_PID; }
+
+void ijc_servo_cfg_default(ijc_servo_cfg_t *c)
+{
+    if (!c) return;
+    c->T = R(0.01);
+    c->scheme = IJC_SCHEME_2;
+    c->k_tp = R(1.0);
+    c->k_tv = R(1.0);
+    c->k_ta = R(1.0);
+    c->K_P = R(1.0);
+    c->T_P = R(1.0);
+    c->K_V = R(1.0);
+    c->T_V = R(0.1);
+    c->K_A = R(1.0);
+    c->T_A = R(0.1);
+    c->disc = IJC_DISC_TUSTIN;
+    c->aw = IJC_AW_CLAMP;
+    c->Tt = R(0.1);
+    ijc_sat_cfg_default(&c->sat_v);
+    ijc_sat_cfg_default(&c->sat_a);
+    ijc_sat_cfg_default(&c->sat_u);
+    c->sat_u.enabled = true;
+    c->sat_u.lo = R(-10.0);
+    c->sat_u.hi = R(10.0);
+    ijc_svf_cfg_default(&c->svf);
+    c->vel_source = IJC_VEL_SVF;
+    c->ff_mode = IJC_FF_NONE;
+    c->ff_k_m = R(1.0);
+    c->ff_T_m = R(0.1);
+    c->safe_mode = IJC_SAFE_ZERO;
+    c->safe_value = R(0.0);
+    c->input_max = R(1e6);
+}
+
+ijc_err_t ijc_servo_validate(const ijc_servo_cfg_t *c)
+{
+    ijc_err_t e;
+    ijc_svf_cfg_t svf;
+    if (!c) return IJC_E_NULL;
+    if (!ijc_pos_finite(c->T)) return IJC_E_T;
+    if (!scheme_known(c->scheme)) return IJC_E_SCHEME;
+    if (!ijc_pos_finite(c->k_tp)) return IJC_E_K_TP;
+    if (uses_vel_loop(c->scheme) && !ijc_pos_finite(c->k_tv)) return IJC_E_K_TV;
+    if (uses_acc_loop(c->scheme) && !ijc_pos_finite(c->k_ta)) return IJC_E_K_TA;
+    if (!ijc_pos_finite(c->K_P)) return IJC_E_K_P;
+    if (is_pi_pos(c->scheme) && !ijc_pos_finite(c->T_P)) return IJC_E_T_P;
+    if (uses_vel_loop(c->scheme) && !ijc_pos_finite(c->K_V)) return IJC_E_K_V;
+    if (is_pi_vel(c->scheme) && !ijc_nonneg_finite(c->T_V)) return IJC_E_T_V;
+    if (uses_acc_loop(c->scheme) && !ijc_pos_finite(c->K_A)) return IJC_E_K_A;
+    if (uses_acc_loop(c->scheme) && !ijc_nonneg_finite(c->T_A)) return IJC_E_T_A;
+    if (c->disc != IJC_DISC_TUSTIN && c->disc != IJC_DISC_BACKWARD_EULER) return IJC_E_PI_DISC;
+    if (c->aw != IJC_AW_CLAMP && c->aw != IJC_AW_BACKCALC && c->aw != IJC_AW_NONE)
+        return IJC_E_PI_AW;
+    if (c->aw == IJC_AW_BACKCALC && !(ijc_finite(c->Tt) && c->Tt >= c->T)) return IJC_E_PI_TT;
+    if (c->sat_v.enabled && !(c->scheme == IJC_SCHEME_2 || c->scheme == IJC_SCHEME_3))
+        return IJC_E_SAT_V_UNUSED;
+    if (ijc_sat_validate(&c->sat_v) != IJC_OK) return IJC_E_SAT_V;
+    if (c->sat_a.enabled && c->scheme != IJC_SCHEME_3) return IJC_E_SAT_A_UNUSED;
+    if (ijc_sat_validate(&c->sat_a) != IJC_OK) return IJC_E_SAT_A;
+    if (ijc_sat_validate(&c->sat_u) != IJC_OK) return IJC_E_SAT_U;
+    svf = c->svf;
+    svf.T = c->T;
+    e = ijc_svf_validate(&svf);
+    if (e != IJC_OK) return e;
+    if (c->vel_source != IJC_VEL_SVF && c->vel_source != IJC_VEL_TACH) return IJC_E_VEL_SOURCE;
+    if (c->ff_mode != IJC_FF_NONE && c->ff_mode != IJC_FF_DECENTRALIZED) return IJC_E_FF_MODE;
+    if (c->ff_mode == IJC_FF_DECENTRALIZED) {
+        if (!ijc_pos_finite(c->ff_k_m)) return IJC_E_FF_KM;
+        if (is_pi_pos(c->scheme) && !ijc_nonneg_finite(c->ff_T_m)) return IJC_E_FF_TM;
+    }
+    if (c->safe_mode != IJC_SAFE_ZERO && c->safe_mode != IJC_SAFE_HOLD &&
+        c->safe_mode != IJC_SAFE_VALUE)
+        return IJC_E_SAFE_MODE;
+    if (c->safe_mode == IJC_SAFE_VALUE &&
+        (!ijc_finite(c->safe_value) ||
+         (c->sat_u.enabled && (c->safe_value < c->sat_u.lo || c->safe_value > c->sat_u.hi))))
+        return IJC_E_SAFE_VALUE;
+    if (!ijc_pos_finite(c->input_max)) return IJC_E_INPUT_MAX;
+    return IJC_OK;
+}
+
+ijc_err_t ijc_servo_init(ijc_servo_t *s, const ijc_servo_cfg_t *c)
+{
+    ijc_err_t e;
+    ijc_pi_cfg_t pc;
+    ijc_svf_cfg_t svf;
+    bool ff;
+    if (!s) return IJC_E_NULL;
+    s->ok = false;
+    s->st.fault = IJC_ST_FAULT_CONFIG;
+    if (!c) return IJC_E_NULL;
+    e = ijc_servo_validate(c);
+    if (e != IJC_OK) return e;
+    s->cfg = *c;
+    s->cfg.svf.T = c->T;
+    ff = (c->ff_mode == IJC_FF_DECENTRALIZED);
+
+    ijc_pi_cfg_default(&pc);
+    pc.T = c->T;
+    pc.disc = c->disc;
+    pc.aw = c->aw;
+    pc.Tt = c->Tt;
+    pc.limit = c->sat_u.enabled;
+    pc.u_min = c->sat_u.lo;
+    pc.u_max = c->sat_u.hi;
+    s->pg_e = s->pg_de = s->pg_dde = R(0.0);
+    s->ff_p = s->ff_v = s->ff_a = s->ff_uv = s->ff_ua = R(0.0);
+    s->sp_d = ff ? R(1.0) : R(0.0);
+    switch (c->scheme) {
+    case IJC_SCHEME_1:
+    case IJC_REG_PI:
+        pc.K = c->K_P; pc.Ti = c->T_P;
+        s->pg_e = c->k_tp;
+        if (ff) { s->ff_uv = R(1.0) / c->ff_k_m; s->ff_ua = c->ff_T_m / c->ff_k_m; }
+        break;
+    case IJC_SCHEME_2:
+        pc.K = c->K_V; pc.Ti = c->T_V;
+        if (ff) { s->ff_p = c->k_tv; s->ff_v = R(1.0) / (c->ff_k_m * c->K_V); }
+        break;
+    case IJC_REG_PID:
+        pc.K = c->K_V; pc.Ti = c->T_V;
+        s->pg_e = c->K_P * c->k_tp;
+        s->pg_de = c->k_tv;
+        if (ff) { s->ff_uv = R(1.0) / c->ff_k_m; s->ff_ua = c->T_V / c->ff_k_m; }
+        break;
+    case IJC_SCHEME_3:
+        pc.K = c->K_A; pc.Ti = c->T_A;
+        if (ff) { s->ff_p = c->k_tv; s->ff_a = c->k_ta + R(1.0) / (c->ff_k_m * c->K_A); }
+        break;
+    case IJC_REG_PIDD2:
+    default:
+        pc.K = c->K_A; pc.Ti = c->T_A;
+        s->pg_e = c->K_V * c->K_P * c->k_tp;
+        s->pg_de = c->K_V * c->k_tv;
+        s->pg_dde = c->k_ta;
+        if (ff) { s->ff_uv = R(1.0) / c->ff_k_m; s->ff_ua = c->T_A / c->ff_k_m; }
+        break;
+    }
+    if ((e = ijc_pi_init(&s->pi, &pc)) != IJC_OK) return e;
+    if (ijc_sat_init(&s->sat_v, &c->sat_v, c->T) != IJC_OK) return IJC_E_SAT_V;
+    if (ijc_sat_init(&s->sat_a, &c->sat_a, c->T) != IJC_OK) return IJC_E_SAT_A;
+    if (ijc_sat_init(&s->sat_u, &c->sat_u, c->T) != IJC_OK) return IJC_E_SAT_U;
+    svf = c->svf;
+    svf.T = c->T;
+    if ((e = ijc_svf_init(&s->svf, &svf)) != IJC_OK) return e;
+    s->ok = true;
+    ijc_servo_reset(s, R(0.0));
+    return IJC_OK;
+}
+
+void ijc_servo_reset(ijc_servo_t *s, real_t pos0)
+{
+    if (!s || !s->ok) return;
+    if (!ijc_finite(pos0)) pos0 = R(0.0);
+    ijc_pi_reset(&s->pi, R(0.0));
+    ijc_sat_reset(&s->sat_v, R(0.0));
+    ijc_sat_reset(&s->sat_a, R(0.0));
+    ijc_sat_reset(&s->sat_u, R(0.0));
+    ijc_svf_reset(&s->svf, s->cfg.svf.input == IJC_SVF_POSITION ? pos0 : R(0.0));
+    s->st.pi = s->pi.st;
+    s->st.sat_v = s->sat_v.st;
+    s->st.sat_a = s->sat_a.st;
+    s->st.sat_u = s->sat_u.st;
+    s->st.svf = s->svf.st;
+    s->st.u_last = R(0.0);
+    s->st.fault = 0u;
+}
+
+static real_t safe_output(const ijc_servo_t *s)
+{
+    switch (s->cfg.safe_mode) {
+    case IJC_SAFE_HOLD: return s->st.u_last;
+    case IJC_SAFE_VALUE: return s->cfg.safe_value;
+    case IJC_SAFE_ZERO:
+    default: return R(0.0);
+    }
+}
+
+static bool input_ok(const ijc_servo_in_t *in, real_t lim)
+{
+    const real_t v[IJC_SERVO_IN_N] = { in->pos, in->vel, in->pos_d, in->vel_d,
+                                       in->acc_d, in->jerk_d, in->v_ff };
+    int i;
+    for (i = 0; i < IJC_SERVO_IN_N; ++i)
+        if (!(IJC_FABS(v[i]) <= lim)) return false;   /* false for NaN too */
+    return true;
+}
+
+static bool state_finite(const ijc_servo_state_t *st)
+{
+    return ijc_finite(st->pi.I) && ijc_finite(st->pi.e_prev) && ijc_finite(st->pi.u_prev) &&
+           ijc_finite(st->sat_v.y_prev) && ijc_finite(st->sat_a.y_prev) &&
+           ijc_finite(st->sat_u.y_prev) && ijc_finite(st->svf.x[0]) &&
+           ijc_finite(st->svf.x[1]) && ijc_finite(st->svf.w_prev);
+}
+
+static void out_safe(const ijc_servo_t *s, ijc_servo_out_t *out, real_t u)
+{
+    if (!out) return;
+    out->u = u;
+    out->pos_est = s ? s->st.svf.w_prev : R(0.0);
+    out->vel_est = R(0.0);
+    out->acc_est = R(0.0);
+    out->ref_v = R(0.0);
+    out->ref_a = R(0.0);
+    out->u_unsat = u;
+}
+
+uint32_t ijc_servo_step(ijc_servo_t *s, const ijc_servo_in_t *in, ijc_servo_out_t *out)
+{
+    ijc_servo_state_t nx;
+    real_t y[3], pos_e, vel_e, acc_e, e, x, v, u, ref_v = R(0.0), ref_a = R(0.0);
+    uint32_t fv = 0u, fa = 0u, fu = 0u, status = 0u;
+    const ijc_servo_cfg_t *c;
+
+    if (!s || !s->ok || !in) {
+        out_safe(NULL, out, R(0.0));
+        return IJC_ST_FAULT_CONFIG | IJC_ST_FAULT;
+    }
+    c = &s->cfg;
+    out_safe(s, out, safe_output(s));      /* outputs first: nothing stale */
+    if (s->st.fault) return s->st.fault | IJC_ST_FAULT;
+    if (!input_ok(in, c->input_max)) {
+        s->st.fault = IJC_ST_FAULT_INPUT;
+        out_safe(s, out, safe_output(s));
+        return s->st.fault | IJC_ST_FAULT;
+    }
+
+    nx = s->st;
+    /* --- estimates ------------------------------------------------------ */
+    if (c->svf.input == IJC_SVF_POSITION) {
+        (void)ijc_svf_apply(&s->svf, &nx.svf, in->pos, y);
+        pos_e = y[0];
+        vel_e = (c->vel_source == IJC_VEL_TACH) ? in->vel : y[1];
+        acc_e = y[2];
+    } else {
+        (void)ijc_svf_apply(&s->svf, &nx.svf, in->vel, y);
+        pos_e = in->pos;
+        vel_e = in->vel;
+        acc_e = y[1];
+    }
+
+    /* --- control law ------------------------------------------------------ */
+    e = in->pos_d - in->pos;
+    switch (c->scheme) {
+    case IJC_SCHEME_2: {
+        real_t uP = c->K_P * c->k_tp * e + s->ff_p * in->vel_d;
+        ref_v = ijc_sat_apply(&s->sat_v, &nx.sat_v, uP, &fv);
+        x = ref_v - c->k_tv * vel_e + s->ff_v * in->acc_d;
+        v = ijc_pi_output(&s->pi, &nx.pi, x) + in->v_ff;
+        break;
+    }
+    case IJC_SCHEME_3: {
+        real_t uP = c->K_P * c->k_tp * e + s->ff_p * in->vel_d;
+        real_t uV;
+        ref_v = ijc_sat_apply(&s->sat_v, &nx.sat_v, uP, &fv);
+        uV = c->K_V * (ref_v - c->k_tv * vel_e) + s->ff_a * in->acc_d;
+        ref_a = ijc_sat_apply(&s->sat_a, &nx.sat_a, uV, &fa);
+        x = ref_a - c->k_ta * acc_e;
+        v = ijc_pi_output(&s->pi, &nx.pi, x) + in->v_ff;
+        break;
+    }
+    case IJC_SCHEME_1:
+    case IJC_REG_PI:
+    case IJC_REG_PID:
+    case IJC_REG_PIDD2:
+    default: {
+        real_t de = s->sp_d * in->vel_d - vel_e;
+        real_t dde = s->sp_d * in->acc_d - acc_e;
+        x = s->pg_e * e + s->pg_de * de + s->pg_dde * dde;
+        v = ijc_pi_output(&s->pi, &nx.pi, x) +
+            (s->ff_uv * in->vel_d + s->ff_ua * in->acc_d) + in->v_ff;
+        break;
+    }
+    }
+    u = ijc_sat_apply(&s->sat_u, &nx.sat_u, v, &fu);
+    ijc_pi_update(&s->pi, &nx.pi, x, v, u, 0);
+
+    if (fv & IJC_SAT_HI) status |= IJC_ST_SAT_V_HI;
+    if (fv & IJC_SAT_LO) status |= IJC_ST_SAT_V_LO;
+    if (fa & IJC_SAT_HI) status |= IJC_ST_SAT_A_HI;
+    if (fa & IJC_SAT_LO) status |= IJC_ST_SAT_A_LO;
+    if (fu & IJC_SAT_HI) status |= IJC_ST_SAT_U_HI;
+    if (fu & IJC_SAT_LO) status |= IJC_ST_SAT_U_LO;
+    if ((fv | fa | fu) & IJC_SAT_RATE) status |= IJC_ST_RATE;
+
+    if (!ijc_finite(u) || !ijc_finite(v) || !ijc_finite(pos_e) || !ijc_finite(vel_e) ||
+        !ijc_finite(acc_e) || !state_finite(&nx) || ((fv | fa | fu) & IJC_SAT_FAULT)) {
+        s->st.fault = IJC_ST_FAULT_NUMERIC;       /* discard the sample */
+        out_safe(s, out, safe_output(s));
+        return s->st.fault | IJC_ST_FAULT | status;
+    }
+    nx.u_last = u;
+    s->st = nx;
+    if (out) {
+        out->u = u;
+        out->pos_est = pos_e;
+        out->vel_est = vel_e;
+        out->acc_est = acc_e;
+        out->ref_v = ref_v;
+        out->ref_a = ref_a;
+        out->u_unsat = v;
+    }
+    return status;
+}
+
+void ijc_servo_step_batch(ijc_servo_t *s, size_t n, const ijc_servo_in_t *in,
+                          ijc_servo_out_t *out, uint32_t *status)
+{
+    size_t i;
+    if (!s || !in) return;
+    for (i = 0; i < n; ++i) {
+        uint32_t st = ijc_servo_step(&s[i], &in[i], out ? &out[i] : NULL);
+        if (status) status[i] = st;
+    }
+}
+
+void ijc_servo_reset_batch(ijc_servo_t *s, size_t n, const real_t *pos0)
+{
+    size_t i;
+    if (!s) return;
+    for (i = 0; i < n; ++i) ijc_servo_reset(&s[i], pos0 ? pos0[i] : R(0.0));
+}
+
+/* compile-time layout checks: the in/out structs are plain real_t arrays */
+typedef char ijc_check_in_layout[(sizeof(ijc_servo_in_t) == IJC_SERVO_IN_N * sizeof(real_t)) ? 1 : -1];
+typedef char ijc_check_out_layout[(sizeof(ijc_servo_out_t) == IJC_SERVO_OUT_N * sizeof(real_t)) ? 1 : -1];

@@ -1,0 +1,151 @@
+/* ijc_svf.c -- second-order state variable filter, discretized. */
+#include "ijc_internal.h"
+
+void ijc_svf_cfg_default(ijc_svf_cfg_t *cfg)
+{
+    if (!cfg) return;
+    cfg->wn = R(100.0);
+    cfg->zeta = R(0.7);
+    cfg->T = R(0.01);
+    cfg->disc = IJC_SVF_TUSTIN;
+    cfg->input = IJC_SVF_POSITION;
+}
+
+ijc_err_t ijc_svf_validate(const ijc_svf_cfg_t *cfg)
+{
+    if (!cfg) return IJC_E_NULL;
+    if (!ijc_pos_finite(cfg->T)) return IJC_E_T;
+    if (!ijc_pos_finite(cfg->wn) || !(cfg->wn * cfg->T < IJC_PI)) return IJC_E_SVF_WN;
+    if (!ijc_pos_finite(cfg->zeta)) return IJC_E_SVF_ZETA;
+    if (cfg->disc != IJC_SVF_TUSTIN && cfg->disc != IJC_SVF_ZOH) return IJC_E_SVF_DISC;
+    if (cfg->input != IJC_SVF_POSITION && cfg->input != IJC_SVF_VELOCITY) return IJC_E_SVF_INPUT;
+    return IJC_OK;
+}
+
+/* exp(A T) for A = [[0, 1], [-k0, -k1]] in closed form:
+ * exp(A t) = exp(mu t) (c I + s (A - mu I)), mu = -k1/2, delta = mu^2 - k0,
+ * c = cosh(sqrt(delta) t), s = sinh(sqrt(delta) t)/sqrt(delta)  (cos/sin if
+ * delta < 0, series near delta = 0). */
+static void expm_svf(real_t k0, real_t k1, real_t t, real_t E[2][2])
+{
+    real_t mu = -R(0.5) * k1;
+    real_t delta = mu * mu - k0;
+    real_t q = delta * t * t;
+    real_t c, s, em = IJC_EXP(mu * t);
+    if (IJC_FABS(q) < R(1e-3)) {
+        c = R(1.0) + q * (R(0.5) + q / R(24.0));
+        s = t * (R(1.0) + q * (R(1.0) / R(6.0) + q / R(120.0)));
+    } else if (delta > R(0.0)) {
+        real_t r = IJC_SQRT(delta);
+        c = IJC_COSH(r * t);
+        s = IJC_SINH(r * t) / r;
+    } else {
+        real_t r = IJC_SQRT(-delta);
+        c = IJC_COS(r * t);
+        s = IJC_SIN(r * t) / r;
+    }
+    /* A - mu I = [[-mu, 1], [-k0, -k1 - mu]] */
+    E[0][0] = em * (c - s * mu);
+    E[0][1] = em * s;
+    E[1][0] = -em * s * k0;
+    E[1][1] = em * (c + s * (-k1 - mu));
+}
+
+ijc_err_t ijc_svf_init(ijc_svf_t *f, const ijc_svf_cfg_t *cfg)
+{
+    ijc_err_t e;
+    real_t k0, k1, T;
+    if (!f || !cfg) return IJC_E_NULL;
+    e = ijc_svf_validate(cfg);
+    if (e != IJC_OK) return e;
+    f->cfg = *cfg;
+    T = cfg->T;
+    k0 = cfg->wn * cfg->wn;
+    k1 = R(2.0) * cfg->zeta * cfg->wn;
+    if (cfg->disc == IJC_SVF_TUSTIN) {
+        /* scipy.signal.cont2discrete(method='bilinear'):
+         * M = I - A T/2, Ad = M^-1 (I + A T/2), Bd = M^-1 B T,
+         * Cd = C M^-1, Dd = D + C Bd / 2 */
+        real_t h = R(0.5) * T;
+        real_t det = (R(1.0) + k1 * h) + k0 * h * h;
+        real_t Mi[2][2];
+        real_t P[2][2];
+        int i, j;
+        Mi[0][0] = (R(1.0) + k1 * h) / det;  Mi[0][1] = h / det;
+        Mi[1][0] = -k0 * h / det;            Mi[1][1] = R(1.0) / det;
+        P[0][0] = R(1.0);    P[0][1] = h;
+        P[1][0] = -k0 * h;   P[1][1] = R(1.0) - k1 * h;
+        for (i = 0; i < 2; ++i)
+            for (j = 0; j < 2; ++j)
+                f->Ad[i][j] = Mi[i][0] * P[0][j] + Mi[i][1] * P[1][j];
+        f->Bd[0] = Mi[0][1] * k0 * T;
+        f->Bd[1] = Mi[1][1] * k0 * T;
+        /* C = [[1, 0], [0, 1], [-k0, -k1]], D = [0, 0, k0] */
+        for (j = 0; j < 2; ++j) {
+            f->Cd[0][j] = Mi[0][j];
+            f->Cd[1][j] = Mi[1][j];
+            f->Cd[2][j] = -k0 * Mi[0][j] - k1 * Mi[1][j];
+        }
+        f->Dd[0] = R(0.5) * f->Bd[0];
+        f->Dd[1] = R(0.5) * f->Bd[1];
+        f->Dd[2] = k0 + R(0.5) * (-k0 * f->Bd[0] - k1 * f->Bd[1]);
+    } else {
+        real_t E[2][2];
+        expm_svf(k0, k1, T, E);
+        f->Ad[0][0] = E[0][0]; f->Ad[0][1] = E[0][1];
+        f->Ad[1][0] = E[1][0]; f->Ad[1][1] = E[1][1];
+        /* Bd = A^-1 (E - I) B with B = [0, k0] */
+        f->Bd[0] = R(1.0) - E[1][1] - k1 * E[0][1];
+        f->Bd[1] = k0 * E[0][1];
+        f->Cd[0][0] = R(1.0); f->Cd[0][1] = R(0.0);
+        f->Cd[1][0] = R(0.0); f->Cd[1][1] = R(1.0);
+        f->Cd[2][0] = -k0;    f->Cd[2][1] = -k1;
+        f->Dd[0] = R(0.0); f->Dd[1] = R(0.0); f->Dd[2] = k0;
+    }
+    {   /* steady state for a unit constant input: (I - Ad) x = Bd */
+        real_t a = R(1.0) - f->Ad[0][0], b = -f->Ad[0][1];
+        real_t c = -f->Ad[1][0], d = R(1.0) - f->Ad[1][1];
+        real_t det = a * d - b * c;
+        f->xss[0] = (d * f->Bd[0] - b * f->Bd[1]) / det;
+        f->xss[1] = (a * f->Bd[1] - c * f->Bd[0]) / det;
+    }
+    ijc_svf_reset(f, R(0.0));
+    return IJC_OK;
+}
+
+void ijc_svf_reset(ijc_svf_t *f, real_t w0)
+{
+    if (!f) return;
+    if (!ijc_finite(w0)) w0 = R(0.0);
+    f->st.x[0] = f->xss[0] * w0;
+    f->st.x[1] = f->xss[1] * w0;
+    f->st.w_prev = w0;
+}
+
+bool ijc_svf_apply(const ijc_svf_t *f, ijc_svf_state_t *st, real_t w, real_t y[3])
+{
+    bool ok = ijc_finite(w);
+    real_t x0 = st->x[0], x1 = st->x[1];
+    int i;
+    if (!ok) w = st->w_prev;
+    for (i = 0; i < 3; ++i)
+        y[i] = f->Cd[i][0] * x0 + f->Cd[i][1] * x1 + f->Dd[i] * w;
+    st->x[0] = f->Ad[0][0] * x0 + f->Ad[0][1] * x1 + f->Bd[0] * w;
+    st->x[1] = f->Ad[1][0] * x0 + f->Ad[1][1] * x1 + f->Bd[1] * w;
+    st->w_prev = w;
+    return ok;
+}
+
+bool ijc_svf_step(ijc_svf_t *f, real_t w, real_t y[3])
+{
+    return ijc_svf_apply(f, &f->st, w, y);
+}
+
+size_t ijc_svf_run(ijc_svf_t *f, const real_t *w, real_t *y, size_t n)
+{
+    size_t k, bad = 0;
+    if (!f || !w || !y) return 0;
+    for (k = 0; k < n; ++k)
+        if (!ijc_svf_step(f, w[k], &y[3 * k])) ++bad;
+    return bad;
+}

@@ -1,0 +1,179 @@
+"""Typed configuration objects, converted to the C structs of csrc/ijc_rt.h.
+
+Every field carries its unit.  Validation is done by the C core itself
+(``ijc_*_validate``), so Python and the firmware accept exactly the same
+configurations; a rejected field is reported by name with its value.
+"""
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, field, fields, replace
+from typing import Any, Mapping
+
+from ._lib import Backend, backend
+from .errors import IjcConfigError, raise_for_code
+
+SCHEMES: dict[str, int] = {
+    "scheme1": 1, "scheme2": 2, "scheme3": 3,
+    "pi": 11, "pid": 12, "pidd2": 13,
+}
+SCHEME_NAMES = {v: k for k, v in SCHEMES.items()}
+EQUIVALENT = {"scheme1": "pi", "scheme2": "pid", "scheme3": "pidd2"}
+DISC = {"tustin": 0, "backward_euler": 1}
+AW = {"clamp": 0, "backcalc": 1, "none": 2}
+SVF_DISC = {"tustin": 0, "zoh": 1}
+SVF_INPUT = {"position": 0, "velocity": 1}
+VEL_SOURCE = {"svf": 0, "tach": 1}
+FF = {"none": 0, "decentralized": 1}
+SAFE = {"zero": 0, "hold": 1, "value": 2}
+
+
+def _enum(table: Mapping[str, int], value: Any, name: str) -> int:
+    if isinstance(value, str):
+        key = value.lower().replace("-", "_")
+        if key in table:
+            return table[key]
+    elif isinstance(value, int) and not isinstance(value, bool) and value in table.values():
+        return int(value)
+    raise IjcConfigError(0, name, value, f"must be one of {sorted(table)}")
+
+
+def scheme_code(scheme: str | int) -> int:
+    return _enum(SCHEMES, scheme, "scheme")
+
+
+def scheme_name(scheme: str | int) -> str:
+    return SCHEME_NAMES[scheme_code(scheme)]
+
+
+@dataclass
+class Limit:
+    """Saturation block: clamp to [lo, hi] [signal unit], then |rate of change| <= rate [unit/s] (0: off)."""
+
+    lo: float
+    hi: float
+    rate: float = 0.0
+
+    @classmethod
+    def symmetric(cls, bound: float, rate: float = 0.0) -> "Limit":
+        return cls(-float(bound), float(bound), rate)
+
+    def fill(self, c: Any) -> None:
+        c.enabled = True
+        c.lo, c.hi, c.rate = float(self.lo), float(self.hi), float(self.rate)
+
+
+def _fill_limit(c: Any, lim: "Limit | None") -> None:
+    if lim is None:
+        c.enabled = False
+        c.lo, c.hi, c.rate = -1.0, 1.0, 0.0
+    else:
+        lim.fill(c)
+
+
+@dataclass
+class SVFConfig:
+    """State variable filter: wn [rad/s], zeta [-], discretization, input kind."""
+
+    wn: float = 100.0
+    zeta: float = 0.7
+    disc: str = "tustin"
+    input: str = "position"
+
+    def fill(self, c: Any, T: float) -> None:
+        c.wn, c.zeta, c.T = float(self.wn), float(self.zeta), float(T)
+        c.disc = _enum(SVF_DISC, self.disc, "svf.disc")
+        c.input = _enum(SVF_INPUT, self.input, "svf.input")
+
+
+@dataclass
+class ServoConfig:
+    """Joint servo configuration (ijc_servo_cfg_t).  Angles motor-side.
+
+    Gain units depend on the scheme (transducer constants dimensionless):
+    scheme1/pi: K_P [V/(rad s)], T_P [s]; scheme2/pid: K_P [1/s], K_V [V/rad],
+    T_V [s]; scheme3/pidd2: K_P [1/s], K_V [1/s], K_A [V s/rad], T_A [s].
+    """
+
+    scheme: str | int = "scheme2"
+    T: float = 0.01                 # sample period [s]
+    k_tp: float = 1.0               # position transducer constant [-]
+    k_tv: float = 1.0               # velocity transducer constant [-]
+    k_ta: float = 1.0               # acceleration transducer constant [-]
+    K_P: float = 1.0
+    T_P: float = 1.0                # [s]
+    K_V: float = 1.0
+    T_V: float = 0.1                # [s]
+    K_A: float = 1.0
+    T_A: float = 0.1                # [s]
+    disc: str = "tustin"            # integrator discretization: tustin | backward_euler
+    aw: str = "clamp"               # anti-windup: clamp | backcalc | none
+    Tt: float = 0.1                 # back-calculation tracking time constant [s], >= T
+    sat_v: Limit | None = None      # velocity-reference limit [rad/s] (schemes 2, 3)
+    sat_a: Limit | None = None      # acceleration-reference limit [rad/s^2] (scheme 3)
+    sat_u: Limit | None = field(default_factory=lambda: Limit(-10.0, 10.0))  # voltage [V]
+    svf: SVFConfig = field(default_factory=SVFConfig)
+    vel_source: str = "svf"         # svf | tach
+    ff: str = "none"                # none | decentralized
+    ff_k_m: float = 1.0             # drive gain k_m [rad/(V s)] for feedforward
+    ff_T_m: float = 0.1             # drive time constant T_m [s] for feedforward
+    safe: str = "zero"              # output while faulted: zero | hold | value
+    safe_value: float = 0.0         # [V] for safe = value
+    input_max: float = 1e6          # largest accepted |input| [input unit]
+
+    def replace(self, **kw: Any) -> "ServoConfig":
+        return replace(self, **kw)
+
+    def values(self) -> dict[str, Any]:
+        v: dict[str, Any] = {f.name: getattr(self, f.name) for f in fields(self)}
+        v["svf.wn"], v["svf.zeta"] = self.svf.wn, self.svf.zeta
+        v["svf.disc"], v["svf.input"] = self.svf.disc, self.svf.input
+        v["lo/hi"] = None
+        return v
+
+    def fill(self, c: Any) -> None:
+        """Write this config into a ``ijc_servo_cfg_t *`` cdata."""
+        c.T = float(self.T)
+        c.scheme = scheme_code(self.scheme)
+        for name in ("k_tp", "k_tv", "k_ta", "K_P", "T_P", "K_V", "T_V", "K_A", "T_A",
+                     "Tt", "ff_k_m", "ff_T_m", "safe_value", "input_max"):
+            val = getattr(self, name)
+            try:
+                setattr(c, name, float(val))
+            except (TypeError, ValueError) as exc:
+                raise IjcConfigError(0, name, val, "must be a real number") from exc
+        c.disc = _enum(DISC, self.disc, "disc")
+        c.aw = _enum(AW, self.aw, "aw")
+        _fill_limit(c.sat_v, self.sat_v)
+        _fill_limit(c.sat_a, self.sat_a)
+        _fill_limit(c.sat_u, self.sat_u)
+        self.svf.fill(c.svf, self.T)
+        c.vel_source = _enum(VEL_SOURCE, self.vel_source, "vel_source")
+        c.ff_mode = _enum(FF, self.ff, "ff")
+        c.safe_mode = _enum(SAFE, self.safe, "safe")
+
+    def to_c(self, be: Backend | None = None) -> Any:
+        be = be or backend()
+        c = be.ffi.new("ijc_servo_cfg_t *")
+        be.lib.ijc_servo_cfg_default(c)
+        self.fill(c)
+        return c
+
+    def validate(self, precision: str = "double") -> "ServoConfig":
+        """Raise IjcConfigError naming the first bad field; return self if valid."""
+        be = backend(precision)
+        code = int(be.lib.ijc_servo_validate(self.to_c(be)))
+        raise_for_code(code, self.values(), where="ServoConfig")
+        return self
+
+    @property
+    def equivalent(self) -> "ServoConfig":
+        """The equivalent position-only regulator (THEORY section 5) of a nested scheme."""
+        name = scheme_name(self.scheme)
+        if name not in EQUIVALENT:
+            raise IjcConfigError(0, "scheme", self.scheme, "only scheme1/2/3 have an equivalent regulator")
+        return replace(self, scheme=EQUIVALENT[name], sat_v=None, sat_a=None)
+
+
+def finite(x: float) -> bool:
+    return math.isfinite(x)
