@@ -1,0 +1,79 @@
+# ijc_rt -- the two commands: `make run` and `make test`.  Everything else is optional.
+SHELL := /bin/bash
+.DEFAULT_GOAL := help
+
+VENV   ?= .venv
+PY     := $(VENV)/bin/python
+PIP    := $(VENV)/bin/pip
+PYTHON ?= python3
+STAMP  := $(VENV)/.installed
+CC     ?= cc
+CSRC   := $(wildcard csrc/*.c)
+CHDR   := $(wildcard csrc/*.h)
+CSTRICT := -std=c99 -Wall -Wextra -Werror -pedantic -ffp-contract=off -Wdouble-promotion -Wshadow -Wstrict-prototypes
+OUT    := out
+
+.PHONY: help install run demo test test-c test-py lint-c sanitize clean distclean
+
+help:  ## list the targets
+	@echo "ijc_rt -- independent-joint-control runtime"
+	@echo
+	@echo "  make run       install (venv + C build) and run the default scenario; prints metrics, writes plots to $(OUT)/"
+	@echo "  make test      install, build, and run every test (strict C build, ASan+UBSan C driver, pytest)"
+	@echo
+	@grep -hE '^[a-zA-Z_-]+:.*## ' $(MAKEFILE_LIST) | sort -u | \
+	  awk 'BEGIN{FS=":.*## "}{printf "  make %-12s %s\n", $$1, $$2}'
+
+$(STAMP): pyproject.toml setup.py ijc_rt/_build.py $(CSRC) $(CHDR)
+	@command -v $(PYTHON) >/dev/null || { echo "python3 not found"; exit 1; }
+	@$(PYTHON) -c 'import venv, ensurepip' 2>/dev/null || { \
+	  echo "installing python3-venv"; (apt-get update -qq && apt-get install -y -qq python3-venv) >/dev/null; }
+	@command -v $(CC) >/dev/null || { \
+	  echo "installing a C compiler"; (apt-get update -qq && apt-get install -y -qq gcc) >/dev/null; }
+	@test -x $(PY) || $(PYTHON) -m venv $(VENV)
+	$(PIP) install -q --disable-pip-version-check -e '.[test]'
+	@touch $@
+
+install: $(STAMP)  ## create .venv and build the C core (double + float)
+
+demo: $(STAMP)  ## single-joint demo: the three schemes and their equivalent regulators
+	@mkdir -p $(OUT)
+	$(PY) -m ijc_rt demo --plot $(OUT)/demo_single_joint.png
+
+run: $(STAMP)  ## the default scenario (+ single-joint demo)
+	@mkdir -p $(OUT)
+	$(PY) -m ijc_rt demo --plot $(OUT)/demo_single_joint.png
+	@if [ -f firmware_sim/scenarios/default.toml ]; then \
+	  $(PY) -m ijc_rt run firmware_sim/scenarios/default.toml --plot $(OUT)/default.png; fi
+
+lint-c:  ## compile csrc/ strictly (-Werror -pedantic, no FMA) in double and float
+	@for p in "" "-DIJC_REAL_FLOAT"; do for f in $(CSRC); do \
+	  $(CC) $(CSTRICT) $$p -c $$f -o /dev/null || exit 1; done; done
+	@echo "lint-c: csrc/ clean with $(CSTRICT) (double and float)"
+
+sanitize:  ## C test driver under AddressSanitizer + UndefinedBehaviorSanitizer (double and float)
+	@mkdir -p build
+	@for p in double float; do \
+	  d=""; [ $$p = float ] && d="-DIJC_REAL_FLOAT"; \
+	  $(CC) -std=c99 -Wall -Wextra -Werror -ffp-contract=off -g -O1 $$d \
+	    -fsanitize=address,undefined -fno-sanitize-recover=all -fno-omit-frame-pointer \
+	    -Icsrc tests/c/test_core.c $(CSRC) -lm -o build/test_core_$$p || exit 1; \
+	  ASAN_OPTIONS=detect_leaks=1:abort_on_error=1 UBSAN_OPTIONS=print_stacktrace=1 \
+	    ./build/test_core_$$p || exit 1; done
+
+test-c: lint-c sanitize  ## the C-level checks
+
+test-py: $(STAMP)  ## pytest only
+	$(PY) -m pytest
+
+test: $(STAMP) test-c test-py  ## everything CI runs
+
+clean:  ## remove build products (keeps the venv)
+	rm -rf build $(OUT) .pytest_cache .hypothesis ijc_rt/_core_*.so ijc_rt/_core_*.c ijc_rt/_core_*.o *.egg-info
+	find . -name __pycache__ -prune -exec rm -rf {} +
+	@rm -f $(STAMP)
+
+distclean: clean  ## also remove the venv
+	rm -rf $(VENV)
+
+-include mk/*.mk
