@@ -1,0 +1,248 @@
+"""The firmware side of the loop: a fixed-rate tick around any plant.
+
+Each control period k (t_k = k T):
+
+1. read the plant's motor-side position/velocity at t_k through the quantised
+   sensors (encoder, tachometer ADC, optional seeded noise);
+2. one batched C servo step for every joint of every scenario;
+3. quantise the commands (DAC) and, with ``delay=True``, hold them one period
+   (the command computed at t_k is applied on [t_{k+1}, t_{k+2}));
+4. advance the plant over [t_k, t_{k+1}) with the applied voltages held (ZOH).
+
+Everything is recorded into arrays of shape (steps, batch, joints).  The plant
+only has to offer ``batch``, ``n_joints``, ``motor_state() -> (pos, vel)`` of
+shape (batch, joints) and ``step(v, d)`` (v [V], d an extra disturbance torque
+[N m] or None, both (batch, joints)).
+"""
+from __future__ import annotations
+
+import math
+import sys
+import time
+from dataclasses import dataclass, field
+from typing import Any, Callable, Protocol, Sequence
+
+import numpy as np
+
+from .sensors import Encoder, Noise, Quantizer
+
+
+class Plant(Protocol):
+    batch: int
+    n_joints: int
+
+    def motor_state(self) -> tuple[np.ndarray, np.ndarray]: ...
+
+    def step(self, v: np.ndarray, d: np.ndarray | None) -> None: ...
+
+
+@dataclass
+class SensorSuite:
+    """Quantised sensors/actuators.  ``None`` switches a stage off (ideal)."""
+
+    encoder_cpr: float | Sequence[float] | None = None   # counts per motor rev, per joint
+    tach: Quantizer | Sequence[Quantizer] | None = None    # tachometer ADC [rad/s]
+    dac: Quantizer | Sequence[Quantizer] | None = None     # command DAC [V]
+    pos_noise: float = 0.0     # encoder-side noise sigma [rad] (before quantisation)
+    vel_noise: float = 0.0     # tachometer noise sigma [rad/s]
+    seed: int | None = 0       # noise seed
+    delay: bool = False        # one-sample computation delay
+
+    def build(self, n_joints: int) -> "_Sensors":
+        return _Sensors(self, n_joints)
+
+
+def _per_joint(x: Any, n: int, what: str) -> list[Any]:
+    if x is None:
+        return [None] * n
+    if isinstance(x, (list, tuple)):
+        if len(x) != n:
+            raise ValueError(f"{what}: {len(x)} entries for {n} joints")
+        return list(x)
+    return [x] * n
+
+
+class _Sensors:
+    def __init__(self, cfg: SensorSuite, n: int) -> None:
+        self.cfg = cfg
+        enc = _per_joint(cfg.encoder_cpr, n, "encoder_cpr")
+        self.enc = [Encoder(float(c)) if c else None for c in enc]
+        self.tach = _per_joint(cfg.tach, n, "tach")
+        self.dac = _per_joint(cfg.dac, n, "dac")
+        self.pos_noise = Noise(cfg.pos_noise, cfg.seed)
+        self.vel_noise = Noise(cfg.vel_noise, None if cfg.seed is None else cfg.seed + 1)
+        # precomputed vector forms (None = ideal)
+        self._enc_q = None if all(e is None for e in self.enc) else np.array(
+            [e.resolution if e else 0.0 for e in self.enc])
+        self._dac_ok = any(d is not None for d in self.dac)
+        self._tach_ok = any(t is not None for t in self.tach)
+
+    def read(self, pos: np.ndarray, vel: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        pos = self.pos_noise(pos)
+        vel = self.vel_noise(vel)
+        if self._enc_q is not None:
+            q = self._enc_q
+            pos = np.where(q > 0, np.round(pos / np.where(q > 0, q, 1.0)) * q, pos)
+        if self._tach_ok:
+            vel = vel.copy()
+            for j, t in enumerate(self.tach):
+                if t is not None:
+                    vel[..., j] = t.read(vel[..., j])
+        return pos, vel
+
+    def write(self, v: np.ndarray) -> np.ndarray:
+        if not self._dac_ok:
+            return v
+        v = v.copy()
+        for j, d in enumerate(self.dac):
+            if d is not None:
+                v[..., j] = d.read(v[..., j])
+        return v
+
+
+@dataclass
+class Reference:
+    """Desired motor-side trajectory samples, arrays (steps, batch, joints)."""
+
+    pos: np.ndarray
+    vel: np.ndarray
+    acc: np.ndarray
+    jerk: np.ndarray | None = None
+
+    @property
+    def steps(self) -> int:
+        return self.pos.shape[0]
+
+
+@dataclass
+class RunLog:
+    """Every recorded signal, arrays of shape (steps, batch, joints) unless noted."""
+
+    t: np.ndarray            # (steps,) control instants t_k [s]
+    pos_d: np.ndarray
+    vel_d: np.ndarray
+    acc_d: np.ndarray
+    pos: np.ndarray          # true motor position at t_k [rad]
+    vel: np.ndarray          # true motor velocity at t_k [rad/s]
+    pos_meas: np.ndarray     # quantised measurement [rad]
+    vel_meas: np.ndarray     # quantised tachometer [rad/s]
+    pos_est: np.ndarray
+    vel_est: np.ndarray
+    acc_est: np.ndarray
+    ref_v: np.ndarray
+    ref_a: np.ndarray
+    u_cmd: np.ndarray        # servo command [V]
+    u_unsat: np.ndarray      # command before sat_u [V]
+    u_applied: np.ndarray    # what reached the motor on [t_k, t_k+1) [V]
+    v_ff: np.ndarray         # feedforward voltage fed to the servo [V]
+    status: np.ndarray       # servo status words (uint32)
+    extra: dict[str, np.ndarray] = field(default_factory=dict)
+
+    @property
+    def err(self) -> np.ndarray:
+        """Tracking error pos_d - pos [rad, motor side]."""
+        return self.pos_d - self.pos
+
+
+class Progress:
+    """A minimal terminal progress bar (stderr), shown only for runs > 1 s."""
+
+    def __init__(self, total: int, label: str = "", stream: Any = None, min_time: float = 1.0):
+        self.total, self.label = total, label
+        self.stream = stream or sys.stderr
+        self.t0 = time.perf_counter()
+        self.min_time = min_time
+        self.shown = False
+        self._last = 0.0
+
+    def update(self, k: int) -> None:
+        now = time.perf_counter()
+        if now - self.t0 < self.min_time or now - self._last < 0.1:
+            return
+        self._last = now
+        self.shown = True
+        frac = (k + 1) / self.total
+        bar = "#" * int(30 * frac)
+        eta = (now - self.t0) * (1 - frac) / max(frac, 1e-9)
+        self.stream.write(f"\r{self.label} [{bar:<30}] {100*frac:5.1f}%  eta {eta:5.1f}s")
+        self.stream.flush()
+
+    def close(self) -> None:
+        if self.shown:
+            self.stream.write(f"\r{self.label} [{'#'*30}] 100.0%  {time.perf_counter()-self.t0:.1f}s\n")
+            self.stream.flush()
+
+
+def run_loop(servos: Any, plant: Plant, ref: Reference, T: float,
+             sensors: SensorSuite | None = None, v_ff: np.ndarray | None = None,
+             disturbance: np.ndarray | Callable[[int], np.ndarray | None] | None = None,
+             on_tick: Callable[[int], None] | None = None, progress: bool | str = False,
+             record_extra: Callable[[int], dict[str, np.ndarray]] | None = None) -> RunLog:
+    """Run the fixed-rate loop for ``ref.steps`` control periods.
+
+    ``servos``: a ServoBank (or anything with ``inputs``/``step``/``reset``) of
+    ``batch * joints`` servos, row-major (scenario-major).  ``v_ff``: optional
+    feedforward voltages (steps, batch, joints).  ``disturbance``: torque
+    array (steps, batch, joints) or a callable k -> (batch, joints) | None.
+    ``on_tick(k)`` runs before each tick (e.g. payload change).
+    """
+    B, J = plant.batch, plant.n_joints
+    N = ref.steps
+    if ref.pos.shape[1:] != (B, J):
+        raise ValueError(f"reference shape {ref.pos.shape} does not match (steps, {B}, {J})")
+    if len(servos) != B * J:
+        raise ValueError(f"{len(servos)} servos for {B} scenarios x {J} joints")
+    if not (math.isfinite(T) and T > 0):
+        raise ValueError(f"control period T must be finite and > 0, got {T!r}")
+    sens = (sensors or SensorSuite()).build(J)
+    shape = (N, B, J)
+    f = np.float64
+    log = RunLog(
+        t=np.arange(N) * T, pos_d=ref.pos, vel_d=ref.vel, acc_d=ref.acc,
+        pos=np.empty(shape, f), vel=np.empty(shape, f), pos_meas=np.empty(shape, f),
+        vel_meas=np.empty(shape, f), pos_est=np.empty(shape, f), vel_est=np.empty(shape, f),
+        acc_est=np.empty(shape, f), ref_v=np.empty(shape, f), ref_a=np.empty(shape, f),
+        u_cmd=np.empty(shape, f), u_unsat=np.empty(shape, f), u_applied=np.empty(shape, f),
+        v_ff=np.zeros(shape, f) if v_ff is None else np.asarray(v_ff, f),
+        status=np.empty(shape, np.uint32))
+    jerk = ref.jerk if ref.jerk is not None else np.zeros(shape)
+    inp = servos.inputs.reshape(B, J, -1)
+    held = np.zeros((B, J))
+    dist_arr = disturbance if isinstance(disturbance, np.ndarray) else None
+    dist_fn = disturbance if callable(disturbance) else None
+    bar = Progress(N, progress if isinstance(progress, str) else "run") if progress else None
+    for k in range(N):
+        if on_tick is not None:
+            on_tick(k)
+        pos, vel = plant.motor_state()
+        pm, vm = sens.read(pos, vel)
+        log.pos[k], log.vel[k], log.pos_meas[k], log.vel_meas[k] = pos, vel, pm, vm
+        inp[..., 0] = pm
+        inp[..., 1] = vm
+        inp[..., 2] = ref.pos[k]
+        inp[..., 3] = ref.vel[k]
+        inp[..., 4] = ref.acc[k]
+        inp[..., 5] = jerk[k]
+        inp[..., 6] = log.v_ff[k]
+        out, st = servos.step()
+        o = out.reshape(B, J, -1)
+        u = o[..., 0].astype(f)
+        log.u_cmd[k], log.pos_est[k], log.vel_est[k], log.acc_est[k] = u, o[..., 1], o[..., 2], o[..., 3]
+        log.ref_v[k], log.ref_a[k], log.u_unsat[k] = o[..., 4], o[..., 5], o[..., 6]
+        log.status[k] = st.reshape(B, J)
+        uq = sens.write(u)
+        if sens.cfg.delay:
+            applied, held = held, uq
+        else:
+            applied = uq
+        log.u_applied[k] = applied
+        d = dist_arr[k] if dist_arr is not None else (dist_fn(k) if dist_fn is not None else None)
+        plant.step(applied, d)
+        if record_extra is not None:
+            for name, val in record_extra(k).items():
+                log.extra.setdefault(name, np.empty((N,) + np.shape(val)))[k] = val
+        if bar is not None:
+            bar.update(k)
+    if bar is not None:
+        bar.close()
+    return log

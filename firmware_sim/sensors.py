@@ -1,0 +1,97 @@
+"""Quantised sensors and actuators of the rig (vectorized over any shape).
+
+Conventions (all off-able by passing ``None``/0):
+
+* Encoder: ``counts_per_rev`` counts per MOTOR revolution; the reading is the
+  nearest count, ``round(theta * cpr / 2pi) * 2pi / cpr``, so the error is at most
+  half a count (a real incremental encoder truncates; rounding removes the
+  systematic half-count bias and is the usual model of an interpolated count).
+* ADC (tachometer): ``bits`` over the symmetric range ``[-full_scale, full_scale]``
+  [signal unit]; reading clipped to the range, then rounded to an LSB of
+  ``2 full_scale / 2**bits``.
+* DAC: the same quantiser on the command voltage [V]; the result is clipped to
+  the DAC range.
+* Noise: additive white Gaussian of standard deviation ``sigma`` [signal unit]
+  before quantisation, from a seeded ``numpy.random.Generator``.
+* Delay: ``OneSampleDelay`` holds a value for exactly one control period.
+"""
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+import numpy as np
+
+TWO_PI = 2.0 * math.pi
+
+
+def _check_pos(name: str, value: float) -> None:
+    if not (isinstance(value, (int, float)) and math.isfinite(value) and value > 0):
+        raise ValueError(f"{name} must be a finite number > 0, got {value!r}")
+
+
+@dataclass(frozen=True)
+class Encoder:
+    """Incremental encoder on the motor shaft: counts per motor revolution."""
+
+    counts_per_rev: float
+
+    def __post_init__(self) -> None:
+        _check_pos("counts_per_rev", self.counts_per_rev)
+
+    @property
+    def resolution(self) -> float:
+        """One count [rad]."""
+        return TWO_PI / self.counts_per_rev
+
+    def read(self, theta: np.ndarray) -> np.ndarray:
+        q = self.resolution
+        return np.round(np.asarray(theta) / q) * q
+
+
+@dataclass(frozen=True)
+class Quantizer:
+    """``bits``-bit converter over [-full_scale, full_scale] (ADC or DAC)."""
+
+    bits: int
+    full_scale: float
+
+    def __post_init__(self) -> None:
+        if not (isinstance(self.bits, int) and 1 <= self.bits <= 32):
+            raise ValueError(f"bits must be an integer in 1..32, got {self.bits!r}")
+        _check_pos("full_scale", self.full_scale)
+
+    @property
+    def lsb(self) -> float:
+        return 2.0 * self.full_scale / (2 ** self.bits)
+
+    def read(self, x: np.ndarray) -> np.ndarray:
+        x = np.clip(np.asarray(x, dtype=float), -self.full_scale, self.full_scale)
+        return np.clip(np.round(x / self.lsb) * self.lsb, -self.full_scale, self.full_scale)
+
+
+class Noise:
+    """Seeded additive Gaussian noise of standard deviation ``sigma``."""
+
+    def __init__(self, sigma: float, seed: int | None = 0) -> None:
+        if not (math.isfinite(sigma) and sigma >= 0):
+            raise ValueError(f"noise sigma must be finite and >= 0, got {sigma!r}")
+        self.sigma = float(sigma)
+        self._rng = np.random.default_rng(seed)
+
+    def __call__(self, x: np.ndarray) -> np.ndarray:
+        if self.sigma == 0.0:
+            return x
+        return x + self._rng.normal(0.0, self.sigma, size=np.shape(x))
+
+
+class OneSampleDelay:
+    """Computation delay: the command computed at sample k is applied at k+1."""
+
+    def __init__(self, initial: np.ndarray) -> None:
+        self._held = np.array(initial, dtype=float, copy=True)
+
+    def __call__(self, x: np.ndarray) -> np.ndarray:
+        out = self._held.copy()
+        self._held[...] = x
+        return out

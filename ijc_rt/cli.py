@@ -1,0 +1,46 @@
+"""Command line: ``ijc-rt`` (also ``python -m ijc_rt``)."""
+from __future__ import annotations
+
+import argparse
+import json
+import sys
+from typing import Sequence
+
+
+def _cmd_demo(a: argparse.Namespace) -> int:
+    from .demo import DemoSetup, format_table, plot_demo, run_demo
+
+    s = DemoSetup(delay=a.delay, precision=a.precision)
+    rows, log, names = run_demo(s)
+    if a.json:
+        print(json.dumps(rows, indent=2))
+    else:
+        print(f"single-joint demo (T = {s.T} s, encoder {s.encoder_cpr} cpr, 12-bit DAC +-10 V, "
+              f"delay {'on' if s.delay else 'off'}, {s.precision})")
+        print(format_table(rows))
+    if a.plot:
+        plot_demo(log, names, s, a.plot)
+        print(f"plot written to {a.plot}", file=sys.stderr)
+    return 0
+
+
+def build_parser() -> argparse.ArgumentParser:
+    p = argparse.ArgumentParser(prog="ijc-rt", description="independent-joint-control runtime")
+    sub = p.add_subparsers(dest="cmd", required=True)
+    d = sub.add_parser("demo", help="single-joint demo of the three schemes and their equivalent regulators")
+    d.add_argument("--plot", metavar="FILE.png")
+    d.add_argument("--json", action="store_true", help="print the metrics as JSON")
+    d.add_argument("--delay", action="store_true", help="one-sample computation delay")
+    d.add_argument("--precision", choices=("double", "float"), default="double")
+    d.set_defaults(func=_cmd_demo)
+    return p
+
+
+def main(argv: Sequence[str] | None = None) -> int:
+    p = build_parser()
+    a = p.parse_args(argv)
+    try:
+        return int(a.func(a))
+    except (ValueError, OSError) as exc:
+        print(f"ijc-rt: error: {exc}", file=sys.stderr)
+        return 2

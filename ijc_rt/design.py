@@ -1,0 +1,143 @@
+"""Gain design for the three independent-joint schemes (THEORY section 2).
+
+Given the drive (k_m, T_m) and what the user wants -- natural frequency
+omega_n [rad/s], damping zeta [-], disturbance rejection factor X_R (scheme 3)
+and the transducer constants -- return the gains, the predicted figures, and a
+ready ServoConfig.  Infeasible requests raise DesignError naming the violated
+inequality and by how much.
+
+Scheme 1 (PI position).  The closed loop  T_m s^3 + s^2 + k_m X s T_P + k_m X
+(X = K_P k_TP) is matched to T_m (s^2 + 2 zeta wn s + wn^2)(s + p):
+    p = 1/T_m - 2 zeta wn            (needs 2 zeta wn T_m < 1)
+    X_R = K_P k_TP = T_m wn^2 p / k_m
+    T_P = (wn^2 + 2 zeta wn p) / (wn^2 p)    (> T_m always)
+so (wn, zeta) are placed exactly and X_R, the real pole -p follow.
+Scheme 2 (B6.16-17):  K_V k_TV = 2 zeta wn / k_m,  K_P k_TP K_V = wn^2/k_m, T_V = T_m.
+Scheme 3 (P24-26):    2 K_P k_TP / k_TV = wn/zeta,  k_m K_A k_TA = k_m X_R/wn^2 - 1,
+                      K_P k_TP K_V K_A = X_R,  T_A = T_m  (needs X_R > wn^2/k_m).
+"""
+from __future__ import annotations
+
+import math
+from dataclasses import asdict, dataclass, field
+from typing import Any
+
+from .config import Limit, ServoConfig, scheme_name
+
+
+class DesignError(ValueError):
+    """An infeasible design request; ``condition`` states the violated inequality."""
+
+    def __init__(self, condition: str, detail: str) -> None:
+        self.condition = condition
+        self.detail = detail
+        super().__init__(f"infeasible design: {condition} is violated ({detail})")
+
+
+def _pos(name: str, v: float) -> float:
+    if not (isinstance(v, (int, float)) and math.isfinite(v) and v > 0):
+        raise DesignError(f"{name} > 0", f"{name} = {v!r}")
+    return float(v)
+
+
+@dataclass(frozen=True)
+class Drive:
+    """Linear joint drive M(s) = k_m / (s (1 + s T_m)), motor side."""
+
+    k_m: float   # [rad/(V s)] = 1/k_v
+    T_m: float   # [s] = R_a I / (k_v k_t)
+
+    def __post_init__(self) -> None:
+        _pos("k_m", self.k_m)
+        _pos("T_m", self.T_m)
+
+
+@dataclass(frozen=True)
+class Gains:
+    """Designed gains and predicted figures for one scheme."""
+
+    scheme: str
+    omega_n: float
+    zeta: float
+    X_R: float           # disturbance rejection factor [V/rad for X_R of the design formulas]
+    T_R: float           # recovery-time estimate [s]
+    k_tp: float = 1.0
+    k_tv: float = 1.0
+    k_ta: float = 1.0
+    K_P: float = 0.0
+    T_P: float = 0.0
+    K_V: float = 0.0
+    T_V: float = 0.0
+    K_A: float = 0.0
+    T_A: float = 0.0
+    real_pole: float | None = None   # scheme 1: the third closed-loop pole -p [rad/s]
+    drive: Drive | None = field(default=None, compare=False)
+
+    def as_dict(self) -> dict[str, Any]:
+        d = asdict(self)
+        d.pop("drive", None)
+        return d
+
+    def servo_config(self, **overrides: Any) -> ServoConfig:
+        """A ServoConfig carrying these gains (and the drive model for feedforward)."""
+        kw: dict[str, Any] = dict(
+            scheme=self.scheme, k_tp=self.k_tp, k_tv=self.k_tv, k_ta=self.k_ta,
+            K_P=self.K_P, T_P=self.T_P if self.T_P > 0 else 1.0,
+            K_V=self.K_V if self.K_V > 0 else 1.0, T_V=self.T_V,
+            K_A=self.K_A if self.K_A > 0 else 1.0, T_A=self.T_A,
+        )
+        if self.drive is not None:
+            kw.update(ff_k_m=self.drive.k_m, ff_T_m=self.drive.T_m)
+        kw.update(overrides)
+        return ServoConfig(**kw)
+
+
+def design(scheme: str | int, drive: Drive, omega_n: float, zeta: float,
+           X_R: float | None = None, k_tp: float = 1.0, k_tv: float = 1.0,
+           k_ta: float = 1.0) -> Gains:
+    """Design ``scheme`` ('scheme1'|'scheme2'|'scheme3') for the asked (omega_n, zeta[, X_R])."""
+    name = scheme_name(scheme)
+    wn, z = _pos("omega_n", omega_n), _pos("zeta", zeta)
+    k_tp, k_tv, k_ta = _pos("k_tp", k_tp), _pos("k_tv", k_tv), _pos("k_ta", k_ta)
+    km, Tm = drive.k_m, drive.T_m
+    if name == "scheme1":
+        margin = 1.0 - 2.0 * z * wn * Tm
+        if margin <= 0:
+            raise DesignError(
+                "2 zeta omega_n T_m < 1 (dominant poles no faster than -1/(2 T_m))",
+                f"2*{z:g}*{wn:g}*{Tm:g} = {2*z*wn*Tm:.4g} >= 1; largest omega_n for this zeta is "
+                f"{1/(2*z*Tm):.4g} rad/s")
+        p = 1.0 / Tm - 2.0 * z * wn
+        X = Tm * wn * wn * p / km
+        T_P = (wn * wn + 2.0 * z * wn * p) / (wn * wn * p)
+        return Gains("scheme1", wn, z, X, max(T_P, 1.0 / (z * wn)), k_tp, k_tv, k_ta,
+                     K_P=X / k_tp, T_P=T_P, real_pole=-p, drive=drive)
+    if name == "scheme2":
+        K_V = 2.0 * z * wn / (km * k_tv)
+        K_P = wn * wn / (km * k_tp * K_V)
+        X = K_P * k_tp * K_V
+        return Gains("scheme2", wn, z, X, max(Tm, 1.0 / (z * wn)), k_tp, k_tv, k_ta,
+                     K_P=K_P, K_V=K_V, T_V=Tm, drive=drive)
+    if name == "scheme3":
+        if X_R is None:
+            raise DesignError("X_R given for scheme 3", "scheme 3 sets X_R independently: pass X_R")
+        X = _pos("X_R", X_R)
+        need = wn * wn / km
+        if X <= need:
+            raise DesignError(
+                "X_R > omega_n^2 / k_m (else K_A k_TA <= 0, P25)",
+                f"X_R = {X:.6g} <= {need:.6g}; short by {need - X:.6g}")
+        K_P = wn * k_tv / (2.0 * z * k_tp)
+        K_A = (km * X / (wn * wn) - 1.0) / (km * k_ta)
+        K_V = X / (K_P * k_tp * K_A)
+        return Gains("scheme3", wn, z, X, max(Tm, 1.0 / (z * wn)), k_tp, k_tv, k_ta,
+                     K_P=K_P, K_V=K_V, K_A=K_A, T_A=Tm, drive=drive)
+    raise DesignError("scheme in {scheme1, scheme2, scheme3}", f"got {scheme!r}")
+
+
+def max_omega_scheme1(drive: Drive, zeta: float) -> float:
+    """Largest omega_n scheme 1 can place for this zeta: 1/(2 zeta T_m) (exclusive)."""
+    return 1.0 / (2.0 * _pos("zeta", zeta) * drive.T_m)
+
+
+__all__ = ["Drive", "Gains", "DesignError", "design", "max_omega_scheme1", "Limit"]
