@@ -1,0 +1,325 @@
+"""Complete manipulator plant: rigid arm + DC drives, ZOH input, fixed-step RK4.
+
+Equations (joint side; see :mod:`firmware_sim.drives` for the drive derivation)::
+
+    (B(q) + diag(n² J_m)) q̈ = n K_t i − n² B_v q̇ − n F_c σ(n q̇) − C(q, q̇) q̇ − g(q) + τ_ext
+    voltage drive, L_a = 0:  i = (v_a − K_B n q̇) / R_a
+    voltage drive, L_a > 0:  L_a di/dt = v_a − R_a i − K_B n q̇          (current is a state)
+    current drive:           i = sat(G_i v_c)
+    v_a = sat_{±v_supply}(G_v v_c)
+
+Without drives (``drives=None``) the input is the joint torque itself (a pure-arm
+integrator, used e.g. for energy-conservation checks).
+
+The command is held constant (zero-order hold) over each control period ``dt_control``
+(default 10 ms, thesis), integrated with ``k = dt_control / substep`` classical RK4 steps
+(default substep 2.5 ms, thesis).  Every array carries a leading batch axis ``B``: one
+plant simulates ``B`` independent scenarios in lock-step with no Python loop over them.
+"""
+
+from __future__ import annotations
+
+import warnings
+from typing import Callable
+
+import numpy as np
+from numpy.typing import ArrayLike, NDArray
+
+from .arm import SerialArm
+from .drives import DriveParams
+
+__all__ = ["ManipulatorPlant", "PlantLimitWarning", "validate_substeps", "motor_side_disturbance"]
+
+_RK4_STABILITY = 2.785  # real-axis stability limit of classical RK4
+
+
+class PlantLimitWarning(UserWarning):
+    """The simulated state left the arm's soft joint limits (never clipped)."""
+
+
+def validate_substeps(dt_control: float, substep: float, tol: float = 1e-9) -> int:
+    """Number of RK4 substeps per control period; ``ValueError`` unless an integer multiple.
+
+    Accepted when ``|dt_control − k·substep| <= tol·dt_control`` for an integer ``k >= 1``
+    (relative tolerance 1e-9); the step actually used is then ``dt_control / k`` exactly.
+    """
+    if not (np.isfinite(dt_control) and dt_control > 0):
+        raise ValueError(f"dt_control must be a positive finite time, got {dt_control!r}")
+    if not (np.isfinite(substep) and substep > 0):
+        raise ValueError(f"substep must be a positive finite time, got {substep!r}")
+    ratio = dt_control / substep
+    k = int(round(ratio))
+    if k < 1 or abs(dt_control - k * substep) > tol * dt_control:
+        raise ValueError(
+            f"dt_control={dt_control!r} s is not an integer multiple of substep={substep!r} s "
+            f"(ratio {ratio!r}, relative tolerance {tol})"
+        )
+    return k
+
+
+def motor_side_disturbance(
+    arm: SerialArm, gear: ArrayLike, q: ArrayLike, qd: ArrayLike, qdd: ArrayLike, b_bar: ArrayLike
+) -> NDArray:
+    """THEORY §1 disturbance at the motor shafts, ``d = K_r⁻¹ (ΔB q̈ + C q̇ + g)``, ΔB = B − diag(b̄)."""
+    gear_ = np.asarray(gear, float)
+    mass, bias = arm.dynamics_terms(q, qd)
+    qdd_ = np.asarray(qdd, float)
+    delta = mass - np.diag(np.asarray(b_bar, float))
+    return (np.einsum("...ij,...j->...i", delta, qdd_) + bias) / gear_
+
+
+class ManipulatorPlant:
+    """Batched arm + drive plant (see module docstring).
+
+    Parameters
+    ----------
+    arm: the rigid arm (its current payload is the "unloaded" reference for ``set_payload``).
+    drives: drive parameters, or ``None`` for direct joint-torque input.
+    batch: number of scenarios ``B``.
+    dt_control, substep: ZOH period and RK4 step (s); ``dt_control`` must be an integer
+        multiple of ``substep`` within 1e-9.
+    q0, qd0: initial state, shape (n,) or (B, n).
+    warn_limits: emit :class:`PlantLimitWarning` (once per joint) when ``arm.qlim`` is left.
+    """
+
+    def __init__(
+        self,
+        arm: SerialArm,
+        drives: DriveParams | None,
+        batch: int = 1,
+        dt_control: float = 0.01,
+        substep: float = 0.0025,
+        q0: ArrayLike | None = None,
+        qd0: ArrayLike | None = None,
+        warn_limits: bool = True,
+    ) -> None:
+        if drives is not None and drives.n != arm.n:
+            raise ValueError(f"drives have {drives.n} joints but the arm has {arm.n}")
+        if int(batch) != batch or batch < 1:
+            raise ValueError(f"batch must be a positive integer, got {batch!r}")
+        self.base_arm = arm
+        self.arm = arm
+        self.drives = drives
+        self.n = arm.n
+        self.batch = int(batch)
+        self.dt_control = float(dt_control)
+        self.substep = float(substep)
+        self._k = validate_substeps(self.dt_control, self.substep)
+        self.warn_limits = warn_limits
+        self._warned: set[int] = set()
+        self._extra_inertia = np.zeros(self.n) if drives is None else drives.reflected_inertia
+        self.t = 0.0
+        self.q = np.zeros((self.batch, self.n))
+        self.qd = np.zeros((self.batch, self.n))
+        self.current = np.zeros((self.batch, self.n))
+        self._last_input = np.zeros((self.batch, self.n))
+        self.reset(q0, qd0)
+
+    # ------------------------------------------------------------------ state
+    @property
+    def inductive(self) -> bool:
+        return self.drives is not None and self.drives.inductive
+
+    def _batched(self, value: ArrayLike | None, what: str) -> NDArray:
+        if value is None:
+            return np.zeros((self.batch, self.n))
+        arr = np.asarray(value, float)
+        if arr.shape == (self.n,):
+            arr = np.broadcast_to(arr, (self.batch, self.n))
+        if arr.shape != (self.batch, self.n):
+            raise ValueError(f"{what} must have shape ({self.n},) or ({self.batch}, {self.n}), got {arr.shape}")
+        if not np.all(np.isfinite(arr)):
+            raise ValueError(f"{what} must be finite, got {arr!r}")
+        return np.array(arr, dtype=float)
+
+    def reset(self, q0: ArrayLike | None = None, qd0: ArrayLike | None = None, current0: ArrayLike | None = None) -> None:
+        """Set the state (zeros where omitted), time 0; keeps the current payload."""
+        self.q = self._batched(q0, "q0")
+        self.qd = self._batched(qd0, "qd0")
+        self.current = self._batched(current0, "current0")
+        self._last_input = np.zeros((self.batch, self.n))
+        self.t = 0.0
+        self._warned.clear()
+        self._check_stability()
+
+    def _check_stability(self) -> None:
+        if self.drives is None:
+            return
+        diag = np.diagonal(self.arm.mass_matrix(self.q), axis1=-2, axis2=-1).min(axis=0)
+        rate = float(np.max(self.drives.stiffness_rate(diag)))
+        if self.inductive:
+            rate = max(rate, float(np.max(self.drives.R_a / self.drives.L_a)))
+        if rate * self.substep >= _RK4_STABILITY:
+            raise ValueError(
+                f"substep={self.substep} s is too large for the stiffest drive mode ({rate:.4g} 1/s): "
+                f"RK4 needs rate*substep < {_RK4_STABILITY}"
+            )
+
+    # ------------------------------------------------------------------ payload
+    def set_arm(self, arm: SerialArm) -> None:
+        """Swap the rigid-body model (same joint count) between steps."""
+        if arm.n != self.n:
+            raise ValueError(f"replacement arm has {arm.n} joints, plant has {self.n}")
+        self.arm = arm
+
+    def set_payload(
+        self,
+        mass: ArrayLike,
+        inertia: ArrayLike | None = None,
+        com: ArrayLike | None = None,
+        mask: ArrayLike | None = None,
+    ) -> None:
+        """Attach a payload to the last link of the *unloaded* arm (replaces any previous one).
+
+        ``mask`` (shape (B,), bool) applies it to selected scenarios only.  The loaded
+        parameters are computed here once; stepping costs nothing extra.
+        """
+        m = np.asarray(mass, float)
+        if mask is not None:
+            mask_ = np.asarray(mask, bool)
+            if mask_.shape != (self.batch,):
+                raise ValueError(f"mask must have shape ({self.batch},), got {mask_.shape}")
+            m = np.where(mask_, np.broadcast_to(m, (self.batch,)), 0.0)
+            if inertia is not None:
+                inertia = np.where(mask_[:, None, None], np.asarray(inertia, float), 0.0)
+        self.arm = self.base_arm.with_payload(m, inertia=inertia, com=com)
+
+    def clear_payload(self) -> None:
+        self.arm = self.base_arm
+
+    # ------------------------------------------------------------------ dynamics
+    def _derivatives(
+        self, q: NDArray, qd: NDArray, current: NDArray, drive_in: NDArray, tau_ext: NDArray | None
+    ) -> tuple[NDArray, NDArray, NDArray]:
+        mass, bias = self.arm.dynamics_terms(q, qd)
+        drives = self.drives
+        di = np.zeros_like(current)
+        if drives is None:
+            tau = drive_in - bias
+        else:
+            mass = mass + np.diag(self._extra_inertia)
+            if drives.control == "current":
+                current = drive_in
+            elif drives.inductive:
+                di = drives.current_rate(drive_in, current, qd)
+            else:
+                current = drives.current_quasi_static(drive_in, qd)
+            tau = drives.motor_joint_torque(current) - drives.friction_torque(qd) - bias
+        if tau_ext is not None:
+            tau = tau + tau_ext
+        qdd = np.linalg.solve(mass, tau[..., None])[..., 0]
+        return qd, qdd, di
+
+    def _drive_input(self, u: NDArray) -> NDArray:
+        if self.drives is None:
+            return u
+        if self.drives.control == "current":
+            return self.drives.commanded_current(u)
+        return self.drives.armature_voltage(u)
+
+    def step(
+        self,
+        u: ArrayLike,
+        d: ArrayLike | None = None,
+        *,
+        tau_ext: ArrayLike | None = None,
+        dt_control: float | None = None,
+    ) -> tuple[NDArray, NDArray]:
+        """Advance one control period with ``u`` (and the disturbances) held constant (ZOH).
+
+        ``u``: control voltage v_c (voltage drive), current command (current drive) or joint
+        torque (no drives), shape (n,) or (B, n).  ``d``: optional extra load torque at the
+        motor shafts (N·m, opposing the motor, THEORY §1 sign; enters the joint as ``−n d``),
+        the ``step(v, d)`` protocol of :mod:`firmware_sim.rig`.  ``tau_ext``: optional
+        external joint-side torque (N·m / N, aiding).  Returns copies of ``(q, qd)``.
+        """
+        k = self._k
+        h = self.dt_control / k
+        if dt_control is not None and dt_control != self.dt_control:
+            k = validate_substeps(float(dt_control), self.substep)
+            h = float(dt_control) / k
+        u_ = self._batched(u, "u")
+        ext = None if tau_ext is None else self._batched(tau_ext, "tau_ext")
+        if d is not None:
+            gear = 1.0 if self.drives is None else self.drives.gear
+            load = -gear * self._batched(d, "d")
+            ext = load if ext is None else ext + load
+        drive_in = self._drive_input(u_)
+        self._last_input = drive_in
+        q, qd, cur = self.q, self.qd, self.current
+        f = self._derivatives
+        for _ in range(k):
+            k1 = f(q, qd, cur, drive_in, ext)
+            k2 = f(q + 0.5 * h * k1[0], qd + 0.5 * h * k1[1], cur + 0.5 * h * k1[2], drive_in, ext)
+            k3 = f(q + 0.5 * h * k2[0], qd + 0.5 * h * k2[1], cur + 0.5 * h * k2[2], drive_in, ext)
+            k4 = f(q + h * k3[0], qd + h * k3[1], cur + h * k3[2], drive_in, ext)
+            q = q + (h / 6.0) * (k1[0] + 2.0 * k2[0] + 2.0 * k3[0] + k4[0])
+            qd = qd + (h / 6.0) * (k1[1] + 2.0 * k2[1] + 2.0 * k3[1] + k4[1])
+            if self.inductive:
+                cur = cur + (h / 6.0) * (k1[2] + 2.0 * k2[2] + 2.0 * k3[2] + k4[2])
+        self.q, self.qd = q, qd
+        self.current = cur if self.inductive else self.armature_current()
+        self.t += h * k
+        if self.warn_limits:
+            self._warn_limits()
+        return self.q.copy(), self.qd.copy()
+
+    def run(self, controller: Callable[["ManipulatorPlant"], ArrayLike], steps: int) -> tuple[NDArray, NDArray]:
+        """Convenience loop: ``u = controller(self)`` then ``step(u)``; returns (steps+1, B, n) q, qd."""
+        qs, qds = [self.q.copy()], [self.qd.copy()]
+        for _ in range(int(steps)):
+            q, qd = self.step(controller(self))
+            qs.append(q)
+            qds.append(qd)
+        return np.stack(qs), np.stack(qds)
+
+    def _warn_limits(self) -> None:
+        mask = self.arm.check_limits(self.q).any(axis=0)
+        for j in np.flatnonzero(mask):
+            if int(j) not in self._warned:
+                self._warned.add(int(j))
+                lo, hi = self.arm.qlim[j]
+                warnings.warn(
+                    f"t={self.t:.4f} s: q{j + 1} range [{self.q[:, j].min():.4g}, {self.q[:, j].max():.4g}] "
+                    f"left limits [{lo:.4g}, {hi:.4g}] (not clipped)",
+                    PlantLimitWarning,
+                    stacklevel=3,
+                )
+
+    # ------------------------------------------------------------------ outputs
+    @property
+    def n_joints(self) -> int:
+        return self.n
+
+    def motor_state(self) -> tuple[NDArray, NDArray]:
+        """Motor-side ``(n q, n q̇)``, each (B, n): the sensor interface of :mod:`firmware_sim.rig`."""
+        return self.motor_position(), self.motor_velocity()
+
+    def armature_current(self) -> NDArray:
+        """Armature current (B, n) at the present state and the last applied drive input."""
+        if self.drives is None:
+            return np.zeros((self.batch, self.n))
+        if self.drives.control == "current":
+            return self._last_input.copy()
+        if self.inductive:
+            return self.current.copy()
+        return self.drives.current_quasi_static(self._last_input, self.qd)
+
+    def joint_acceleration(self, u: ArrayLike | None = None) -> NDArray:
+        """q̈ (B, n) at the present state for input ``u`` (default: the last applied input)."""
+        drive_in = self._last_input if u is None else self._drive_input(self._batched(u, "u"))
+        return self._derivatives(self.q, self.qd, self.current, drive_in, None)[1]
+
+    def motor_position(self) -> NDArray:
+        """Motor-shaft angles ``n q`` (rad), (B, n); joint angles when there are no drives."""
+        gear = 1.0 if self.drives is None else self.drives.gear
+        return gear * self.q
+
+    def motor_velocity(self) -> NDArray:
+        """Motor-shaft speeds ``n q̇`` (rad/s), (B, n)."""
+        gear = 1.0 if self.drives is None else self.drives.gear
+        return gear * self.qd
+
+    def energy(self) -> NDArray:
+        """Rigid-arm mechanical energy (B,) (kinetic + potential; excludes rotor kinetic energy)."""
+        return self.arm.kinetic_energy(self.q, self.qd) + self.arm.potential_energy(self.q)

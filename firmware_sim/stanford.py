@@ -1,0 +1,218 @@
+"""The first three links (R, R, P) of the Stanford arm, thesis Appendix B.
+
+Geometry (standard DH, frame convention of :mod:`firmware_sim.arm`; choices and evidence in
+``docs/decisions.md``)::
+
+    link  joint  theta   d            a   alpha
+    1     R      q1      0            0   -pi/2
+    2     R      q2      d2 (0.1007)  0   +pi/2
+    3     P      0       q3           0   0
+
+* Base frame at the shoulder: the intersection of joint axes 1 (vertical, ``z0``) and 2.
+* ``q2 = 0`` points the boom straight up, ``q2 = pi/2`` horizontal (no gravity on joint 3,
+  as in thesis 5.4.1).  ``q3`` (m) is the distance from the boom axis foot (frame-2 origin)
+  to frame 3 at the boom tip; the gripper point is ``tool_offset`` further along ``z3``
+  (default 0: the boom tip).
+* Forward kinematics of the gripper point, ``L = q3 + tool_offset``::
+
+      p = d2 (-sin q1, cos q1, 0) + L (cos q1 sin q2, sin q1 sin q2, cos q2)
+"""
+
+from __future__ import annotations
+
+import warnings
+from typing import Literal
+
+import numpy as np
+from numpy.typing import ArrayLike, NDArray
+
+from .arm import Link, SerialArm, cube_inertia
+from .drives import DriveParams
+
+__all__ = [
+    "D2_THESIS",
+    "D2_CLASSIC",
+    "STROKE_DEFAULT",
+    "CUBE_MASS",
+    "CUBE_SIDE",
+    "LINK_MASS",
+    "LINK_COM",
+    "LINK_INERTIA",
+    "MOTOR_TABLE",
+    "R_A_DEFAULT",
+    "V_SUPPLY_DEFAULT",
+    "JointLimitWarning",
+    "stanford_arm",
+    "stanford_drives",
+    "stanford_cube_payload",
+    "ikine",
+    "fkine",
+    "check_limits",
+]
+
+#: Shoulder offset that reproduces the thesis's d31 = -0.428 kg·m at q2 = 90° (= 0.428 / m3).
+D2_THESIS = 0.428 / 4.25
+#: Classic Stanford-arm value (Paul 1981 / AIM-177); not in the thesis sources.
+D2_CLASSIC = 0.154
+#: Prismatic stroke (m).  Upper end: the commonly quoted 1.27 m ("fully extended", 5.4.2);
+#: lower end 0.1 m instead of the quoted 0.3048 m because the thesis's own 5.2 line needs
+#: q3 down to 0.137 m with D2_THESIS.  Configurable; limits warn, never clip.
+STROKE_DEFAULT = (0.10, 1.27)
+#: Thesis 5.3 payload: a 5.4 kg cube; its side is not given.  0.1 m (5.4 g/cm³) is chosen.
+CUBE_MASS = 5.4
+CUBE_SIDE = 0.10
+
+LINK_MASS = (9.29, 5.01, 4.25)
+LINK_COM = ((0.0, 0.0175, -0.1105), (0.0, -0.1054, 0.0), (0.0, 0.0, -0.64))
+LINK_INERTIA = ((0.276, 0.255, 0.071), (0.108, 0.018, 0.100), (2.51, 2.51, 0.006))
+
+#: Appendix B motors: J_m (kg·m²), B_v (N·m·s/rad, motor side), gear n (joint 3: rad/m),
+#: K_t (N·m/A), K_B (V·s/rad).
+MOTOR_TABLE = {
+    "J_m": (5.65e-5, 2.33e-4, 2.05e-4),
+    "B_v": (8.09e-5, 3.03e-4, 3.11e-2),
+    "gear": (100.0, 100.0, 82.9),
+    "K_t": (4.3e-2, 1.02e-1, 2.83e-1),
+    "K_B": (4.2e-2, 1.01e-1, 3.03e-1),
+}
+#: Armature resistance (Ω): NOT in the sources (OCR page ends after K_B).  See decisions.md.
+R_A_DEFAULT = (1.0, 1.0, 1.0)
+#: Amplifier supply / armature voltage limit (V).  See decisions.md.
+V_SUPPLY_DEFAULT = 150.0
+
+
+class JointLimitWarning(UserWarning):
+    """A joint coordinate is outside its configured (soft) limits."""
+
+
+def stanford_arm(
+    d2: float = D2_THESIS,
+    inertia_ref: Literal["origin", "com"] = "origin",
+    stroke: tuple[float, float] = STROKE_DEFAULT,
+    tool_offset: float = 0.0,
+    gravity: ArrayLike = (0.0, 0.0, -9.81),
+) -> SerialArm:
+    """Stanford arm links 1–3 with Appendix-B inertial data.
+
+    ``inertia_ref='origin'`` (default) reads the Appendix-B inertias as taken about each
+    link-frame origin (shifted to the COM internally); ``'com'`` reads them about the COM.
+    Joint 1 and 2 limits are ±pi (soft); ``stroke`` is the q3 range in m.
+    """
+    if not np.isfinite(d2):
+        raise ValueError(f"d2 must be finite, got {d2!r}")
+    if not (0.0 <= stroke[0] < stroke[1]):
+        raise ValueError(f"stroke must be (low, high) with 0 <= low < high, got {stroke!r}")
+    links = [
+        Link("R", 0.0, 0.0, 0.0, -np.pi / 2, LINK_MASS[0], LINK_COM[0], LINK_INERTIA[0], (-np.pi, np.pi)),
+        Link("R", 0.0, d2, 0.0, np.pi / 2, LINK_MASS[1], LINK_COM[1], LINK_INERTIA[1], (-np.pi, np.pi)),
+        Link("P", 0.0, 0.0, 0.0, 0.0, LINK_MASS[2], LINK_COM[2], LINK_INERTIA[2], tuple(stroke)),
+    ]
+    arm = SerialArm(links, gravity=gravity, inertia_ref=inertia_ref, tool=(0.0, 0.0, tool_offset), name="stanford")
+    arm.d2 = float(d2)  # type: ignore[attr-defined]
+    arm.tool_offset = float(tool_offset)  # type: ignore[attr-defined]
+    return arm
+
+
+def stanford_cube_payload(arm: SerialArm, mass: ArrayLike = CUBE_MASS, side: float = CUBE_SIDE) -> SerialArm:
+    """Arm grasping a homogeneous cube centred on the gripper point (thesis 5.3)."""
+    m = np.asarray(mass, float)
+    inertia = np.eye(3) * (m[..., None, None] * side**2 / 6.0) if m.ndim else cube_inertia(float(m), side)
+    return arm.with_payload(m, inertia=inertia, com=arm.tool)
+
+
+def stanford_drives(
+    R_a: ArrayLike = R_A_DEFAULT,
+    v_supply: ArrayLike = V_SUPPLY_DEFAULT,
+    **overrides: object,
+) -> DriveParams:
+    """Appendix-B motors with the chosen armature resistance and supply voltage."""
+    params: dict[str, object] = dict(MOTOR_TABLE)
+    params.update(R_a=R_a, v_supply=v_supply)
+    params.update(overrides)
+    return DriveParams(**params)  # type: ignore[arg-type]
+
+
+def _geometry(arm: SerialArm | None, d2: float | None, tool_offset: float | None) -> tuple[float, float]:
+    if arm is not None:
+        return float(getattr(arm, "d2")), float(getattr(arm, "tool_offset", 0.0))
+    return (D2_THESIS if d2 is None else float(d2)), (0.0 if tool_offset is None else float(tool_offset))
+
+
+def fkine(q: ArrayLike, d2: float = D2_THESIS, tool_offset: float = 0.0) -> NDArray:
+    """Closed-form gripper position (..., 3) — independent of :class:`SerialArm`."""
+    q_ = np.asarray(q, float)
+    if q_.shape[-1:] != (3,):
+        raise ValueError(f"q must have trailing dimension 3, got shape {q_.shape}")
+    q1, q2, q3 = q_[..., 0], q_[..., 1], q_[..., 2]
+    length = q3 + tool_offset
+    return np.stack(
+        [
+            -d2 * np.sin(q1) + length * np.cos(q1) * np.sin(q2),
+            d2 * np.cos(q1) + length * np.sin(q1) * np.sin(q2),
+            length * np.cos(q2),
+        ],
+        -1,
+    )
+
+
+def ikine(
+    p: ArrayLike,
+    arm: SerialArm | None = None,
+    *,
+    d2: float | None = None,
+    tool_offset: float | None = None,
+    continuous: bool = False,
+    min_radius_margin: float = 1e-9,
+) -> NDArray:
+    """Analytic inverse kinematics of the gripper point, (..., 3) → (..., 3).
+
+    Branch: ``q2 ∈ [0, pi]`` (boom in front of the shoulder, ``q3 + tool_offset > 0``);
+    ``q1 ∈ (-pi, pi]``.  With ``continuous=True`` and a (B, 3) path, q1 is unwrapped along
+    the path (axis 0) so it has no 2·pi jumps.  Geometry comes from ``arm`` (a
+    :func:`stanford_arm`) or from ``d2``/``tool_offset``.
+
+    Raises ``ValueError`` naming the point if it lies inside the singular cylinder
+    ``x² + y² <= d2²`` around the joint-1 axis (no boom direction reaches it).
+    """
+    d2_, tool = _geometry(arm, d2, tool_offset)
+    p_ = np.asarray(p, float)
+    if p_.shape[-1:] != (3,):
+        raise ValueError(f"p must have trailing dimension 3, got shape {p_.shape}")
+    if not np.all(np.isfinite(p_)):
+        raise ValueError(f"p must be finite, got {p_!r}")
+    x, y, z = p_[..., 0], p_[..., 1], p_[..., 2]
+    rho2 = x * x + y * y - d2_ * d2_
+    bad = rho2 <= min_radius_margin * max(d2_ * d2_, 1e-12)
+    if np.any(bad):
+        pt = p_[bad][0] if p_.ndim > 1 else p_
+        r = float(np.hypot(pt[0], pt[1]))
+        raise ValueError(
+            f"point ({pt[0]:.6g}, {pt[1]:.6g}, {pt[2]:.6g}) is unreachable: its distance {r:.6g} m from the joint-1 "
+            f"axis is not larger than the shoulder offset d2={d2_:.6g} m (singular cylinder)"
+        )
+    rho = np.sqrt(rho2)
+    q1 = np.arctan2(y, x) - np.arctan2(d2_, rho)
+    q1 = (q1 + np.pi) % (2 * np.pi) - np.pi
+    if continuous and q1.ndim >= 1:
+        q1 = np.unwrap(q1, axis=0)
+    q2 = np.arctan2(rho, z)
+    q3 = np.hypot(rho, z) - tool
+    return np.stack([q1, q2, q3], -1)
+
+
+def check_limits(q: ArrayLike, arm: SerialArm, stacklevel: int = 2) -> NDArray:
+    """Warn (:class:`JointLimitWarning`) if any joint is outside ``arm.qlim``; never clips.
+
+    Returns the boolean (..., n) violation mask.
+    """
+    q_ = np.asarray(q, float)
+    mask = arm.check_limits(q_)
+    if np.any(mask):
+        joints = np.flatnonzero(mask.reshape(-1, arm.n).any(axis=0))
+        details = ", ".join(
+            f"q{j + 1} in [{q_[..., j].min():.4g}, {q_[..., j].max():.4g}] vs limits "
+            f"[{arm.qlim[j, 0]:.4g}, {arm.qlim[j, 1]:.4g}]"
+            for j in joints
+        )
+        warnings.warn(f"joint limits exceeded: {details}", JointLimitWarning, stacklevel=stacklevel)
+    return mask
