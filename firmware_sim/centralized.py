@@ -1,0 +1,84 @@
+"""Centralized reference controllers (THEORY section 6, last lines), for comparison.
+
+* ``pd_gravity``   joint space:        tau = g(q) + K_P (q_d - q) - K_D q'
+* ``op_space_pd``  operational space:  tau = g(q) + J^T K_P (p_d - p) - J^T K_D J q'
+
+The joint torque is realised through the drive model (quasi-static armature):
+v_c = (R_a tau/(n K_t) + K_B n q') / G_v, then clipped to the supply.  Unlike the
+decentralized servos these need the whole arm state and model; they run in numpy
+with the same batch interface as ``ijc_rt.ServoBank`` (inputs/outputs/status
+arrays of batch*joints rows, column 0 measured motor position, column 1
+measured motor velocity, column 2 desired motor position), so the rig runs them
+unchanged.
+"""
+from __future__ import annotations
+
+from typing import Any
+
+import numpy as np
+
+from .arm import SerialArm
+from .drives import DriveParams
+
+ST_SAT_U_HI, ST_SAT_U_LO = 0x10, 0x20
+
+
+class CentralizedController:
+    """Batch of ``batch`` centralized PD(+gravity) controllers for the whole arm."""
+
+    def __init__(self, kind: str, arm: SerialArm, drives: DriveParams, batch: int,
+                 Kp: Any, Kd: Any, v_limit: Any) -> None:
+        if kind not in ("pd_gravity", "op_space_pd"):
+            raise ValueError(f"centralized controller must be 'pd_gravity' or 'op_space_pd', got {kind!r}")
+        self.kind, self.arm, self.drives, self.batch = kind, arm, drives, int(batch)
+        n = arm.n
+        self.n_joints = n
+        self.Kp = np.diag(np.broadcast_to(np.asarray(Kp, float), (n,)).copy())
+        self.Kd = np.diag(np.broadcast_to(np.asarray(Kd, float), (n,)).copy())
+        self.v_limit = np.broadcast_to(np.asarray(v_limit, float), (n,)).copy()
+        if np.any(np.diag(self.Kp) <= 0) or np.any(np.diag(self.Kd) < 0) or np.any(self.v_limit <= 0):
+            raise ValueError(f"{kind}: need Kp > 0, Kd >= 0, v_limit > 0 (got {Kp!r}, {Kd!r}, {v_limit!r})")
+        self.gear = np.asarray(drives.gear, float)
+        self.inputs = np.zeros((self.batch * n, 7))
+        self.outputs = np.zeros((self.batch * n, 7))
+        self.status = np.zeros(self.batch * n, dtype=np.uint32)
+        self.precision = "double"
+
+    def __len__(self) -> int:
+        return self.batch * self.n_joints
+
+    def __repr__(self) -> str:
+        return f"CentralizedController({self.kind!r}, batch={self.batch})"
+
+    def reset(self, pos0: Any = 0.0) -> None:
+        self.outputs[...] = 0.0
+        self.status[...] = 0
+
+    def step(self, inputs: Any = None) -> tuple[np.ndarray, np.ndarray]:
+        if inputs is not None:
+            self.inputs[...] = inputs
+        n, B = self.n_joints, self.batch
+        x = self.inputs.reshape(B, n, 7)
+        q = x[..., 0] / self.gear
+        qd = x[..., 1] / self.gear
+        q_d = x[..., 2] / self.gear
+        tau = self.arm.gravity(q)
+        if self.kind == "pd_gravity":
+            tau = tau + (q_d - q) @ self.Kp.T - qd @ self.Kd.T
+        else:
+            J = self.arm.jacobian(q)
+            p, p_d = self.arm.fkine(q), self.arm.fkine(q_d)
+            f = (p_d - p) @ self.Kp[:3, :3].T - np.einsum("bij,bj->bi", J, qd) @ self.Kd[:3, :3].T
+            tau = tau + np.einsum("bji,bj->bi", J, f)
+        d = self.drives
+        v = (np.asarray(d.R_a, float) * tau / (self.gear * np.asarray(d.K_t, float))
+             + np.asarray(d.K_B, float) * self.gear * qd) / np.asarray(d.G_v, float)
+        vs = np.clip(v, -self.v_limit, self.v_limit)
+        out = self.outputs.reshape(B, n, 7)
+        out[..., 0] = vs
+        out[..., 1] = x[..., 0]
+        out[..., 2] = x[..., 1]
+        out[..., 6] = v
+        st = self.status.reshape(B, n)
+        st[...] = np.where(v > self.v_limit, ST_SAT_U_HI, 0) | np.where(v < -self.v_limit, ST_SAT_U_LO, 0)
+        return self.outputs, self.status

@@ -1,0 +1,46 @@
+"""Computed-torque feedforward d_d along the desired trajectory (THEORY section 6).
+
+    d_d = K_r^-1 dB(q_d) K_r^-1 q''_md + K_r^-1 C(q_d, q'_d) K_r^-1 q'_md + K_r^-1 g(q_d)
+        = (dB(q_d) q''_d + C(q_d, q'_d) q'_d + g(q_d)) / n          (motor-side torque)
+
+with dB = B - diag(b_bar) (the part the decentralized servo does not see).  It is
+added at each joint as the voltage (R_a/k_t) d_d / G_v.  Modes:
+
+* ``full``            -- all three terms;
+* ``gravity``         -- K_r^-1 g(q_d) only;
+* ``gravity_inertia`` -- gravity + configuration-dependent inertia (no Coriolis/centrifugal);
+* ``none``            -- zeros.
+
+Everything depends only on the desired trajectory, so it is computed once,
+offline, before the run (as the source suggests for repetitive paths).
+"""
+from __future__ import annotations
+
+import numpy as np
+
+from .arm import SerialArm
+from .drives import DriveParams
+
+MODES = ("none", "gravity", "gravity_inertia", "full")
+
+
+def computed_torque_voltage(arm: SerialArm, drives: DriveParams, b_bar: np.ndarray,
+                            q: np.ndarray, qd: np.ndarray, qdd: np.ndarray,
+                            mode: str = "full") -> np.ndarray:
+    """Feedforward voltages (..., n) [V] for desired joint trajectories (..., n)."""
+    if mode not in MODES:
+        raise ValueError(f"computed-torque mode must be one of {MODES}, got {mode!r}")
+    q = np.asarray(q, float)
+    if mode == "none":
+        return np.zeros_like(q)
+    gear = np.asarray(drives.gear, float)
+    g = arm.gravity(q)
+    tau = g.copy()
+    if mode in ("gravity_inertia", "full"):
+        B = arm.mass_matrix(q)
+        dB = B - np.diag(np.asarray(b_bar, float))
+        tau = tau + np.einsum("...ij,...j->...i", dB, np.asarray(qdd, float))
+    if mode == "full":
+        tau = tau + arm.coriolis_vector(q, np.asarray(qd, float))
+    d = tau / gear
+    return np.asarray(drives.R_a, float) / np.asarray(drives.K_t, float) * d / np.asarray(drives.G_v, float)

@@ -1,0 +1,304 @@
+/*
+ * main.c -- reference firmware main loop (the shape of a real port).
+ *
+ *   boot -> HELLO -> CONFIG x n (validated on target by ijc_servo_init)
+ *        -> RESET -> { STEP } ... -> EXIT
+ *
+ * Every request is framed, length-, CRC- and sequence-checked before any
+ * effect; a malformed, out-of-sequence or out-of-state frame is answered by an
+ * ERROR frame and changes nothing (servo state untouched, expected sequence
+ * number unchanged).  In a port the STEP body (quantised sensors in, one
+ * ijc_servo_step per joint, commands out) is what the control-timer interrupt
+ * does; here it is driven by the host in lockstep.
+ */
+#include <stddef.h>
+#include <stdint.h>
+#include "ijc_rt.h"
+#include "fw.h"
+#include "proto.h"
+#include "adapt.h"
+
+#define IN_BYTES  (4u * IJC_SERVO_IN_N)
+#define OUT_BYTES (4u * IJC_SERVO_OUT_N + 4u)
+
+static ijc_servo_t     servo[FW_MAX_JOINTS];
+static fw_model_t      model[FW_MAX_JOINTS];
+static ijc_servo_in_t  in_buf[FW_MAX_JOINTS];
+static ijc_servo_out_t out_buf[FW_MAX_JOINTS];
+static uint32_t        st_buf[FW_MAX_JOINTS];
+static uint8_t         n_joints;          /* bank size set by CONFIG index 0 */
+static uint32_t        cfg_ok_mask;       /* bit j: joint j configured and valid */
+
+static uint8_t  rx_enc[PROTO_MAX_ENC];
+static uint8_t  rx_raw[PROTO_MAX_RAW];
+static uint8_t  tx_raw[PROTO_MAX_RAW];
+static uint8_t  tx_enc[PROTO_MAX_ENC + 1u];
+static uint16_t expect_seq;
+static uint32_t n_ok, n_err, n_steps;
+
+static void send(uint8_t type, uint16_t seq, size_t len)   /* payload already in tx_raw+6 */
+{
+    size_t n;
+    tx_raw[0] = type;
+    tx_raw[1] = (uint8_t)PROTO_VERSION;
+    wr_u16(tx_raw + 2, seq);
+    wr_u16(tx_raw + 4, (uint16_t)len);
+    wr_u32(tx_raw + PROTO_HDR + len, proto_crc32(tx_raw, PROTO_HDR + len));
+    n = proto_cobs_encode(tx_raw, PROTO_HDR + len + PROTO_CRC, tx_enc);
+    tx_enc[n++] = 0u;
+    tr_write(tx_enc, (uint32_t)n);
+}
+
+static void send_error(uint8_t code, uint8_t rx_type, uint16_t rx_seq, uint16_t detail)
+{
+    uint8_t *p = tx_raw + PROTO_HDR;
+    p[0] = code;
+    p[1] = rx_type;
+    wr_u16(p + 2, expect_seq);
+    wr_u16(p + 4, rx_seq);
+    wr_u16(p + 6, detail);
+    ++n_err;
+    send(MSG_ERROR, expect_seq, 8u);
+}
+
+/* ---- configuration: explicit field-by-field decoding (no struct images) ---- */
+static uint16_t decode_cfg(const uint8_t *b, ijc_servo_cfg_t *c)
+{
+    const uint8_t *f = b + 12;
+    int i;
+    for (i = 8; i <= 10; ++i)
+        if (b[i] > 1u) return (uint16_t)(0x100u | (unsigned)i);   /* bool not 0/1 */
+    if (b[11] != 0u) return 0x10Bu;
+    ijc_servo_cfg_default(c);
+    c->scheme = (ijc_scheme_t)b[0];
+    c->disc = (ijc_disc_t)b[1];
+    c->aw = (ijc_aw_t)b[2];
+    c->vel_source = (ijc_vel_source_t)b[3];
+    c->ff_mode = (ijc_ff_mode_t)b[4];
+    c->safe_mode = (ijc_safe_mode_t)b[5];
+    c->svf.disc = (ijc_svf_disc_t)b[6];
+    c->svf.input = (ijc_svf_input_t)b[7];
+    c->sat_v.enabled = b[8] != 0u;
+    c->sat_a.enabled = b[9] != 0u;
+    c->sat_u.enabled = b[10] != 0u;
+    c->T = rd_f32(f + 0);     c->k_tp = rd_f32(f + 4);   c->k_tv = rd_f32(f + 8);
+    c->k_ta = rd_f32(f + 12); c->K_P = rd_f32(f + 16);   c->T_P = rd_f32(f + 20);
+    c->K_V = rd_f32(f + 24);  c->T_V = rd_f32(f + 28);   c->K_A = rd_f32(f + 32);
+    c->T_A = rd_f32(f + 36);  c->Tt = rd_f32(f + 40);
+    c->sat_v.lo = rd_f32(f + 44); c->sat_v.hi = rd_f32(f + 48); c->sat_v.rate = rd_f32(f + 52);
+    c->sat_a.lo = rd_f32(f + 56); c->sat_a.hi = rd_f32(f + 60); c->sat_a.rate = rd_f32(f + 64);
+    c->sat_u.lo = rd_f32(f + 68); c->sat_u.hi = rd_f32(f + 72); c->sat_u.rate = rd_f32(f + 76);
+    c->svf.wn = rd_f32(f + 80); c->svf.zeta = rd_f32(f + 84); c->svf.T = rd_f32(f + 88);
+    c->ff_k_m = rd_f32(f + 92); c->ff_T_m = rd_f32(f + 96);
+    c->safe_value = rd_f32(f + 100); c->input_max = rd_f32(f + 104);
+    return 0u;
+}
+
+static void on_hello(uint16_t seq)
+{
+    uint8_t *p = tx_raw + PROTO_HDR;
+    p[0] = (uint8_t)PROTO_VERSION;
+    p[1] = (uint8_t)sizeof(real_t);
+    p[2] = (uint8_t)FW_MAX_JOINTS;
+    p[3] = tr_id;
+    wr_u16(p + 4, (uint16_t)sizeof(ijc_servo_t));
+    wr_u16(p + 6, (uint16_t)sizeof(ijc_servo_state_t));
+    wr_u16(p + 8, (uint16_t)sizeof(ijc_servo_cfg_t));
+    p[10] = (uint8_t)IJC_VERSION_MAJOR;
+    p[11] = (uint8_t)IJC_VERSION_MINOR;
+    p[12] = (uint8_t)FW_N_MODELS;
+    p[13] = (uint8_t)sizeof(fw_model_t);
+    wr_u16(p + 14, (uint16_t)CFG_WIRE_BYTES);
+    send(MSG_HELLO | MSG_REPLY, seq, 16u);
+}
+
+static void on_config(uint16_t seq, const uint8_t *p, uint16_t len)
+{
+    ijc_servo_cfg_t c;
+    uint8_t n, j;
+    uint16_t plen, bad;
+    ijc_err_t e;
+    if (len < 4u + CFG_WIRE_BYTES) { send_error(PERR_PAYLOAD, MSG_CONFIG, seq, len); return; }
+    n = p[0];
+    j = p[1];
+    plen = rd_u16(p + 4 + 122);
+    if (len != 4u + CFG_WIRE_BYTES + plen) { send_error(PERR_PAYLOAD, MSG_CONFIG, seq, len); return; }
+    if (n == 0u || n > FW_MAX_JOINTS || j >= n || (j > 0u && n != n_joints)) {
+        send_error(PERR_STATE, MSG_CONFIG, seq, (uint16_t)((n << 8) | j));
+        return;
+    }
+    bad = decode_cfg(p + 4, &c);
+    if (bad == 0u)
+        bad = fw_model_config(&model[j], p[4 + 120], p + 4 + CFG_WIRE_BYTES, plen) ? 0x200u : 0u;
+    if (bad) { send_error(PERR_FIELD, MSG_CONFIG, seq, bad); return; }
+    if (j == 0u) { n_joints = n; cfg_ok_mask = 0u; }
+    pil_probe_init_begin();
+    e = ijc_servo_init(&servo[j], &c);            /* validated on the target */
+    pil_probe_init_end();
+    if (e == IJC_OK) cfg_ok_mask |= 1u << j;
+    else cfg_ok_mask &= ~(1u << j);
+    ++expect_seq;
+    {
+        uint8_t *q = tx_raw + PROTO_HDR;
+        q[0] = j;
+        q[1] = 0u;
+        wr_u16(q + 2, (uint16_t)e);
+        send(MSG_CONFIG | MSG_REPLY, seq, 4u);
+    }
+}
+
+static int all_configured(void)
+{
+    return n_joints > 0u && cfg_ok_mask == ((n_joints >= 32u) ? 0xFFFFFFFFu : ((1u << n_joints) - 1u));
+}
+
+static void on_reset(uint16_t seq, const uint8_t *p, uint16_t len)
+{
+    uint8_t j;
+    if (!all_configured()) { send_error(PERR_STATE, MSG_RESET, seq, cfg_ok_mask & 0xFFFFu); return; }
+    if (len != 4u * n_joints) { send_error(PERR_PAYLOAD, MSG_RESET, seq, len); return; }
+    for (j = 0; j < n_joints; ++j) {
+        real_t pos0 = rd_f32(p + 4u * j);
+        ijc_servo_reset(&servo[j], pos0);
+        fw_model_reset(&model[j], pos0);
+    }
+    ++expect_seq;
+    send(MSG_RESET | MSG_REPLY, seq, 0u);
+}
+
+static void on_step(uint16_t seq, const uint8_t *p, uint16_t len)
+{
+    uint8_t j, n;
+    uint8_t *q;
+    if (!all_configured()) { send_error(PERR_STATE, MSG_STEP, seq, cfg_ok_mask & 0xFFFFu); return; }
+    n = p[0];
+    if (len < 4u || n != n_joints || len != 4u + IN_BYTES * n) {
+        send_error(PERR_PAYLOAD, MSG_STEP, seq, len);
+        return;
+    }
+    /* all checks passed: only now does anything change */
+    for (j = 0; j < n; ++j) {
+        const uint8_t *r = p + 4u + IN_BYTES * j;
+        in_buf[j].pos = rd_f32(r + 0);
+        in_buf[j].vel = rd_f32(r + 4);
+        in_buf[j].pos_d = rd_f32(r + 8);
+        in_buf[j].vel_d = rd_f32(r + 12);
+        in_buf[j].acc_d = rd_f32(r + 16);
+        in_buf[j].jerk_d = rd_f32(r + 20);
+        in_buf[j].v_ff = rd_f32(r + 24);
+    }
+    for (j = 0; j < n; ++j) {       /* what the control-timer ISR of a port does */
+        fw_model_pre_step(&model[j], &in_buf[j]);
+        pil_probe_step_begin();
+        st_buf[j] = ijc_servo_step(&servo[j], &in_buf[j], &out_buf[j]);
+        pil_probe_step_end();
+        fw_model_post_step(&model[j], &in_buf[j], &out_buf[j], st_buf[j]);
+    }
+    n_steps += n;
+    ++expect_seq;
+    q = tx_raw + PROTO_HDR;
+    q[0] = n; q[1] = 0u; q[2] = 0u; q[3] = 0u;
+    for (j = 0; j < n; ++j) {
+        uint8_t *r = q + 4u + OUT_BYTES * j;
+        wr_f32(r + 0, out_buf[j].u);
+        wr_f32(r + 4, out_buf[j].pos_est);
+        wr_f32(r + 8, out_buf[j].vel_est);
+        wr_f32(r + 12, out_buf[j].acc_est);
+        wr_f32(r + 16, out_buf[j].ref_v);
+        wr_f32(r + 20, out_buf[j].ref_a);
+        wr_f32(r + 24, out_buf[j].u_unsat);
+        wr_u32(r + 28, st_buf[j]);
+    }
+    send(MSG_STEP | MSG_REPLY, seq, 4u + OUT_BYTES * n);
+}
+
+static void on_stats(uint16_t seq)
+{
+    uint8_t *q = tx_raw + PROTO_HDR;
+    wr_u32(q + 0, n_ok);
+    wr_u32(q + 4, n_err);
+    wr_u32(q + 8, fw_stack_used());
+    wr_u32(q + 12, n_steps);
+    wr_u32(q + 16, cfg_ok_mask);
+    ++expect_seq;
+    send(MSG_STATS | MSG_REPLY, seq, 20u);
+}
+
+/* one complete frame (the bytes before a 0x00 delimiter); returns 1 on EXIT */
+static int handle(const uint8_t *enc, size_t n_enc)
+{
+    size_t n = proto_cobs_decode(enc, n_enc, rx_raw, sizeof rx_raw);
+    uint8_t type;
+    uint16_t seq, len;
+    if (n == (size_t)-1 || n < PROTO_HDR + PROTO_CRC) {
+        send_error(PERR_FRAMING, 0u, 0xFFFFu, (uint16_t)n_enc);
+        return 0;
+    }
+    type = rx_raw[0];
+    seq = rd_u16(rx_raw + 2);
+    len = rd_u16(rx_raw + 4);
+    if (proto_crc32(rx_raw, n - PROTO_CRC) != rd_u32(rx_raw + n - PROTO_CRC)) {
+        send_error(PERR_CRC, type, seq, (uint16_t)n);
+        return 0;
+    }
+    if ((size_t)len + PROTO_HDR + PROTO_CRC != n) { send_error(PERR_LENGTH, type, seq, (uint16_t)n); return 0; }
+    if (rx_raw[1] != PROTO_VERSION) { send_error(PERR_VERSION, type, seq, rx_raw[1]); return 0; }
+    if (type == MSG_HELLO) {                 /* (re)synchronise the sequence */
+        expect_seq = (uint16_t)(seq + 1u);
+        ++n_ok;
+        on_hello(seq);
+        return 0;
+    }
+    if (seq != expect_seq) { send_error(PERR_SEQ, type, seq, 0u); return 0; }
+    {
+        uint32_t before = n_err;
+        const uint8_t *pl = rx_raw + PROTO_HDR;
+        switch (type) {
+        case MSG_CONFIG: on_config(seq, pl, len); break;
+        case MSG_RESET: on_reset(seq, pl, len); break;
+        case MSG_STEP:
+            pil_probe_frame_begin();
+            on_step(seq, pl, len);
+            pil_probe_frame_end();
+            break;
+        case MSG_STATS: on_stats(seq); break;
+        case MSG_EXIT:
+            ++expect_seq;
+            send(MSG_EXIT | MSG_REPLY, seq, 0u);
+            return 1;
+        default: send_error(PERR_TYPE, type, seq, 0u); break;
+        }
+        if (n_err == before) ++n_ok;
+    }
+    return 0;
+}
+
+int main(void)
+{
+    static uint8_t chunk[256];
+    size_t fill = 0;
+    int overflow = 0;
+    tr_init();
+    send(MSG_BOOT, 0u, 0u);   /* unsolicited "ready" frame: the host waits for it before HELLO */
+    /* calibration: one empty window of each kind (host subtracts the overhead) */
+    pil_probe_step_begin(); pil_probe_step_end();
+    pil_probe_frame_begin(); pil_probe_frame_end();
+    pil_probe_init_begin(); pil_probe_init_end();
+    for (;;) {
+        uint32_t got = tr_read(chunk, sizeof chunk), i;
+        if (got == 0u) return 2;                 /* input closed: stop */
+        for (i = 0; i < got; ++i) {
+            uint8_t b = chunk[i];
+            if (b == 0u) {
+                if (overflow) send_error(PERR_OVERFLOW, 0u, 0xFFFFu, 0u);
+                else if (fill > 0u && handle(rx_enc, fill)) return 0;
+                fill = 0;
+                overflow = 0;
+            } else if (fill < sizeof rx_enc) {
+                rx_enc[fill++] = b;
+            } else {
+                overflow = 1;
+            }
+        }
+    }
+}

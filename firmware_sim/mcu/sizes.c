@@ -1,0 +1,26 @@
+/* sizes.c -- compiled for the target only so that `arm-none-eabi-nm -S` reports
+ * the target's sizeof of the public structs (symbol size = sizeof) for the
+ * cross report.  Never linked. */
+#include "ijc_rt.h"
+#include "adapt.h"
+
+#define SZ(name, expr) const unsigned char sz_##name[(expr)] = { 0 }
+
+SZ(ijc_servo_t, sizeof(ijc_servo_t));
+SZ(ijc_servo_state_t, sizeof(ijc_servo_state_t));
+SZ(ijc_servo_cfg_t, sizeof(ijc_servo_cfg_t));
+SZ(ijc_pi_t, sizeof(ijc_pi_t));
+SZ(ijc_sat_t, sizeof(ijc_sat_t));
+SZ(ijc_svf_t, sizeof(ijc_svf_t));
+SZ(ijc_servo_in_t, sizeof(ijc_servo_in_t));
+SZ(ijc_servo_out_t, sizeof(ijc_servo_out_t));
+SZ(fw_model_t, sizeof(fw_model_t));
+SZ(enum_ijc_scheme_t, sizeof(ijc_scheme_t));
+SZ(bool_t, sizeof(bool));
+/* live (evolving) state per scheme: integrator, filter, the limiters the scheme
+ * uses (sat_u always; sat_v for 2, 3; sat_a for 3), last command, fault word */
+#define LIVE(nsat) (sizeof(ijc_pi_state_t) + sizeof(ijc_svf_state_t) + \
+                    (nsat) * sizeof(ijc_sat_state_t) + sizeof(real_t) + sizeof(uint32_t))
+SZ(live_scheme1, LIVE(1));
+SZ(live_scheme2, LIVE(2));
+SZ(live_scheme3, LIVE(3));

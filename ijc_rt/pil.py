@@ -1,0 +1,673 @@
+"""Processor-in-the-loop (PIL): the csrc/ servo core running as Cortex-M4F machine code.
+
+:class:`PilServoBank` has the interface of :class:`ijc_rt.servo.ServoBank`
+(float precision implied) but every servo step executes on QEMU's emulated
+``mps2-an386`` board, inside the reference firmware of ``firmware_sim/mcu/``
+(the unchanged csrc/ sources cross-compiled with ``make cross``).  The plant,
+the quantisation and the logging stay in Python; only the servo moves.
+
+Wire protocol (version 1; the C side is ``firmware_sim/mcu/proto.h`` and
+``main.c``; all multi-byte fields little-endian, floats IEEE-754 binary32)::
+
+    frame   = COBS(raw) 0x00
+    raw     = u8 type | u8 version | u16 seq | u16 len | payload[len] | u32 crc32(type..payload)
+
+    BOOT   0x87  (target -> host, once after reset: receiver ready; the host waits for it)
+    HELLO  0x01  ()                                  -> 0x81 target info (16 bytes, see _hello)
+    CONFIG 0x02  u8 n | u8 j | u16 0 | cfg(124) | model params   -> 0x82 u8 j | u8 0 | u16 ijc_err_t
+    RESET  0x03  f32 pos0[n]                         -> 0x83 ()
+    STEP   0x04  u8 n | 3x u8 0 | n x 7 f32 (IN_FIELDS)          -> 0x84 u8 n | 3x0 | n x (7 f32 OUT_FIELDS, u32 status)
+    STATS  0x05  ()                                  -> 0x85 u32 ok, err, stack_used, steps, cfg_mask
+    EXIT   0x06  ()                                  -> 0x86 () and the emulator stops
+    ERROR  0x7F  (target -> host) u8 code | u8 rx_type | u16 expected_seq | u16 rx_seq | u16 detail
+
+    cfg(124), field by field (never a struct image: enum and bool sizes and
+    padding differ between the host ABI and arm-none-eabi):
+      0 u8 scheme   1 u8 disc   2 u8 aw   3 u8 vel_source   4 u8 ff_mode   5 u8 safe_mode
+      6 u8 svf.disc   7 u8 svf.input   8 u8 sat_v.enabled   9 u8 sat_a.enabled
+      10 u8 sat_u.enabled   11 u8 0
+      12 f32 x 27: T k_tp k_tv k_ta K_P T_P K_V T_V K_A T_A Tt
+                   sat_v.lo sat_v.hi sat_v.rate sat_a.lo sat_a.hi sat_a.rate
+                   sat_u.lo sat_u.hi sat_u.rate svf.wn svf.zeta svf.T
+                   ff_k_m ff_T_m safe_value input_max
+      120 u8 model (adaptive-model hook, 0 = none)   121 u8 0   122 u16 model-param bytes
+
+Every request must carry the sequence number the target expects (HELLO
+re-synchronises it); a frame with a bad COBS encoding, CRC, length, version,
+sequence number, type, payload size or state is answered by an ERROR frame and
+has no effect.
+
+Transports: ``"semihost"`` (default; ARM semihosting on the emulator's
+stdin/stdout, fast lockstep) or ``"uart"`` (the board's CMSDK UART0 with a WFI
+receive loop, the realistic driver).  ``count_instructions=True`` loads the
+``insn_window`` QEMU plugin; after :meth:`PilServoBank.close` the exact
+instruction counts per servo step / STEP frame / servo init are in
+:attr:`PilServoBank.icounts`.
+
+An emulator never outlives its bank: explicit EXIT frame on ``close()``
+(context manager), a ``weakref.finalize`` (also run at interpreter exit), a
+kill after a timeout, and ``PR_SET_PDEATHSIG`` so that it dies with Python.
+"""
+from __future__ import annotations
+
+import argparse
+import ctypes
+import os
+import select
+import shutil
+import signal
+import struct
+import subprocess
+import sys
+import tempfile
+import time
+import weakref
+import zlib
+from dataclasses import dataclass
+from typing import Any, Sequence
+
+import numpy as np
+
+from ._lib import backend
+from .config import ServoConfig
+from .errors import raise_for_code
+from .servo import IN_FIELDS, OUT_FIELDS
+
+ROOT = os.path.normpath(os.path.join(os.path.dirname(os.path.abspath(__file__)), os.pardir))
+BUILD = os.path.join(ROOT, "build", "cross")
+ELF = {"semihost": os.path.join(BUILD, "fw_semihost.elf"), "uart": os.path.join(BUILD, "fw_uart.elf")}
+PLUGIN = os.path.join(BUILD, "insn_window.so")
+QEMU = "qemu-system-arm"
+NM = "arm-none-eabi-nm"
+
+PROTO_VERSION = 1
+HELLO, CONFIG, RESET, STEP, STATS, EXIT, ERROR, REPLY = 0x01, 0x02, 0x03, 0x04, 0x05, 0x06, 0x7F, 0x80
+BOOT = 0x87
+PERR = {1: "framing", 2: "crc", 3: "length", 4: "seq", 5: "type", 6: "version", 7: "payload",
+        8: "state", 9: "field", 10: "overflow"}
+CFG_WIRE_BYTES = 124
+CFG_U8 = ("scheme", "disc", "aw", "vel_source", "ff_mode", "safe_mode", "svf.disc", "svf.input",
+          "sat_v.enabled", "sat_a.enabled", "sat_u.enabled")
+CFG_F32 = ("T", "k_tp", "k_tv", "k_ta", "K_P", "T_P", "K_V", "T_V", "K_A", "T_A", "Tt",
+           "sat_v.lo", "sat_v.hi", "sat_v.rate", "sat_a.lo", "sat_a.hi", "sat_a.rate",
+           "sat_u.lo", "sat_u.hi", "sat_u.rate", "svf.wn", "svf.zeta", "svf.T",
+           "ff_k_m", "ff_T_m", "safe_value", "input_max")
+WINDOWS = ("step", "frame", "init")
+MODEL_NONE = 0
+
+_live: dict[int, subprocess.Popen] = {}
+
+
+class PilError(RuntimeError):
+    """The emulator or the link failed (no reply, unexpected reply, emulator died)."""
+
+
+class PilUnavailable(PilError):
+    """The cross toolchain / emulator is not installed and could not be built."""
+
+
+class PilProtocolError(PilError):
+    """The target answered with an ERROR frame."""
+
+    def __init__(self, code: int, rx_type: int, expected_seq: int, rx_seq: int, detail: int):
+        self.code, self.rx_type, self.expected_seq = code, rx_type, expected_seq
+        self.rx_seq, self.detail = rx_seq, detail
+        self.kind = PERR.get(code, "?")
+        super().__init__(f"target rejected frame type 0x{rx_type:02x} seq {rx_seq}: {self.kind} "
+                         f"(code {code}, detail {detail}, expected seq {expected_seq})")
+
+
+# --------------------------------------------------------------------------- framing
+def crc32(data: bytes) -> int:
+    return zlib.crc32(data) & 0xFFFFFFFF
+
+
+def cobs_encode(data: bytes) -> bytes:
+    out = bytearray()
+    for part in bytes(data).split(b"\x00"):
+        while len(part) >= 254:
+            out.append(255)
+            out += part[:254]
+            part = part[254:]
+        out.append(len(part) + 1)
+        out += part
+    return bytes(out)
+
+
+def cobs_decode(data: bytes) -> bytes:
+    out = bytearray()
+    i = 0
+    while i < len(data):
+        code = data[i]
+        i += 1
+        if code == 0 or i + code - 1 > len(data):
+            raise PilError("bad COBS frame from target")
+        out += data[i:i + code - 1]
+        i += code - 1
+        if code != 0xFF and i < len(data):
+            out.append(0)
+    return bytes(out)
+
+
+def raw_frame(ftype: int, seq: int, payload: bytes = b"", version: int = PROTO_VERSION) -> bytes:
+    """Header + payload + CRC, before COBS (what the CRC protects)."""
+    head = struct.pack("<BBHH", ftype, version, seq & 0xFFFF, len(payload)) + payload
+    return head + struct.pack("<I", crc32(head))
+
+
+def encode_frame(ftype: int, seq: int, payload: bytes = b"") -> bytes:
+    """A complete wire frame: COBS(raw) + 0x00 delimiter."""
+    return cobs_encode(raw_frame(ftype, seq, payload)) + b"\x00"
+
+
+def parse_frame(raw: bytes) -> tuple[int, int, bytes]:
+    if len(raw) < 10:
+        raise PilError(f"short frame from target ({len(raw)} bytes)")
+    ftype, ver, seq, ln = struct.unpack_from("<BBHH", raw)
+    if ln + 10 != len(raw) or crc32(raw[:-4]) != struct.unpack_from("<I", raw, len(raw) - 4)[0]:
+        raise PilError("corrupted frame from target (length/CRC)")
+    if ver != PROTO_VERSION:
+        raise PilError(f"target speaks protocol {ver}, host {PROTO_VERSION}")
+    return ftype, seq, raw[6:-4]
+
+
+# --------------------------------------------------------------------------- config
+def _get(c: Any, dotted: str) -> Any:
+    for part in dotted.split("."):
+        c = getattr(c, part)
+    return c
+
+
+def pack_config(cfg: ServoConfig, model: int = MODEL_NONE, model_params: bytes = b"") -> bytes:
+    """The 124-byte wire record (+ model parameters) of one servo config.
+
+    Built from the host *float* build's ``ijc_servo_cfg_t`` (``cfg.to_c``), so the
+    target receives exactly the float values the host float build uses."""
+    c = cfg.to_c(backend("float"))
+    u8 = [int(_get(c, f)) for f in CFG_U8]
+    if any(not 0 <= v <= 255 for v in u8):
+        raise ValueError(f"enum value out of wire range: {u8}")
+    rec = bytes(u8) + b"\x00" + struct.pack("<27f", *(float(_get(c, f)) for f in CFG_F32))
+    rec += struct.pack("<BBH", model, 0, len(model_params))
+    assert len(rec) == CFG_WIRE_BYTES
+    return rec + model_params
+
+
+# --------------------------------------------------------------------------- tools
+def toolchain_available() -> bool:
+    return shutil.which(QEMU) is not None and shutil.which(NM) is not None
+
+
+def ensure_built(plugin: bool = False) -> None:
+    """Build the firmware images (and the plugin) with ``make cross-fw`` if missing."""
+    need = [ELF["semihost"], ELF["uart"]] + ([PLUGIN] if plugin else [])
+    if all(os.path.exists(p) for p in need) and shutil.which(QEMU):
+        return
+    r = subprocess.run(["make", "-C", ROOT, "-s", "cross-fw"], capture_output=True, text=True)
+    if r.returncode != 0 or not all(os.path.exists(p) for p in need):
+        raise PilUnavailable("cannot build the firmware (make cross-fw):\n" + r.stdout + r.stderr)
+
+
+_sym_cache: dict[str, dict[str, int]] = {}
+
+
+def elf_symbols(elf: str) -> dict[str, int]:
+    key = f"{elf}:{os.path.getmtime(elf)}"
+    if key not in _sym_cache:
+        out = subprocess.run([NM, elf], capture_output=True, text=True, check=True).stdout
+        syms = {}
+        for line in out.splitlines():
+            parts = line.split()
+            if len(parts) == 3:
+                syms[parts[2]] = int(parts[0], 16)
+        _sym_cache[key] = syms
+    return _sym_cache[key]
+
+
+def live_emulators() -> list[int]:
+    """PIDs of emulators started by this module that are still running."""
+    return [pid for pid, p in list(_live.items()) if p.poll() is None]
+
+
+def _pdeathsig() -> None:  # runs in the child before exec
+    try:
+        libc = ctypes.CDLL(None, use_errno=True)
+        libc.prctl(1, signal.SIGKILL)  # PR_SET_PDEATHSIG
+    except Exception:  # pragma: no cover - non-Linux
+        pass
+
+
+@dataclass
+class _Link:
+    """Everything the finalizer needs (no reference to the bank itself)."""
+
+    proc: subprocess.Popen
+    seq: int = 0
+    closed: bool = False
+
+
+def _shutdown(link: _Link, timeout: float = 3.0) -> None:
+    p = link.proc
+    try:
+        if p.poll() is None and not link.closed:
+            try:
+                os.write(p.stdin.fileno(), encode_frame(EXIT, link.seq))
+            except OSError:
+                pass
+        try:
+            p.wait(timeout=timeout)
+        except subprocess.TimeoutExpired:
+            p.kill()
+            p.wait(timeout=5)
+    finally:
+        link.closed = True
+        if p.poll() is None:
+            p.kill()
+            p.wait(timeout=5)
+        for f in (p.stdin, p.stdout, p.stderr):
+            try:
+                if f:
+                    f.close()
+            except OSError:
+                pass
+        _live.pop(p.pid, None)
+
+
+# --------------------------------------------------------------------------- the bank
+class PilServoBank:
+    """``n`` joint servos executed on the emulated Cortex-M4F, stepped by one frame per call.
+
+    Same interface as :class:`ijc_rt.servo.ServoBank` (float32 buffers
+    ``inputs`` (n, 7), ``outputs`` (n, 7), ``status`` (n,)).  Extra keywords:
+    ``transport`` ("semihost" | "uart"), ``count_instructions`` (QEMU plugin;
+    results in :attr:`icounts` after :meth:`close`), ``timeout`` [s] per
+    reply, ``pin_cpu`` (pin the emulator to a CPU; None = no pinning).
+    A config rejected by the target's ``ijc_servo_init`` raises
+    :class:`ijc_rt.errors.IjcConfigError` (the emulator is stopped first).
+    """
+
+    precision = "float"
+
+    def __init__(self, configs: ServoConfig | Sequence[ServoConfig], n: int | None = None, *,
+                 transport: str = "semihost", count_instructions: bool = False,
+                 timeout: float = 10.0, pin_cpu: int | None = None,
+                 models: Sequence[int] | None = None) -> None:
+        if isinstance(configs, ServoConfig):
+            cfg_list = [configs] * int(1 if n is None else n)
+        else:
+            cfg_list = list(configs)
+            if n is not None and n != len(cfg_list):
+                raise ValueError(f"n={n} does not match {len(cfg_list)} configs")
+        if not cfg_list:
+            raise ValueError("PilServoBank needs at least one config")
+        if transport not in ELF:
+            raise ValueError(f"transport must be one of {sorted(ELF)}, got {transport!r}")
+        self.n = len(cfg_list)
+        self.configs = cfg_list
+        self.transport = transport
+        self.timeout = float(timeout)
+        models = list(models) if models is not None else [MODEL_NONE] * self.n
+        wire = [pack_config(c, m) for c, m in zip(cfg_list, models)]   # Python-side errors first
+        self.inputs = np.zeros((self.n, len(IN_FIELDS)), dtype=np.float32)
+        self.outputs = np.zeros((self.n, len(OUT_FIELDS)), dtype=np.float32)
+        self.status = np.zeros(self.n, dtype=np.uint32)
+        self.icounts: dict[str, np.ndarray] | None = None
+        self.stats_at_close: dict[str, int] | None = None
+        self._rx = bytearray()
+        self._icount_file: str | None = None
+        self._count = bool(count_instructions)
+        self._link: _Link | None = None
+        self._finalizer: Any = None
+        self._step_frame_hdr = struct.pack("<B3x", self.n)
+        ensure_built(plugin=self._count)
+        self._start(pin_cpu)
+        try:
+            self.info = self._hello()
+            if self.n > self.info["max_joints"]:
+                raise ValueError(f"n={self.n} > the firmware's {self.info['max_joints']} joints")
+            for i, (cfg, rec) in enumerate(zip(cfg_list, wire)):
+                pl = self.request(CONFIG, struct.pack("<BBH", self.n, i, 0) + rec, CONFIG)
+                j, _, code = struct.unpack("<BBH", pl)
+                if j != i:
+                    raise PilError(f"config ack for joint {j}, expected {i}")
+                raise_for_code(code, cfg.values(), where=f"servo {i} (on target)")
+            self.reset(0.0)
+        except BaseException:
+            self.close()
+            raise
+
+    # ---- process -------------------------------------------------------------------
+    def _start(self, pin_cpu: int | None) -> None:
+        elf = ELF[self.transport]
+        cmd = [QEMU, "-M", "mps2-an386", "-cpu", "cortex-m4", "-nic", "none",
+               "-display", "none", "-monitor", "none",
+               "-semihosting-config", "enable=on,target=native"]
+        if self.transport == "uart":
+            cmd += ["-chardev", "stdio,id=u0,signal=off", "-serial", "chardev:u0"]
+        else:
+            cmd += ["-serial", "none"]
+        if self._count:
+            syms = elf_symbols(elf)
+            fd, self._icount_file = tempfile.mkstemp(prefix="ijc_pil_icount_", suffix=".txt")
+            os.close(fd)
+            args = []
+            for k, w in enumerate(WINDOWS):
+                args += [f"b{k}=0x{syms[f'pil_probe_{w}_begin']:x}", f"e{k}=0x{syms[f'pil_probe_{w}_end']:x}"]
+            cmd += ["-plugin", ",".join([PLUGIN] + args + [f"out={self._icount_file}"])]
+        cmd += ["-kernel", elf]
+        if pin_cpu is not None:
+            cmd = ["taskset", "-c", str(int(pin_cpu))] + cmd
+        proc = subprocess.Popen(cmd, stdin=subprocess.PIPE, stdout=subprocess.PIPE,
+                                stderr=subprocess.PIPE, bufsize=0, preexec_fn=_pdeathsig)
+        _live[proc.pid] = proc
+        self._link = _Link(proc)
+        self._finalizer = weakref.finalize(self, _shutdown, self._link)
+        self._wfd = proc.stdin.fileno()
+        self._rfd = proc.stdout.fileno()
+
+    @property
+    def pid(self) -> int | None:
+        return self._link.proc.pid if self._link else None
+
+    @property
+    def alive(self) -> bool:
+        return self._link is not None and self._link.proc.poll() is None
+
+    # ---- link ----------------------------------------------------------------------
+    def send_raw(self, data: bytes) -> None:
+        """Write raw bytes to the link (protocol tests)."""
+        if not self.alive:
+            raise PilError("emulator not running")
+        os.write(self._wfd, data)
+
+    def read_frame(self, timeout: float | None = None) -> tuple[int, int, bytes]:
+        """The next frame from the target: (type, seq, payload)."""
+        deadline = time.monotonic() + (self.timeout if timeout is None else timeout)
+        while True:
+            k = self._rx.find(0)
+            if k >= 0:
+                enc = bytes(self._rx[:k])
+                del self._rx[:k + 1]
+                return parse_frame(cobs_decode(enc))
+            left = deadline - time.monotonic()
+            if left <= 0:
+                self._fail("no reply from the target within %.1f s" % (self.timeout if timeout is None else timeout))
+            r, _, _ = select.select([self._rfd], [], [], left)
+            if r:
+                chunk = os.read(self._rfd, 65536)
+                if not chunk:
+                    self._fail("emulator closed its output")
+                self._rx += chunk
+
+    def _fail(self, why: str) -> None:
+        err = b""
+        link = self._link
+        if link is not None:
+            if link.proc.poll() is None:
+                link.proc.kill()
+            try:
+                link.proc.wait(timeout=5)
+                err = link.proc.stderr.read() or b""
+            except Exception:
+                pass
+            _shutdown(link, timeout=0.1)
+        raise PilError(why + (": " + err.decode(errors="replace").strip() if err else ""))
+
+    @property
+    def seq(self) -> int:
+        assert self._link is not None
+        return self._link.seq
+
+    def request(self, ftype: int, payload: bytes = b"", expect: int | None = None) -> bytes:
+        """Send one request with the next sequence number; return the reply payload.
+        An ERROR reply raises :class:`PilProtocolError` (the sequence is not advanced)."""
+        link = self._link
+        if link is None or link.closed:
+            raise PilError("bank is closed")
+        self.send_raw(encode_frame(ftype, link.seq, payload))
+        rtype, rseq, pl = self.read_frame()
+        if rtype == ERROR:
+            raise PilProtocolError(*struct.unpack("<BBHHH", pl))
+        if rtype != (expect if expect is not None else ftype) | REPLY or rseq != link.seq:
+            self._fail(f"unexpected reply type 0x{rtype:02x} seq {rseq} to 0x{ftype:02x} seq {link.seq}")
+        link.seq = (link.seq + 1) & 0xFFFF
+        return pl
+
+    def _hello(self) -> dict[str, int]:
+        assert self._link is not None
+        self._link.seq = 0
+        rtype, _, _ = self.read_frame(timeout=max(self.timeout, 20.0))
+        if rtype != BOOT:   # the firmware announces that its receiver is enabled
+            self._fail(f"expected the boot frame, got type 0x{rtype:02x}")
+        self.send_raw(encode_frame(HELLO, 0))
+        rtype, rseq, pl = self.read_frame(timeout=max(self.timeout, 20.0))
+        if rtype != HELLO | REPLY:
+            self._fail(f"bad HELLO reply type 0x{rtype:02x}")
+        self._link.seq = 1
+        (ver, real, maxj, tr, sz_servo, sz_state, sz_cfg, vmaj, vmin, nmod, sz_model,
+         cfgb) = struct.unpack("<BBBBHHHBBBBH", pl)
+        if real != 4 or cfgb != CFG_WIRE_BYTES:
+            self._fail(f"firmware has real_t of {real} bytes / config record {cfgb}")
+        return dict(version=ver, real_size=real, max_joints=maxj, transport=tr,
+                    sizeof_servo=sz_servo, sizeof_state=sz_state, sizeof_cfg=sz_cfg,
+                    ijc_version=(vmaj, vmin), n_models=nmod, sizeof_model=sz_model)
+
+    # ---- ServoBank interface -----------------------------------------------------------
+    def __len__(self) -> int:
+        return self.n
+
+    def __repr__(self) -> str:
+        return f"PilServoBank(n={self.n}, transport={self.transport!r}, alive={self.alive})"
+
+    def reset(self, pos0: Any = 0.0) -> None:
+        """Reset every servo on the target; filters start at rest at ``pos0`` (scalar or (n,))."""
+        p = np.broadcast_to(np.asarray(pos0, dtype=np.float32), (self.n,))
+        self.request(RESET, np.ascontiguousarray(p, dtype="<f4").tobytes())
+
+    def step(self, inputs: Any = None) -> tuple[np.ndarray, np.ndarray]:
+        """One control period for all servos on the target (one STEP frame).
+        Returns (outputs, status) -- views of internal buffers, overwritten by the next call."""
+        if inputs is not None:
+            self.inputs[...] = inputs
+        pl = self.request(STEP, self._step_frame_hdr + self.inputs.astype("<f4", copy=False).tobytes())
+        if len(pl) != 4 + 32 * self.n:
+            self._fail(f"STEP reply of {len(pl)} bytes")
+        rec = np.frombuffer(pl, dtype=np.uint8, offset=4).reshape(self.n, 32)
+        self.outputs[...] = rec[:, :28].copy().view("<f4")
+        self.status[...] = rec[:, 28:].copy().view("<u4")[:, 0]
+        return self.outputs, self.status
+
+    def stats(self) -> dict[str, int]:
+        ok, err, stack, steps, mask = struct.unpack("<5I", self.request(STATS))
+        return dict(frames_ok=ok, frames_err=err, stack_used=stack, steps=steps, cfg_mask=mask)
+
+    def close(self) -> None:
+        """Send the EXIT frame, wait for the emulator to stop (kill after a timeout)."""
+        link = self._link
+        if link is None:
+            return
+        if not link.closed and link.proc.poll() is None:
+            try:
+                self.stats_at_close = self.stats()
+                self.request(EXIT)
+            except PilError:
+                pass
+        if self._finalizer is not None:
+            self._finalizer()          # waits / kills, closes pipes, idempotent
+        self._collect_icounts()
+
+    def _collect_icounts(self) -> None:
+        path, self._icount_file = self._icount_file, None
+        if not path:
+            return
+        try:
+            with open(path, encoding="ascii") as fh:
+                rows = [tuple(int(v) for v in line.split()) for line in fh if line.strip()]
+        finally:
+            os.unlink(path)
+        res: dict[str, np.ndarray] = {}
+        for k, w in enumerate(WINDOWS):
+            vals = np.array([c for kk, c in rows if kk == k], dtype=np.int64)
+            if len(vals) == 0:
+                continue
+            overhead, vals = vals[0], vals[1:] - vals[0]   # first window: empty calibration
+            if w == "step" and len(vals) % self.n == 0:
+                vals = vals.reshape(-1, self.n)
+            res[w] = vals
+            res[w + "_overhead"] = np.array(overhead)
+        self.icounts = res
+
+    def __enter__(self) -> "PilServoBank":
+        return self
+
+    def __exit__(self, *exc: Any) -> None:
+        self.close()
+
+
+# --------------------------------------------------------------------------- smoke / measurements
+SMOKE_SCHEMES = ("scheme1", "scheme2", "scheme3", "pi", "pid", "pidd2")
+
+
+def smoke_configs(variant: str = "base") -> list[ServoConfig]:
+    """One servo per scheme (the six joints of a smoke run), gains for the motor of
+    :func:`_motor`.  ``variant``: "base" (Tustin SVF, clamping), "zoh" (ZOH SVF,
+    back-calculation, decentralized feedforward, rate-limited references)."""
+    from .config import Limit, SVFConfig
+    T = 0.001
+    common: dict[str, Any] = dict(T=T, sat_u=Limit(-10.0, 10.0), svf=SVFConfig(wn=400.0, zeta=0.8))
+    if variant == "zoh":
+        common.update(svf=SVFConfig(wn=400.0, zeta=0.8, disc="zoh"), aw="backcalc", Tt=0.01,
+                      ff="decentralized", ff_k_m=10.0, ff_T_m=0.05, sat_u=Limit(-10.0, 10.0, rate=2000.0))
+    g = {"scheme1": dict(K_P=20.0, T_P=0.2), "scheme2": dict(K_P=30.0, K_V=1.0, T_V=0.05),
+         "scheme3": dict(K_P=30.0, K_V=60.0, K_A=0.01, T_A=0.05)}
+    out = []
+    for s in SMOKE_SCHEMES:
+        base = {"pi": "scheme1", "pid": "scheme2", "pidd2": "scheme3"}.get(s, s)
+        kw = dict(common, scheme=s, **g[base])
+        if variant == "zoh" and s in ("scheme2", "scheme3"):
+            kw["sat_v"] = Limit(-40.0, 40.0, rate=4000.0)
+        if variant == "zoh" and s == "scheme3":
+            kw["sat_a"] = Limit(-3000.0, 3000.0)
+        out.append(ServoConfig(**kw))
+    return out
+
+
+def _motor(n: int, T: float, k_m: float = 10.0, T_m: float = 0.05):
+    """Exact ZOH discretization of theta'' = (k_m u - theta') / T_m per joint (float64)."""
+    a = np.exp(-T / T_m)
+    state = np.zeros((n, 2))
+
+    def step(u: np.ndarray) -> np.ndarray:
+        th, w = state[:, 0], state[:, 1]
+        w_new = a * w + (1 - a) * k_m * u
+        th_new = th + T_m * (w - w_new) + k_m * u * T   # exact integral of w
+        state[:, 0], state[:, 1] = th_new, w_new
+        return state
+
+    return step
+
+
+def run_compare(configs: Sequence[ServoConfig], steps: int = 500, transport: str = "semihost",
+                count: bool = True, quant: float = 2 * np.pi / 4096, pin_cpu: int | None = None
+                ) -> dict[str, Any]:
+    """Closed loop: motor models in Python driven by the PIL servos; the host float
+    build is fed the same inputs each step.  Returns the comparison and the counts."""
+    from .servo import ServoBank
+    n = len(configs)
+    T = float(configs[0].T)
+    host = ServoBank(list(configs), precision="float")
+    host.reset(0.0)
+    motor = _motor(n, T)
+    t = np.arange(steps) * T
+    amp = 1.0
+    pos_d = amp * (1 - np.cos(2 * np.pi * 2.0 * t))[:, None] * np.ones(n)
+    vel_d = amp * 2 * np.pi * 2.0 * np.sin(2 * np.pi * 2.0 * t)[:, None] * np.ones(n)
+    acc_d = amp * (2 * np.pi * 2.0) ** 2 * np.cos(2 * np.pi * 2.0 * t)[:, None] * np.ones(n)
+    u_pil = np.zeros((steps, n, 7), np.float32)
+    u_host = np.zeros((steps, n, 7), np.float32)
+    st_pil = np.zeros((steps, n), np.uint32)
+    st_host = np.zeros((steps, n), np.uint32)
+    state = np.zeros((n, 2))
+    t0 = time.perf_counter()
+    with PilServoBank(list(configs), transport=transport, count_instructions=count,
+                      pin_cpu=pin_cpu) as pil:
+        t_boot = time.perf_counter() - t0
+        for k in range(steps):
+            x = pil.inputs
+            x[:, 0] = np.round(state[:, 0] / quant) * quant       # quantised encoder
+            x[:, 1] = np.round(state[:, 1] / 0.01) * 0.01          # quantised tachometer
+            x[:, 2], x[:, 3], x[:, 4] = pos_d[k], vel_d[k], acc_d[k]
+            x[:, 5] = 0.0
+            x[:, 6] = 0.0
+            out, st = pil.step()
+            u_pil[k], st_pil[k] = out, st
+            ho, hs = host.step(x)
+            u_host[k], st_host[k] = ho, hs
+            state = motor(out[:, 0].astype(np.float64)).copy()
+        t_loop = time.perf_counter() - t0 - t_boot
+        info = dict(pil.info)
+    bits_p = u_pil.view(np.int32).astype(np.int64)
+    bits_h = u_host.view(np.int32).astype(np.int64)
+    ulp = np.abs(bits_p - bits_h)          # same-sign floats: integer distance = ulps
+    ulp[np.sign(u_pil) != np.sign(u_host)] = np.iinfo(np.int32).max
+    return dict(pil=u_pil, host=u_host, status_pil=st_pil, status_host=st_host,
+                identical=bool(np.array_equal(bits_p, bits_h) and np.array_equal(st_pil, st_host)),
+                max_ulp=ulp.max(axis=(0, 2)), steps_per_s=steps / t_loop, boot_s=t_boot,
+                icounts=pil.icounts, stats=pil.stats_at_close, info=info,
+                faults=int(np.count_nonzero(st_pil & 0xF0000)))
+
+
+def _summary(name: str, r: dict[str, Any], configs: Sequence[ServoConfig]) -> None:
+    ic = r["icounts"] or {}
+    print(f"\n[{name}] {len(r['pil'])} steps x {len(configs)} servos, "
+          f"{r['steps_per_s']:.0f} frames/s (boot {r['boot_s']:.2f} s), "
+          f"bit-identical to host float: {r['identical']}, faults: {r['faults']}")
+    if "step" in ic:
+        s = ic["step"]
+        print(f"  {'servo':8s} {'min':>6s} {'mean':>8s} {'max':>6s}  instructions per ijc_servo_step "
+              f"(call overhead {int(ic['step_overhead'])} subtracted)   load @168 MHz, 6 joints, 100 Hz   max ulp")
+        for j, c in enumerate(configs):
+            col = s[:, j]
+            load = col.mean() * 6 * 100 / 168e6 * 100
+            print(f"  {str(c.scheme):8s} {col.min():6d} {col.mean():8.1f} {col.max():6d}"
+                  f"{'':60s}{load:7.4f} %   {int(r['max_ulp'][j])}")
+    if "frame" in ic:
+        f = ic["frame"]
+        print(f"  whole STEP frame (decode + {len(configs)} steps + encode + CRC): "
+              f"min {f.min()} mean {f.mean():.1f} max {f.max()}")
+    if "init" in ic:
+        print(f"  ijc_servo_init per servo: {list(int(v) for v in ic['init'])}")
+    if r["stats"]:
+        print(f"  target stack high-water mark: {r['stats']['stack_used']} bytes")
+
+
+def main(argv: Sequence[str] | None = None) -> int:
+    ap = argparse.ArgumentParser(prog="python -m ijc_rt.pil", description=__doc__.split("\n")[0])
+    ap.add_argument("--smoke", action="store_true", help="PIL run of each scheme vs host float")
+    ap.add_argument("--steps", type=int, default=1000)
+    ap.add_argument("--transport", choices=sorted(ELF), default="semihost")
+    ap.add_argument("--pin", type=int, default=None, help="pin the emulator to this CPU")
+    a = ap.parse_args(argv)
+    if not toolchain_available():
+        print("PIL: qemu-system-arm / arm-none-eabi not installed (run `make cross`)", file=sys.stderr)
+        return 2
+    ok = True
+    for variant in ("base", "zoh"):
+        cfgs = smoke_configs(variant)
+        r = run_compare(cfgs, steps=a.steps, transport=a.transport, pin_cpu=a.pin)
+        _summary(f"{variant}, {a.transport}", r, cfgs)
+        if variant == "base" and not r["identical"]:
+            ok = False
+    r = run_compare(smoke_configs("base"), steps=min(a.steps, 300), transport="uart", count=False,
+                    pin_cpu=a.pin)
+    print(f"\n[uart transport] {r['steps_per_s']:.0f} frames/s, bit-identical: {r['identical']}")
+    ok = ok and r["identical"]
+    left = live_emulators()
+    if left:
+        print(f"emulators still running: {left}", file=sys.stderr)
+        ok = False
+    return 0 if ok else 1
+
+
+if __name__ == "__main__":
+    sys.exit(main())
