@@ -207,6 +207,11 @@ def run_loop(servos: Any, plant: Plant, ref: Reference, T: float,
         status=np.empty(shape, np.uint32))
     jerk = ref.jerk if ref.jerk is not None else np.zeros(shape)
     inp = servos.inputs.reshape(B, J, -1)
+    # servos with a shared bus (adaptive models: other joints' signals) get the
+    # measured positions/velocities of every joint of their own arm
+    bus_max = (inp.shape[-1] - 7) // 2 if inp.shape[-1] > 7 else 0
+    if bus_max and J > bus_max:
+        raise ValueError(f"{J} joints exceed the servo bus size {bus_max}")
     held = np.zeros((B, J))
     dist_arr = disturbance if isinstance(disturbance, np.ndarray) else None
     dist_fn = disturbance if callable(disturbance) else None
@@ -224,6 +229,9 @@ def run_loop(servos: Any, plant: Plant, ref: Reference, T: float,
         inp[..., 4] = ref.acc[k]
         inp[..., 5] = jerk[k]
         inp[..., 6] = log.v_ff[k]
+        if bus_max:
+            inp[..., 7:7 + J] = pm[:, None, :]
+            inp[..., 7 + bus_max:7 + bus_max + J] = vm[:, None, :]
         out, st = servos.step()
         o = out.reshape(B, J, -1)
         u = o[..., 0].astype(f)

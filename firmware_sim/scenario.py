@@ -351,7 +351,8 @@ def _trajectory(raw: Any, arm: Any, duration: float, src: str) -> tuple[Trajecto
 
 CTRL_KEYS = {"type", "scheme", "ff", "computed_torque", "inertia_average", "omega_n", "zeta", "X_R",
              "accel_gain", "k_tp", "k_tv", "k_ta", "svf_wn", "svf_zeta", "svf_disc", "vel_source", "aw",
-             "disc", "Tt", "sat_u", "sat_v", "sat_a", "precision", "gains", "Kp", "Kd", "target"}
+             "disc", "Tt", "sat_u", "sat_v", "sat_a", "precision", "gains", "Kp", "Kd", "target",
+             "sampled_check", "min_damping"}
 
 
 def _controller(raw: Any, src: str) -> dict[str, Any]:
@@ -387,6 +388,8 @@ def _controller(raw: Any, src: str) -> dict[str, Any]:
     c["aw"] = ct.str_("aw", "clamp", ("clamp", "backcalc", "none"))
     c["disc"] = ct.str_("disc", "tustin", ("tustin", "backward_euler"))
     c["Tt"] = ct.num("Tt", 0.1, lo=0, lo_open=True)
+    c["sampled_check"] = ct.str_("sampled_check", "error", ("error", "warn", "off"))
+    c["min_damping"] = ct.num("min_damping", 0.3, lo=0, hi=1)
     c["sat_u"] = ct.per_joint("sat_u", None, lo=0, lo_open=True, allow_none=True)
     c["sat_v"] = ct.per_joint("sat_v", None, lo=0, lo_open=True, allow_none=True)
     c["sat_a"] = ct.per_joint("sat_a", None, lo=0, lo_open=True, allow_none=True)
@@ -494,6 +497,15 @@ def servo_configs(s: Scenario, b_bar: np.ndarray) -> tuple[list[ServoConfig], li
             cfg.validate(c["precision"])
         except IjcConfigError as exc:
             raise ScenarioError(f"controller (joint {j + 1})", exc.value, str(exc), s.source) from None
+        if c["sampled_check"] != "off":
+            from ijc_rt.sampled import UnstableDesignError, check
+            try:
+                check(cfg, drv.k_m, drv.T_m, delay=s.sensors.delay, min_damping=c["min_damping"],
+                      on_fail="raise" if c["sampled_check"] == "error" else "warn")
+            except UnstableDesignError as exc:
+                raise ScenarioError(f"controller (joint {j + 1})", {"scheme": scheme, "omega_n": wn},
+                                    f"sampled-data check failed: {exc} (set controller.sampled_check = "
+                                    f"'warn' to run anyway)", s.source) from None
         cfgs.append(cfg)
         gains.append(g)
     return cfgs, gains
@@ -537,6 +549,59 @@ def build(s: Scenario, batch: int = 1, servo_factory: Callable[..., Any] | None 
     return Built(s, plant, servos, ref, q_d, qd_d, qdd_d, v_ff, dist, gains, b_bar, cfgs, batch)
 
 
+def linear_prediction(b: Built) -> np.ndarray:
+    """Tracking error (steps, joints), joint side, predicted by the exact
+    sampled-data LINEAR model of each joint (ijc_rt.sampled: ZOH drive
+    k_m/(s(1+sT_m)), the servo's discretization, SVF, feedforward, delay) driven
+    by the desired trajectory, the computed-torque voltage and the disturbance
+    voltage (R_a/k_t) d of THEORY section 1 evaluated along the desired path
+    (payload included once grasped).  What the plant adds on top is the
+    nonlinearity the decentralized model leaves out (d evaluated on the actual
+    path, configuration-dependent inertia) and quantisation."""
+    from ijc_rt.sampled import sampled_loop
+
+    from .plant import motor_side_disturbance
+
+    s = b.scenario
+    d = s.drives
+    gear = np.asarray(d.gear, float)
+    dist = motor_side_disturbance(s.arm, gear, b.q_d, b.qd_d, b.qdd_d, b.b_bar)
+    if s.payload is not None:
+        k = int(math.ceil(s.payload["time"] / s.T - 1e-9))
+        loaded = stanford_cube_payload(s.arm, s.payload["mass"], s.payload["side"])
+        dist[k:] = motor_side_disturbance(loaded, gear, b.q_d[k:], b.qd_d[k:], b.qdd_d[k:], b.b_bar)
+    v_dist = np.asarray(d.R_a, float) / np.asarray(d.K_t, float) * dist / np.asarray(d.G_v, float)
+    k_m, T_m = drive_model(d, b.b_bar)
+    out = np.full(b.q_d.shape, np.nan)
+    for j, cfg in enumerate(b.configs):
+        loop = sampled_loop(cfg, float(k_m[j]), float(T_m[j]), delay=s.sensors.delay)
+        th_d = (b.q_d[:, j] - b.q_d[0, j]) * gear[j]
+        w = np.c_[th_d, v_dist[:, j], b.qd_d[:, j] * gear[j], b.qdd_d[:, j] * gear[j], b.v_ff[:, 0, j]]
+        th, _ = loop.simulate(w)
+        out[:, j] = (th_d - th) / gear[j]
+    return out
+
+
+def error_bound(b: Built, slack: float = 1.5) -> np.ndarray:
+    """Upper estimate of the max tracking error per joint (joint side):
+    ``slack`` x the max of the linear sampled-data prediction, plus two
+    encoder counts and one tachometer LSB through the velocity gain."""
+    s = b.scenario
+    gear = np.asarray(s.drives.gear, float)
+    pred = np.max(np.abs(linear_prediction(b)), axis=0)
+    cpr = s.sensors.encoder_cpr if isinstance(s.sensors.encoder_cpr, list) else [s.sensors.encoder_cpr] * N_JOINTS
+    tach = s.sensors.tach if isinstance(s.sensors.tach, list) else [s.sensors.tach] * N_JOINTS
+    out = slack * pred
+    for j, cfg in enumerate(b.configs):
+        q = 0.0
+        if cpr[j]:
+            q += 4 * math.pi / cpr[j]
+        if tach[j] is not None and cfg.vel_source == "tach":
+            q += cfg.k_tv * tach[j].lsb / (cfg.K_P * cfg.k_tp)
+        out[j] += q / gear[j]
+    return out
+
+
 @dataclass
 class Result:
     scenario: Scenario
@@ -563,11 +628,16 @@ def run(s: Scenario, batch: int = 1, progress: bool = True,
             if k == k_pay:
                 b.plant.set_arm(loaded)
 
-    with warnings.catch_warnings():
-        warnings.simplefilter("once", PlantLimitWarning)
-        log = run_loop(b.servos, b.plant, b.ref, s.T, sensors=s.sensors, v_ff=b.v_ff,
-                       disturbance=b.dist, on_tick=on_tick,
-                       progress=f"{s.name}" if progress else False)
+    try:
+        with warnings.catch_warnings():
+            warnings.simplefilter("once", PlantLimitWarning)
+            log = run_loop(b.servos, b.plant, b.ref, s.T, sensors=s.sensors, v_ff=b.v_ff,
+                           disturbance=b.dist, on_tick=on_tick,
+                           progress=f"{s.name}" if progress else False)
+    finally:
+        close = getattr(b.servos, "close", None)
+        if close is not None:
+            close()
     err = (log.pos_d - log.pos)[:, 0, :] / gear
     metrics = []
     for j in range(N_JOINTS):

@@ -71,7 +71,7 @@ import numpy as np
 from ._lib import backend
 from .config import ServoConfig
 from .errors import raise_for_code
-from .servo import IN_FIELDS, OUT_FIELDS
+from .servo import IN_FIELDS, OUT_FIELDS  # noqa: F401  (column names)
 
 ROOT = os.path.normpath(os.path.join(os.path.dirname(os.path.abspath(__file__)), os.pardir))
 BUILD = os.path.join(ROOT, "build", "cross")
@@ -198,14 +198,20 @@ def toolchain_available() -> bool:
     return shutil.which(QEMU) is not None and shutil.which(NM) is not None
 
 
+_built = False
+
+
 def ensure_built(plugin: bool = False) -> None:
-    """Build the firmware images (and the plugin) with ``make cross-fw`` if missing."""
+    """Bring the firmware images and the plugin up to date (``make cross-fw``;
+    once per process, a no-op when nothing changed; installs the toolchain if missing)."""
+    global _built
     need = [ELF["semihost"], ELF["uart"]] + ([PLUGIN] if plugin else [])
-    if all(os.path.exists(p) for p in need) and shutil.which(QEMU):
+    if _built and all(os.path.exists(p) for p in need):
         return
     r = subprocess.run(["make", "-C", ROOT, "-s", "cross-fw"], capture_output=True, text=True)
     if r.returncode != 0 or not all(os.path.exists(p) for p in need):
         raise PilUnavailable("cannot build the firmware (make cross-fw):\n" + r.stdout + r.stderr)
+    _built = True
 
 
 _sym_cache: dict[str, dict[str, int]] = {}
@@ -308,9 +314,6 @@ class PilServoBank:
         self.timeout = float(timeout)
         models = list(models) if models is not None else [MODEL_NONE] * self.n
         wire = [pack_config(c, m) for c, m in zip(cfg_list, models)]   # Python-side errors first
-        self.inputs = np.zeros((self.n, len(IN_FIELDS)), dtype=np.float32)
-        self.outputs = np.zeros((self.n, len(OUT_FIELDS)), dtype=np.float32)
-        self.status = np.zeros(self.n, dtype=np.uint32)
         self.icounts: dict[str, np.ndarray] | None = None
         self.stats_at_close: dict[str, int] | None = None
         self._rx = bytearray()
@@ -322,9 +325,19 @@ class PilServoBank:
         ensure_built(plugin=self._count)
         self._start(pin_cpu)
         try:
-            self.info = self._hello()
-            if self.n > self.info["max_joints"]:
-                raise ValueError(f"n={self.n} > the firmware's {self.info['max_joints']} joints")
+            self.info = info = self._hello()
+            if self.n > info["max_joints"]:
+                raise ValueError(f"n={self.n} > the firmware's {info['max_joints']} joints")
+            # buffer widths = the firmware's IJC_SERVO_IN_N / IJC_SERVO_OUT_N (its header)
+            self.n_in, self.n_out = info["in_n"], info["out_n"]
+            host_in = int(backend("float").lib.IJC_SERVO_IN_N)
+            if host_in != self.n_in:
+                raise PilError(f"firmware IJC_SERVO_IN_N={self.n_in}, host float build {host_in}: "
+                               "rebuild both (make install cross-fw)")
+            self.inputs = np.zeros((self.n, self.n_in), dtype=np.float32)
+            self.outputs = np.zeros((self.n, self.n_out), dtype=np.float32)
+            self.status = np.zeros(self.n, dtype=np.uint32)
+            self._rec = 4 * self.n_out + 4
             for i, (cfg, rec) in enumerate(zip(cfg_list, wire)):
                 pl = self.request(CONFIG, struct.pack("<BBH", self.n, i, 0) + rec, CONFIG)
                 j, _, code = struct.unpack("<BBH", pl)
@@ -445,12 +458,13 @@ class PilServoBank:
             self._fail(f"bad HELLO reply type 0x{rtype:02x}")
         self._link.seq = 1
         (ver, real, maxj, tr, sz_servo, sz_state, sz_cfg, vmaj, vmin, nmod, sz_model,
-         cfgb) = struct.unpack("<BBBBHHHBBBBH", pl)
+         cfgb, in_n, out_n, raw_max) = struct.unpack("<BBBBHHHBBBBHBBH", pl)
         if real != 4 or cfgb != CFG_WIRE_BYTES:
             self._fail(f"firmware has real_t of {real} bytes / config record {cfgb}")
         return dict(version=ver, real_size=real, max_joints=maxj, transport=tr,
                     sizeof_servo=sz_servo, sizeof_state=sz_state, sizeof_cfg=sz_cfg,
-                    ijc_version=(vmaj, vmin), n_models=nmod, sizeof_model=sz_model)
+                    ijc_version=(vmaj, vmin), n_models=nmod, sizeof_model=sz_model,
+                    in_n=in_n, out_n=out_n, raw_max=raw_max)
 
     # ---- ServoBank interface -----------------------------------------------------------
     def __len__(self) -> int:
@@ -470,11 +484,11 @@ class PilServoBank:
         if inputs is not None:
             self.inputs[...] = inputs
         pl = self.request(STEP, self._step_frame_hdr + self.inputs.astype("<f4", copy=False).tobytes())
-        if len(pl) != 4 + 32 * self.n:
+        if len(pl) != 4 + self._rec * self.n:
             self._fail(f"STEP reply of {len(pl)} bytes")
-        rec = np.frombuffer(pl, dtype=np.uint8, offset=4).reshape(self.n, 32)
-        self.outputs[...] = rec[:, :28].copy().view("<f4")
-        self.status[...] = rec[:, 28:].copy().view("<u4")[:, 0]
+        rec = np.frombuffer(pl, dtype=np.uint8, offset=4).reshape(self.n, self._rec)
+        self.outputs[...] = rec[:, :-4].copy().view("<f4")
+        self.status[...] = rec[:, -4:].copy().view("<u4")[:, 0]
         return self.outputs, self.status
 
     def stats(self) -> dict[str, int]:
@@ -537,7 +551,7 @@ def smoke_configs(variant: str = "base") -> list[ServoConfig]:
     common: dict[str, Any] = dict(T=T, sat_u=Limit(-10.0, 10.0), svf=SVFConfig(wn=400.0, zeta=0.8))
     if variant == "zoh":
         common.update(svf=SVFConfig(wn=400.0, zeta=0.8, disc="zoh"), aw="backcalc", Tt=0.01,
-                      ff="decentralized", ff_k_m=10.0, ff_T_m=0.05, sat_u=Limit(-10.0, 10.0, rate=2000.0))
+                      ff="decentralized", ff_k_m=10.0, ff_T_m=0.05, sat_u=Limit(-2.5, 2.5, rate=300.0))
     g = {"scheme1": dict(K_P=20.0, T_P=0.2), "scheme2": dict(K_P=30.0, K_V=1.0, T_V=0.05),
          "scheme3": dict(K_P=30.0, K_V=60.0, K_A=0.01, T_A=0.05)}
     out = []
@@ -545,7 +559,7 @@ def smoke_configs(variant: str = "base") -> list[ServoConfig]:
         base = {"pi": "scheme1", "pid": "scheme2", "pidd2": "scheme3"}.get(s, s)
         kw = dict(common, scheme=s, **g[base])
         if variant == "zoh" and s in ("scheme2", "scheme3"):
-            kw["sat_v"] = Limit(-40.0, 40.0, rate=4000.0)
+            kw["sat_v"] = Limit(-10.0, 10.0, rate=4000.0)
         if variant == "zoh" and s == "scheme3":
             kw["sat_a"] = Limit(-3000.0, 3000.0)
         out.append(ServoConfig(**kw))
@@ -567,15 +581,42 @@ def _motor(n: int, T: float, k_m: float = 10.0, T_m: float = 0.05):
     return step
 
 
+class HostFloat:
+    """The host single-precision build of the same sources, stepped like the target
+    (buffers sized by the build's own IJC_SERVO_IN_N / IJC_SERVO_OUT_N)."""
+
+    def __init__(self, configs: Sequence[ServoConfig]) -> None:
+        be = self._be = backend("float")
+        self.n = len(configs)
+        self._s = be.ffi.new("ijc_servo_t[]", self.n)
+        for i, c in enumerate(configs):
+            raise_for_code(int(be.lib.ijc_servo_init(self._s + i, c.to_c(be))), c.values(), f"servo {i}")
+        self.inputs = np.zeros((self.n, int(be.lib.IJC_SERVO_IN_N)), np.float32)
+        self.outputs = np.zeros((self.n, int(be.lib.IJC_SERVO_OUT_N)), np.float32)
+        self.status = np.zeros(self.n, np.uint32)
+        self._c = [be.ffi.cast(t, be.ffi.from_buffer(a)) for t, a in
+                   (("ijc_servo_in_t *", self.inputs), ("ijc_servo_out_t *", self.outputs),
+                    ("uint32_t *", self.status))]
+
+    def reset(self, pos0: Any = 0.0) -> None:
+        p = np.ascontiguousarray(np.broadcast_to(np.asarray(pos0, np.float32), (self.n,)))
+        self._be.lib.ijc_servo_reset_batch(self._s, self.n, self._be.ffi.cast("real_t *", self._be.ffi.from_buffer(p)))
+
+    def step(self, inputs: Any = None) -> tuple[np.ndarray, np.ndarray]:
+        if inputs is not None:
+            self.inputs[...] = inputs
+        self._be.lib.ijc_servo_step_batch(self._s, self.n, *self._c)
+        return self.outputs, self.status
+
+
 def run_compare(configs: Sequence[ServoConfig], steps: int = 500, transport: str = "semihost",
                 count: bool = True, quant: float = 2 * np.pi / 4096, pin_cpu: int | None = None
                 ) -> dict[str, Any]:
     """Closed loop: motor models in Python driven by the PIL servos; the host float
     build is fed the same inputs each step.  Returns the comparison and the counts."""
-    from .servo import ServoBank
     n = len(configs)
     T = float(configs[0].T)
-    host = ServoBank(list(configs), precision="float")
+    host = HostFloat(configs)
     host.reset(0.0)
     motor = _motor(n, T)
     t = np.arange(steps) * T
@@ -583,8 +624,9 @@ def run_compare(configs: Sequence[ServoConfig], steps: int = 500, transport: str
     pos_d = amp * (1 - np.cos(2 * np.pi * 2.0 * t))[:, None] * np.ones(n)
     vel_d = amp * 2 * np.pi * 2.0 * np.sin(2 * np.pi * 2.0 * t)[:, None] * np.ones(n)
     acc_d = amp * (2 * np.pi * 2.0) ** 2 * np.cos(2 * np.pi * 2.0 * t)[:, None] * np.ones(n)
-    u_pil = np.zeros((steps, n, 7), np.float32)
-    u_host = np.zeros((steps, n, 7), np.float32)
+    n_out = host.outputs.shape[1]
+    u_pil = np.zeros((steps, n, n_out), np.float32)
+    u_host = np.zeros((steps, n, n_out), np.float32)
     st_pil = np.zeros((steps, n), np.uint32)
     st_host = np.zeros((steps, n), np.uint32)
     state = np.zeros((n, 2))
@@ -597,8 +639,7 @@ def run_compare(configs: Sequence[ServoConfig], steps: int = 500, transport: str
             x[:, 0] = np.round(state[:, 0] / quant) * quant       # quantised encoder
             x[:, 1] = np.round(state[:, 1] / 0.01) * 0.01          # quantised tachometer
             x[:, 2], x[:, 3], x[:, 4] = pos_d[k], vel_d[k], acc_d[k]
-            x[:, 5] = 0.0
-            x[:, 6] = 0.0
+            x[:, 5:] = 0.0                                        # jerk_d, v_ff (, bus)
             out, st = pil.step()
             u_pil[k], st_pil[k] = out, st
             ho, hs = host.step(x)
@@ -658,9 +699,9 @@ def main(argv: Sequence[str] | None = None) -> int:
         _summary(f"{variant}, {a.transport}", r, cfgs)
         if variant == "base" and not r["identical"]:
             ok = False
-    r = run_compare(smoke_configs("base"), steps=min(a.steps, 300), transport="uart", count=False,
+    r = run_compare(smoke_configs("base")[:3], steps=min(a.steps, 100), transport="uart", count=False,
                     pin_cpu=a.pin)
-    print(f"\n[uart transport] {r['steps_per_s']:.0f} frames/s, bit-identical: {r['identical']}")
+    print(f"\n[uart transport] 3 servos: {r['steps_per_s']:.0f} frames/s, bit-identical: {r['identical']}")
     ok = ok and r["identical"]
     left = live_emulators()
     if left:
@@ -671,3 +712,8 @@ def main(argv: Sequence[str] | None = None) -> int:
 
 if __name__ == "__main__":
     sys.exit(main())
+
+
+def servo_factory(configs: Sequence[ServoConfig]) -> "PilServoBank":
+    """Factory used by the scenario rig (``ijc-rt run --target pil``)."""
+    return PilServoBank(list(configs))

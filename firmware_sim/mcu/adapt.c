@@ -1,9 +1,12 @@
 /* adapt.c -- the adaptive-model hook; only model 0 (none) exists so far. */
 #include "adapt.h"
 
-uint16_t fw_model_config(fw_model_t *m, uint8_t id, const uint8_t *params, uint16_t len)
+uint16_t fw_model_config(fw_model_t *m, ijc_servo_cfg_t *c, uint8_t id, const uint8_t *params,
+                         uint16_t len)
 {
     (void)params;
+    (void)c;
+    if (len > FW_MODEL_PARAM_MAX) return 3u;
     if (id >= FW_N_MODELS) return 1u;      /* unknown model */
     if (id == FW_MODEL_NONE && len != 0u) return 2u;   /* "none" takes no parameters */
     m->id = id;

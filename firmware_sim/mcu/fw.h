@@ -4,7 +4,7 @@
 #include <stdint.h>
 
 #ifndef FW_MAX_JOINTS
-#define FW_MAX_JOINTS 16          /* servos the firmware can hold (static RAM) */
+#define FW_MAX_JOINTS 12          /* servos the firmware can hold (static RAM; <= 32) */
 #endif
 
 /* startup.c */

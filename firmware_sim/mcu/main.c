@@ -18,8 +18,16 @@
 #include "proto.h"
 #include "adapt.h"
 
+/* STEP record sizes follow the header: IJC_SERVO_IN_N / IJC_SERVO_OUT_N real_t
+ * each (ijc_rt.h guarantees the in/out structs are plain real_t arrays), each
+ * element sent as an explicit little-endian binary32, in member order. */
 #define IN_BYTES  (4u * IJC_SERVO_IN_N)
 #define OUT_BYTES (4u * IJC_SERVO_OUT_N + 4u)
+#define REC_MAX   (IN_BYTES > OUT_BYTES ? IN_BYTES : OUT_BYTES)
+#define RAW_MAX   (PROTO_HDR + 4u + FW_MAX_JOINTS * REC_MAX + PROTO_CRC)
+#define ENC_MAX   (RAW_MAX + RAW_MAX / 254u + 2u)
+typedef char fw_check_cfg_fits[(RAW_MAX >= PROTO_HDR + 4u + CFG_WIRE_BYTES + FW_MODEL_PARAM_MAX + PROTO_CRC) ? 1 : -1];
+typedef char fw_check_real[(sizeof(real_t) == 4u) ? 1 : -1];
 
 static ijc_servo_t     servo[FW_MAX_JOINTS];
 static fw_model_t      model[FW_MAX_JOINTS];
@@ -29,10 +37,10 @@ static uint32_t        st_buf[FW_MAX_JOINTS];
 static uint8_t         n_joints;          /* bank size set by CONFIG index 0 */
 static uint32_t        cfg_ok_mask;       /* bit j: joint j configured and valid */
 
-static uint8_t  rx_enc[PROTO_MAX_ENC];
-static uint8_t  rx_raw[PROTO_MAX_RAW];
-static uint8_t  tx_raw[PROTO_MAX_RAW];
-static uint8_t  tx_enc[PROTO_MAX_ENC + 1u];
+static uint8_t  rx_enc[ENC_MAX];
+static uint8_t  rx_raw[RAW_MAX];
+static uint8_t  tx_raw[RAW_MAX];
+static uint8_t  tx_enc[ENC_MAX + 1u];
 static uint16_t expect_seq;
 static uint32_t n_ok, n_err, n_steps;
 
@@ -109,7 +117,10 @@ static void on_hello(uint16_t seq)
     p[12] = (uint8_t)FW_N_MODELS;
     p[13] = (uint8_t)sizeof(fw_model_t);
     wr_u16(p + 14, (uint16_t)CFG_WIRE_BYTES);
-    send(MSG_HELLO | MSG_REPLY, seq, 16u);
+    p[16] = (uint8_t)IJC_SERVO_IN_N;
+    p[17] = (uint8_t)IJC_SERVO_OUT_N;
+    wr_u16(p + 18, (uint16_t)RAW_MAX);
+    send(MSG_HELLO | MSG_REPLY, seq, 20u);
 }
 
 static void on_config(uint16_t seq, const uint8_t *p, uint16_t len)
@@ -129,7 +140,7 @@ static void on_config(uint16_t seq, const uint8_t *p, uint16_t len)
     }
     bad = decode_cfg(p + 4, &c);
     if (bad == 0u)
-        bad = fw_model_config(&model[j], p[4 + 120], p + 4 + CFG_WIRE_BYTES, plen) ? 0x200u : 0u;
+        bad = fw_model_config(&model[j], &c, p[4 + 120], p + 4 + CFG_WIRE_BYTES, plen) ? 0x200u : 0u;
     if (bad) { send_error(PERR_FIELD, MSG_CONFIG, seq, bad); return; }
     if (j == 0u) { n_joints = n; cfg_ok_mask = 0u; }
     pil_probe_init_begin();
@@ -179,13 +190,9 @@ static void on_step(uint16_t seq, const uint8_t *p, uint16_t len)
     /* all checks passed: only now does anything change */
     for (j = 0; j < n; ++j) {
         const uint8_t *r = p + 4u + IN_BYTES * j;
-        in_buf[j].pos = rd_f32(r + 0);
-        in_buf[j].vel = rd_f32(r + 4);
-        in_buf[j].pos_d = rd_f32(r + 8);
-        in_buf[j].vel_d = rd_f32(r + 12);
-        in_buf[j].acc_d = rd_f32(r + 16);
-        in_buf[j].jerk_d = rd_f32(r + 20);
-        in_buf[j].v_ff = rd_f32(r + 24);
+        real_t *x = &in_buf[j].pos;            /* members in order: pos, vel, pos_d, ... */
+        unsigned k;
+        for (k = 0; k < IJC_SERVO_IN_N; ++k) x[k] = rd_f32(r + 4u * k);
     }
     for (j = 0; j < n; ++j) {       /* what the control-timer ISR of a port does */
         fw_model_pre_step(&model[j], &in_buf[j]);
@@ -200,14 +207,10 @@ static void on_step(uint16_t seq, const uint8_t *p, uint16_t len)
     q[0] = n; q[1] = 0u; q[2] = 0u; q[3] = 0u;
     for (j = 0; j < n; ++j) {
         uint8_t *r = q + 4u + OUT_BYTES * j;
-        wr_f32(r + 0, out_buf[j].u);
-        wr_f32(r + 4, out_buf[j].pos_est);
-        wr_f32(r + 8, out_buf[j].vel_est);
-        wr_f32(r + 12, out_buf[j].acc_est);
-        wr_f32(r + 16, out_buf[j].ref_v);
-        wr_f32(r + 20, out_buf[j].ref_a);
-        wr_f32(r + 24, out_buf[j].u_unsat);
-        wr_u32(r + 28, st_buf[j]);
+        const real_t *y = &out_buf[j].u;       /* members in order: u, pos_est, ... */
+        unsigned k;
+        for (k = 0; k < IJC_SERVO_OUT_N; ++k) wr_f32(r + 4u * k, y[k]);
+        wr_u32(r + 4u * IJC_SERVO_OUT_N, st_buf[j]);
     }
     send(MSG_STEP | MSG_REPLY, seq, 4u + OUT_BYTES * n);
 }

@@ -24,8 +24,6 @@
 #define PROTO_VERSION 1u
 #define PROTO_HDR     6u
 #define PROTO_CRC     4u
-#define PROTO_MAX_RAW 1024u                     /* largest raw frame */
-#define PROTO_MAX_ENC (PROTO_MAX_RAW + PROTO_MAX_RAW / 254u + 2u)
 
 enum {
     MSG_HELLO = 0x01, MSG_CONFIG = 0x02, MSG_RESET = 0x03, MSG_STEP = 0x04,

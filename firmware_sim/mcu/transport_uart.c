@@ -34,6 +34,11 @@ void tr_init(void)
     __asm__ volatile("cpsid i" ::: "memory");
     UART_BAUDDIV = 16u;                       /* the model needs >= 16 */
     UART_CTRL = CTRL_TXEN | CTRL_RXEN | CTRL_RXINTEN;
+    /* A DATA read is what tells the emulated UART's backend to poll its input
+     * again (QEMU's cmsdk-apb-uart calls qemu_chr_fe_accept_input only there,
+     * not on the RX-enable write): without it, bytes sent before the first
+     * read could sit in the host pipe forever. */
+    (void)UART_DATA;
     NVIC_ICPR0 = 1u << UART0_RX_IRQ;
     NVIC_ISER0 = 1u << UART0_RX_IRQ;
 }

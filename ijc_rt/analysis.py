@@ -1,0 +1,60 @@
+"""Linear analysis helpers (numpy only): transfer functions as (num, den)
+coefficient arrays in descending powers, impulse responses and norms.
+
+python-control users: ``to_control(num, den)`` returns a ``control.TransferFunction``
+when python-control is installed (optional dependency).
+"""
+from __future__ import annotations
+
+from typing import Any
+
+import numpy as np
+
+Poly = np.ndarray
+
+
+def poles(den: Any) -> np.ndarray:
+    return np.roots(np.atleast_1d(np.asarray(den, float)))
+
+
+def impulse(num: Any, den: Any, t: np.ndarray) -> np.ndarray:
+    """Impulse response of a strictly proper num/den at times t (partial fractions;
+    repeated poles are split by a relative 1e-7 perturbation)."""
+    num = np.atleast_1d(np.asarray(num, float))
+    den = np.atleast_1d(np.asarray(den, float))
+    if len(num) >= len(den):
+        raise ValueError(f"impulse needs a strictly proper transfer function, got num {num}, den {den}")
+    p = np.roots(den)
+    for i in range(len(p)):
+        for k in range(i):
+            if abs(p[i] - p[k]) < 1e-7 * max(1.0, abs(p[i])):
+                p[i] = p[i] * (1 + 1e-7) + 1e-9
+    lead = den[0]
+    h = np.zeros_like(t, dtype=complex)
+    for i, pi in enumerate(p):
+        others = np.prod([pi - pk for k, pk in enumerate(p) if k != i]) * lead
+        h += np.polyval(num, pi) / others * np.exp(pi * t)
+    return h.real
+
+
+def impulse_l1(num: Any, den: Any) -> float:
+    """L1 norm  int_0^inf |h(t)| dt  of a stable strictly proper transfer function:
+    the worst-case peak output per unit peak input (BIBO gain)."""
+    p = poles(den)
+    if np.any(p.real >= 0):
+        raise ValueError(f"impulse_l1 needs a stable system, poles {p}")
+    slow = float(np.min(-p.real))
+    fast = float(np.max(np.abs(p)))
+    t_end = 40.0 / slow
+    n = int(min(max(20 * fast * t_end, 2000), 400000))
+    t = np.linspace(0.0, t_end, n)
+    return float(np.trapezoid(np.abs(impulse(num, den, t)), t))
+
+
+def to_control(num: Any, den: Any, dt: float | None = None) -> Any:
+    """A python-control TransferFunction (requires ``pip install control``)."""
+    try:
+        import control  # type: ignore[import-not-found]
+    except ImportError as exc:  # pragma: no cover - optional
+        raise ImportError("python-control is not installed: pip install 'ijc_rt[control]'") from exc
+    return control.tf(list(num), list(den)) if dt is None else control.tf(list(num), list(den), dt)

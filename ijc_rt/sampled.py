@@ -1,0 +1,232 @@
+"""Sampled-data check of a joint servo on the linear drive (issue 4).
+
+The exact discrete closed loop at the control period T -- zero-order-hold drive
+k_m/(s(1+sT_m)), the servo's own discretization (Tustin or backward-Euler
+integrator, Tustin or ZOH state variable filter, its coefficients taken from
+the C core), optional tachometer and one-sample computation delay, no
+quantisation or saturation -- as a state-space model
+
+    X(k+1) = A X(k) + B [theta_d(k), v_dist(k)],   theta(k) = C X(k)
+
+with X = (theta, omega, svf x1, svf x2, PI integrator, PI e_prev[, held u]).
+Its eigenvalues decide stability and damping; ``simulate`` reproduces the
+C servo + plant sample for sample (tests/test_sampled.py).
+"""
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+from typing import Any
+
+import numpy as np
+
+from .blocks import StateVariableFilter
+from .config import ServoConfig, scheme_name
+
+
+@dataclass(frozen=True)
+class SampledLoop:
+    A: np.ndarray
+    B: np.ndarray           # inputs w: theta_d [rad], v_dist [V] (subtracted at the motor input),
+    #                         vel_d [rad/s], acc_d [rad/s^2], v_ff [V] (added to the command)
+    C: np.ndarray           # theta
+    Cu: np.ndarray          # commanded voltage u(k) = Cu X + Du w
+    Du: np.ndarray
+    T: float
+    states: tuple[str, ...]
+
+    @property
+    def poles(self) -> np.ndarray:
+        return np.linalg.eigvals(self.A)
+
+    @property
+    def spectral_radius(self) -> float:
+        return float(np.max(np.abs(self.poles)))
+
+    @property
+    def stable(self) -> bool:
+        return self.spectral_radius < 1.0 - 1e-12
+
+    def relevant_poles(self, rel: float = 1e-8) -> np.ndarray:
+        """Discrete poles of the modes that reach theta or u from theta_d or v_dist
+        (modal residues above ``rel``; modes of an unused filter drop out)."""
+        lam, V = np.linalg.eig(self.A)
+        try:
+            W = np.linalg.inv(V)
+        except np.linalg.LinAlgError:
+            return lam
+        Cs = np.vstack([self.C, self.Cu])
+        res = np.abs(Cs @ V).max(axis=0) * np.abs(W @ self.B).max(axis=1)
+        scale = max(float(res.max()), 1e-300)
+        return lam[res > rel * scale]
+
+    def s_poles(self) -> np.ndarray:
+        """Equivalent continuous poles ln(z)/T of the relevant non-zero discrete poles."""
+        z = self.relevant_poles()
+        z = z[np.abs(z) > 1e-9]
+        return np.log(z.astype(complex)) / self.T
+
+    @property
+    def min_damping(self) -> float:
+        """Smallest damping ratio -Re(s)/|s| among the equivalent continuous poles
+        (oscillatory ones; 1 when all are real); negative when unstable."""
+        s = self.s_poles()
+        osc = s[np.abs(s.imag) > 1e-9]
+        if self.spectral_radius >= 1.0:
+            return -1.0 if osc.size == 0 else float(min(-osc.real / np.abs(osc)))
+        if osc.size == 0:
+            return 1.0
+        return float(np.min(-osc.real / np.abs(osc)))
+
+    def simulate(self, w: np.ndarray, x0: np.ndarray | None = None) -> tuple[np.ndarray, np.ndarray]:
+        """theta(k) and u(k) for inputs w (n, 2..5) [theta_d, v_dist, vel_d, acc_d, v_ff]
+        from x0 (default rest at zero)."""
+        w = np.asarray(w, float)
+        if w.shape[1] < self.B.shape[1]:
+            w = np.hstack([w, np.zeros((w.shape[0], self.B.shape[1] - w.shape[1]))])
+        x = np.zeros(self.A.shape[0]) if x0 is None else np.asarray(x0, float)
+        th = np.empty(len(w))
+        u = np.empty(len(w))
+        for k, wk in enumerate(np.asarray(w, float)):
+            th[k] = self.C @ x
+            u[k] = self.Cu @ x + self.Du @ wk
+            x = self.A @ x + self.B @ wk
+        return th, u
+
+
+def sampled_loop(cfg: ServoConfig, k_m: float, T_m: float, delay: bool = False) -> SampledLoop:
+    """Discrete closed loop of ``cfg`` (scheme 1/2/3 or its equivalent regulator)
+    on the drive (k_m [rad/(V s)], T_m [s])."""
+    cfg.validate()
+    name = scheme_name(cfg.scheme)
+    base = {"scheme1": 1, "pi": 1, "scheme2": 2, "pid": 2, "scheme3": 3, "pidd2": 3}.get(name)
+    if base is None:
+        raise ValueError(f"sampled_loop covers schemes 1-3 and their regulators, not {name!r}")
+    T = float(cfg.T)
+    states = ["theta", "omega", "svf1", "svf2", "I", "e_prev"] + (["u_held"] if delay else [])
+    nX = len(states)
+    m = nX + 5                     # expressions over [X, theta_d, v_dist, vel_d, acc_d, v_ff]
+    E = np.eye(m)
+    th, om, f1, f2, I, ep = (E[i] for i in range(6))
+    r, vd, veld, accd, vff = (E[nX + i] for i in range(5))
+    ff = cfg.ff == "decentralized"
+    km_ff, Tm_ff = cfg.ff_k_m, cfg.ff_T_m
+    sp = 1.0 if ff else 0.0
+    zero = np.zeros(m)
+    svf = StateVariableFilter(cfg.svf.wn, cfg.svf.zeta, T, cfg.svf.disc, "position")
+    Ad, Bd, Cd, Dd = svf.matrices
+    y = [Cd[i, 0] * f1 + Cd[i, 1] * f2 + Dd[i, 0] * th for i in range(3)]
+    vel_e = om if cfg.vel_source == "tach" else y[1]
+    acc_e = y[2]
+    e = r - th
+    v_add = vff.copy()
+    nested = name.startswith("scheme")
+    if base == 1:
+        x, K, Ti = cfg.k_tp * e, cfg.K_P, cfg.T_P
+        if ff:
+            v_add = v_add + (veld + Tm_ff * accd) / km_ff
+    elif base == 2:
+        K, Ti = cfg.K_V, cfg.T_V
+        if nested:
+            x = cfg.K_P * cfg.k_tp * e + sp * cfg.k_tv * veld - cfg.k_tv * vel_e
+            x = x + (accd / (km_ff * cfg.K_V) if ff else zero)
+        else:
+            x = cfg.K_P * cfg.k_tp * e + cfg.k_tv * (sp * veld - vel_e)
+            if ff:
+                v_add = v_add + (veld + cfg.T_V * accd) / km_ff
+    else:
+        K, Ti = cfg.K_A, cfg.T_A
+        if nested:
+            uV = cfg.K_V * (cfg.K_P * cfg.k_tp * e + sp * cfg.k_tv * veld - cfg.k_tv * vel_e)
+            if ff:
+                uV = uV + (cfg.k_ta + 1.0 / (km_ff * cfg.K_A)) * accd
+            x = uV - cfg.k_ta * acc_e
+        else:
+            x = (cfg.K_V * cfg.K_P * cfg.k_tp * e + cfg.K_V * cfg.k_tv * (sp * veld - vel_e)
+                 + cfg.k_ta * (sp * accd - acc_e))
+            if ff:
+                v_add = v_add + (veld + cfg.T_A * accd) / km_ff
+    tustin = cfg.disc == "tustin"
+    ki = K * T * 0.5 if tustin else K * T
+    inc = ki * (x + ep) if tustin else ki * x
+    u = K * Ti * x + I + inc + v_add
+    applied = E[6] if delay else u
+    a = math.exp(-T / T_m)
+    Ap = np.array([[1.0, T_m * (1 - a)], [0.0, a]])
+    Bp = np.array([k_m * (T - T_m * (1 - a)), k_m * (1 - a)])
+    nxt = [
+        Ap[0, 0] * th + Ap[0, 1] * om + Bp[0] * (applied - vd),
+        Ap[1, 1] * om + Bp[1] * (applied - vd),
+        Ad[0, 0] * f1 + Ad[0, 1] * f2 + Bd[0, 0] * th,
+        Ad[1, 0] * f1 + Ad[1, 1] * f2 + Bd[1, 0] * th,
+        I + inc,
+        x,
+    ] + ([u] if delay else [])
+    M = np.vstack(nxt)
+    return SampledLoop(A=M[:, :nX], B=M[:, nX:], C=th[:nX], Cu=u[:nX], Du=u[nX:], T=T,
+                       states=tuple(states))
+
+
+@dataclass(frozen=True)
+class Verdict:
+    stable: bool
+    spectral_radius: float
+    min_damping: float
+    poles: np.ndarray
+    message: str
+
+
+class UnstableDesignError(ValueError):
+    """The sampled-data loop of a design is unstable or badly damped."""
+
+    def __init__(self, verdict: Verdict) -> None:
+        self.verdict = verdict
+        super().__init__(verdict.message)
+
+
+def check(cfg: ServoConfig, k_m: float, T_m: float, delay: bool = False,
+          min_damping: float = 0.3, on_fail: str = "raise") -> Verdict:
+    """Judge the discrete loop: stable with every oscillatory pole damped at
+    least ``min_damping``.  ``on_fail``: 'raise' (UnstableDesignError), 'warn' or 'ignore'."""
+    loop = sampled_loop(cfg, k_m, T_m, delay)
+    rho, zmin = loop.spectral_radius, loop.min_damping
+    ok = loop.stable and zmin >= min_damping
+    msg = (f"{scheme_name(cfg.scheme)} at T = {cfg.T} s{' with delay' if delay else ''}: "
+           f"spectral radius {rho:.4f} ({'stable' if loop.stable else 'UNSTABLE'}), "
+           f"least damping {zmin:.3f} (required {min_damping})")
+    v = Verdict(ok, rho, zmin, loop.poles, msg)
+    if not ok:
+        if on_fail == "raise":
+            raise UnstableDesignError(v)
+        if on_fail == "warn":
+            import warnings
+            warnings.warn(msg, RuntimeWarning, stacklevel=2)
+    return v
+
+
+def max_omega_n(make_cfg: Any, k_m: float, T_m: float, delay: bool = False,
+                min_damping: float = 0.0, lo: float = 0.1, hi: float = 2000.0,
+                tol: float = 1e-3) -> float:
+    """Largest omega_n [rad/s] for which ``make_cfg(omega_n)`` gives a loop that is
+    stable (min_damping = 0) or damped at least ``min_damping``; bisection on a
+    monotone-feasible bracket (the first failure above ``lo`` bounds the search)."""
+    def ok(w: float) -> bool:
+        try:
+            loop = sampled_loop(make_cfg(w), k_m, T_m, delay)
+        except ValueError:
+            return False
+        return loop.stable and loop.min_damping >= min_damping
+
+    if not ok(lo):
+        return 0.0
+    # scan upward geometrically for the first failure
+    w = lo
+    while w < hi and ok(w * 1.25):
+        w *= 1.25
+    if w >= hi:
+        return hi
+    a, b = w, w * 1.25
+    while (b - a) > tol * a:
+        mid = 0.5 * (a + b)
+        a, b = (mid, b) if ok(mid) else (a, mid)
+    return a

@@ -1,0 +1,77 @@
+# mk/cross.mk -- Cortex-M4F cross build of csrc/, the reference firmware
+# (firmware_sim/mcu/) for QEMU mps2-an386, and processor-in-the-loop runs.
+# Included by the main Makefile (-include mk/*.mk).
+
+ARM_PREFIX ?= arm-none-eabi-
+ARM_CC     := $(ARM_PREFIX)gcc
+ARM_SIZE   := $(ARM_PREFIX)size
+QEMU_ARM   ?= qemu-system-arm
+XDIR       := build/cross
+MCU        := firmware_sim/mcu
+HOSTPY     := $(if $(wildcard $(PY)),$(PY),python3)
+
+XARCH   := -mcpu=cortex-m4 -mthumb -mfpu=fpv4-sp-d16 -mfloat-abi=hard
+# -ffp-contract=off: no fused multiply-add (the host float build has none either);
+# -fno-math-errno: sqrtf is the VSQRT.F32 instruction.
+XCOMMON := $(XARCH) -std=c99 -ffreestanding -O2 -g -DIJC_REAL_FLOAT -ffp-contract=off \
+           -fno-math-errno -ffunction-sections -fdata-sections -fstack-usage \
+           -Wall -Wextra -Werror -Wdouble-promotion -Wshadow -Wstrict-prototypes \
+           -I$(MCU)/include -Icsrc -I$(MCU)
+XCORE   := $(XCOMMON) -pedantic
+XLDFLAGS := $(XARCH) -nostdlib -nostartfiles -T $(MCU)/link.ld -Wl,--gc-sections -Wl,--no-warn-rwx-segments
+
+# every csrc/ source, unchanged (override XCSRC only to bisect a broken source)
+XCSRC    ?= $(CSRC)
+CORE_OBJ := $(patsubst csrc/%.c,$(XDIR)/core/%.o,$(XCSRC))
+FW_SRC   := startup semihost proto main probe adapt libc_min libm_min
+FW_OBJ   := $(patsubst %,$(XDIR)/fw/%.o,$(FW_SRC))
+FW_HDR   := $(wildcard $(MCU)/*.h $(MCU)/include/*.h)
+FW_ELFS  := $(XDIR)/fw_semihost.elf $(XDIR)/fw_uart.elf
+PLUGIN   := $(XDIR)/insn_window.so
+
+.PHONY: cross cross-fw cross-flags cross-toolchain cross-report pil
+.SECONDARY: $(CORE_OBJ) $(FW_OBJ) $(XDIR)/fw/transport_semihost.o $(XDIR)/fw/transport_uart.o
+
+cross-toolchain:  ## (internal) apt-install gcc-arm-none-eabi + qemu-system-arm when missing
+	@if ! command -v $(ARM_CC) >/dev/null 2>&1 || ! command -v $(QEMU_ARM) >/dev/null 2>&1; then \
+	  echo "cross: installing gcc-arm-none-eabi qemu-system-arm (apt, --no-install-recommends, ~70 MB)"; \
+	  S=""; [ "$$(id -u)" = 0 ] || S=sudo; \
+	  $$S apt-get update -qq && DEBIAN_FRONTEND=noninteractive \
+	    $$S apt-get install -y -qq --no-install-recommends gcc-arm-none-eabi qemu-system-arm >/dev/null \
+	  || { echo "cross: toolchain install failed"; exit 1; }; fi
+	@command -v $(CC) >/dev/null 2>&1 || { S=""; [ "$$(id -u)" = 0 ] || S=sudo; \
+	  $$S apt-get update -qq && $$S apt-get install -y -qq gcc >/dev/null; }
+
+$(XDIR)/core/%.o: csrc/%.c $(CHDR) $(FW_HDR) mk/cross.mk | cross-toolchain
+	@mkdir -p $(@D)
+	$(ARM_CC) $(XCORE) -c $< -o $@
+
+$(XDIR)/fw/libc_min.o: XEXTRA := -fno-tree-loop-distribute-patterns
+$(XDIR)/fw/%.o: $(MCU)/%.c $(CHDR) $(FW_HDR) mk/cross.mk | cross-toolchain
+	@mkdir -p $(@D)
+	$(ARM_CC) $(XCOMMON) $(XEXTRA) -c $< -o $@
+
+$(XDIR)/fw_%.elf: $(CORE_OBJ) $(FW_OBJ) $(XDIR)/fw/transport_%.o $(MCU)/link.ld
+	$(ARM_CC) $(XLDFLAGS) -Wl,-Map=$(XDIR)/fw_$*.map -o $@ $(FW_OBJ) $(XDIR)/fw/transport_$*.o $(CORE_OBJ) -lgcc
+
+$(XDIR)/sizes.o: $(MCU)/sizes.c $(CHDR) $(FW_HDR) | cross-toolchain
+	@mkdir -p $(@D)
+	$(ARM_CC) $(XCOMMON) -c $< -o $@
+
+$(PLUGIN): $(MCU)/plugin/insn_window.c | cross-toolchain
+	@mkdir -p $(@D)
+	$(CC) -std=c99 -O2 -Wall -Wextra -Werror -shared -fPIC -o $@ $<
+
+cross-fw: $(FW_ELFS) $(XDIR)/sizes.o $(PLUGIN)  ## (internal) build the firmware images and the instruction-count plugin only
+
+cross: cross-fw  ## Cortex-M4F build of csrc/ + firmware (warning-free) and the size/stack/state report
+	@$(HOSTPY) $(MCU)/report.py $(XDIR)
+
+cross-report: cross-fw  ## print the flash/RAM/stack/state-per-servo report (checks the budgets)
+	@$(HOSTPY) $(MCU)/report.py $(XDIR)
+
+pil: $(STAMP) cross-fw  ## PIL smoke run of each scheme on emulated Cortex-M4 vs host float; instruction counts
+	$(PY) -m ijc_rt.pil --smoke
+
+cross-flags:  ## (internal) print the compiler flags used for csrc/ on the target
+	@echo $(ARM_CC) $(XCORE)

@@ -1,0 +1,274 @@
+"""Processor-in-the-loop: csrc/ as Cortex-M4F machine code on QEMU mps2-an386.
+
+Skipped only when the cross toolchain / emulator cannot be installed
+(``make cross-toolchain`` is tried first).  Every test leaves no emulator
+behind (checked at module teardown with the module registry and pgrep).
+"""
+from __future__ import annotations
+
+import gc
+import json
+import os
+import shutil
+import struct
+import subprocess
+import time
+
+import numpy as np
+import pytest
+
+from ijc_rt import pil
+from ijc_rt.config import Limit, ServoConfig
+from ijc_rt.errors import IjcConfigError
+
+ROOT = pil.ROOT
+
+
+def _toolchain() -> bool:
+    if pil.toolchain_available():
+        return True
+    subprocess.run(["make", "-C", ROOT, "-s", "cross-toolchain"], capture_output=True)
+    return pil.toolchain_available()
+
+
+pytestmark = pytest.mark.skipif(not _toolchain(),
+                                reason="arm-none-eabi-gcc / qemu-system-arm not installable here")
+
+
+@pytest.fixture(scope="module", autouse=True)
+def built():
+    pil.ensure_built(plugin=True)
+    yield
+    gc.collect()
+    assert pil.live_emulators() == []
+
+
+def _pgrep_qemu_children() -> list[int]:
+    r = subprocess.run(["pgrep", "-P", str(os.getpid()), "qemu-system-arm"], capture_output=True, text=True)
+    return [int(p) for p in r.stdout.split()]
+
+
+def _gone(pid: int) -> bool:
+    try:
+        os.kill(pid, 0)
+    except ProcessLookupError:
+        return True
+    # may be a zombie until reaped; check its state
+    try:
+        with open(f"/proc/{pid}/stat", encoding="ascii") as fh:
+            return fh.read().split()[2] == "Z"
+    except FileNotFoundError:
+        return True
+
+
+# --------------------------------------------------------------------------- cross build
+def test_cross_build_is_warning_free():
+    flags = subprocess.run(["make", "-C", ROOT, "-s", "cross-flags"], capture_output=True, text=True,
+                           check=True).stdout.split()
+    assert "-Werror" in flags and "-Wdouble-promotion" in flags and "-ffp-contract=off" in flags
+    assert "-mfloat-abi=hard" in flags and "-mfpu=fpv4-sp-d16" in flags
+    for src in sorted(os.listdir(os.path.join(ROOT, "csrc"))):
+        if src.endswith(".c"):
+            r = subprocess.run(flags + ["-Wno-error", "-c", os.path.join("csrc", src), "-o", os.devnull],
+                               cwd=ROOT, capture_output=True, text=True)
+            assert r.returncode == 0 and r.stderr == "", f"{src}:\n{r.stderr}"
+
+
+def test_size_stack_report_within_budget():
+    r = subprocess.run(["make", "-C", ROOT, "-s", "cross-report"], capture_output=True, text=True)
+    assert r.returncode == 0, r.stdout + r.stderr
+    rep = json.load(open(os.path.join(pil.BUILD, "report.json"), encoding="utf-8"))
+    assert rep["ok"]
+    m, b = rep["measured"], rep["budget"]
+    assert all(m[k] <= b[k] for k in b)
+    assert "no double-precision arithmetic" in r.stdout
+    assert rep["sizeof"]["enum_ijc_scheme_t"] in (1, 4)   # short enums possible: wire format is explicit
+
+
+# --------------------------------------------------------------------------- equality with host float
+def test_each_scheme_bit_identical_to_host_float_and_counted():
+    cfgs = pil.smoke_configs("base")
+    r = pil.run_compare(cfgs, steps=300, count=True)
+    assert r["faults"] == 0
+    assert r["identical"], f"max ulp per servo {r['max_ulp']}"
+    # the loop did something: commands vary and stay finite
+    assert np.all(np.isfinite(r["pil"])) and np.ptp(r["pil"][:, :, 0]) > 0.1
+    ic = r["icounts"]
+    steps = ic["step"]
+    assert steps.shape == (300, len(cfgs))
+    assert 100 < steps.min() and steps.max() < 5000
+    assert len(ic["frame"]) == 300 and ic["frame"].min() > steps.sum(axis=1).min()
+    assert len(ic["init"]) == len(cfgs)
+    assert r["stats"]["stack_used"] < 8192
+
+
+def test_zoh_backcalc_feedforward_ratelimits_match_host():
+    """Transcendental functions (ZOH SVF init: expf, cosf, ...) come from the
+    firmware's own float libm, not glibc: equality is not guaranteed by IEEE
+    there, so allow a few ulps; the servo step itself uses basic operations only."""
+    cfgs = pil.smoke_configs("zoh")
+    r = pil.run_compare(cfgs, steps=200, count=False)
+    assert r["faults"] == 0
+    assert np.array_equal(r["status_pil"], r["status_host"]) or r["max_ulp"].max() <= 4
+    assert r["max_ulp"].max() <= 4, r["max_ulp"]
+
+
+def test_uart_transport_matches_host():
+    cfgs = pil.smoke_configs("base")[1:3]
+    r = pil.run_compare(cfgs, steps=15, transport="uart", count=False)
+    assert r["identical"]
+
+
+def test_interface_like_servobank():
+    cfg = ServoConfig(scheme="scheme2", K_P=30.0, K_V=1.0, T_V=0.05, T=0.001)
+    with pil.PilServoBank(cfg, n=2) as b:
+        assert b.n == 2 and len(b) == 2
+        assert b.inputs.shape[0] == 2 and b.inputs.dtype == np.float32
+        assert b.outputs.shape[0] == 2 and b.status.shape == (2,)
+        b.reset([0.1, -0.2])
+        b.inputs[:, 2] = [0.5, 0.5]
+        out, st = b.step()
+        assert out is b.outputs and st is b.status
+        host = pil.HostFloat([cfg, cfg])
+        host.reset([0.1, -0.2])
+        host.inputs[:, 2] = [0.5, 0.5]
+        ho, hs = host.step()
+        assert np.array_equal(out.view(np.uint32), ho.view(np.uint32)) and np.array_equal(st, hs)
+        pid = b.pid
+    assert _gone(pid)
+
+
+# --------------------------------------------------------------------------- configuration on target
+def test_config_rejected_on_target_raises_and_stops_emulator():
+    before = set(pil.live_emulators())
+    bad = ServoConfig(scheme="scheme3", K_P=10.0, K_V=20.0, K_A=0.0, T=0.001)   # K_A must be > 0
+    with pytest.raises(IjcConfigError) as ei:
+        pil.PilServoBank([ServoConfig(T=0.001), bad])
+    assert ei.value.field == "K_A" and "on target" in str(ei.value)
+    assert set(pil.live_emulators()) == before
+    # sat_v on scheme 1 is validated on the target as well
+    with pytest.raises(IjcConfigError) as ei:
+        pil.PilServoBank(ServoConfig(scheme="scheme1", sat_v=Limit(-1, 1), T=0.001))
+    assert ei.value.code == 56
+
+
+def test_config_wire_record_is_field_by_field():
+    c = ServoConfig(scheme="scheme3", K_P=3.0, K_V=4.0, K_A=0.5, T_A=0.02, sat_u=Limit(-5, 6, 7))
+    rec = pil.pack_config(c)
+    assert len(rec) == pil.CFG_WIRE_BYTES
+    assert rec[0] == 3 and rec[10] == 1 and rec[8] == 0
+    f = struct.unpack_from("<27f", rec, 12)
+    d = dict(zip(pil.CFG_F32, f))
+    assert d["K_A"] == np.float32(0.5) and (d["sat_u.lo"], d["sat_u.hi"], d["sat_u.rate"]) == (-5, 6, 7)
+
+
+# --------------------------------------------------------------------------- protocol robustness
+def _bank():
+    cfgs = pil.smoke_configs("base")[:3]
+    return cfgs, pil.PilServoBank(cfgs)
+
+
+def _expect_error(b: pil.PilServoBank, data: bytes, code: int | tuple[int, ...]) -> None:
+    codes = code if isinstance(code, tuple) else (code,)
+    b.send_raw(data)
+    t, _, pl = b.read_frame()
+    assert t == pil.ERROR, f"expected an error frame, got 0x{t:02x}"
+    got = struct.unpack("<BBHHH", pl)
+    assert got[0] in codes, f"error {pil.PERR.get(got[0])}, expected {[pil.PERR[c] for c in codes]}"
+    assert got[2] == b.seq                       # the expected sequence number is unchanged
+
+
+def test_bad_frames_are_rejected_and_change_nothing():
+    cfgs, b = _bank()
+    with b:
+        host = pil.HostFloat(cfgs)
+        host.reset(0.0)
+        rng = np.random.default_rng(1)
+        x = np.zeros_like(b.inputs)
+
+        def good_step(k):
+            x[:, 0] = 0.01 * np.sin(0.1 * k + np.arange(b.n))
+            x[:, 2] = 0.2
+            out, st = b.step(x)
+            ho, hs = host.step(x)
+            assert np.array_equal(out.view(np.uint32), ho.view(np.uint32)) and np.array_equal(st, hs)
+
+        good_step(0)
+        payload = struct.pack("<B3x", b.n) + (x + 100.0).astype("<f4").tobytes()   # would move the state
+        raw = pil.raw_frame(pil.STEP, b.seq, payload)
+        # 1. corrupted payload byte (CRC mismatch)
+        bad = bytearray(raw); bad[20] ^= 0x40
+        _expect_error(b, pil.cobs_encode(bytes(bad)) + b"\0", 2)
+        good_step(1)
+        # 2. truncated frame (the link lost its tail; the delimiter still arrives)
+        raw = pil.raw_frame(pil.STEP, b.seq, payload)
+        _expect_error(b, pil.cobs_encode(raw[:len(raw) // 2]) + b"\0", 2)
+        _expect_error(b, pil.cobs_encode(raw[:7]) + b"\0", 1)
+        # 3. length field inconsistent with the frame (CRC recomputed)
+        head = bytearray(raw[:-4]); head[4] += 4
+        _expect_error(b, pil.cobs_encode(bytes(head) + struct.pack("<I", pil.crc32(bytes(head)))) + b"\0", 3)
+        # 4. out of order: a future and a past sequence number
+        _expect_error(b, pil.encode_frame(pil.STEP, b.seq + 1, payload), 4)
+        _expect_error(b, pil.encode_frame(pil.STEP, b.seq - 1, payload), 4)
+        good_step(2)
+        # 5. invalid COBS, random garbage, unknown type, wrong payload size, wrong version
+        _expect_error(b, b"\x05\x01\x02\0", 1)
+        _expect_error(b, bytes(rng.integers(1, 256, 40, dtype=np.uint8)) + b"\0", (1, 2))
+        _expect_error(b, pil.encode_frame(0x33, b.seq), 5)
+        _expect_error(b, pil.encode_frame(pil.STEP, b.seq, payload[:-4]), 7)
+        _expect_error(b, pil.encode_frame(pil.RESET, b.seq, b"\0" * 4 * (b.n + 1)), 7)
+        v2 = pil.raw_frame(pil.STEP, b.seq, payload, version=2)
+        _expect_error(b, pil.cobs_encode(v2) + b"\0", 6)
+        # 6. a frame longer than the receive buffer
+        _expect_error(b, b"\x01" * (b.info["raw_max"] * 2) + b"\0", 10)
+        # 7. a bad bool in a CONFIG record is a field error, the servo keeps its config
+        rec = bytearray(pil.pack_config(cfgs[0])); rec[9] = 7
+        _expect_error(b, pil.encode_frame(pil.CONFIG, b.seq, struct.pack("<BBH", b.n, 0, 0) + bytes(rec)), 9)
+        for k in range(3, 30):
+            good_step(k)             # state identical to the host that never saw the bad frames
+        s = b.stats()
+        assert s["frames_err"] == 14 and s["steps"] == 30 * b.n
+
+
+def test_step_before_config_is_a_state_error():
+    _, b = _bank()
+    with b:
+        # re-HELLO then CONFIG only joint 0 of a new bank of 2: STEP must be refused
+        b.send_raw(pil.encode_frame(pil.HELLO, 0))
+        assert b.read_frame()[0] == pil.HELLO | pil.REPLY
+        b._link.seq = 1
+        rec = pil.pack_config(ServoConfig(T=0.001))
+        b.request(pil.CONFIG, struct.pack("<BBH", 2, 0, 0) + rec)
+        with pytest.raises(pil.PilProtocolError) as ei:
+            b.request(pil.STEP, struct.pack("<B3x", 2) + b"\0" * 8 * b.n_in)
+        assert ei.value.kind == "state"
+
+
+# --------------------------------------------------------------------------- lifecycle
+def test_emulator_never_outlives_the_bank():
+    b = pil.PilServoBank(ServoConfig(T=0.001))
+    pid = b.pid
+    assert pid in pil.live_emulators()
+    del b
+    gc.collect()
+    deadline = time.monotonic() + 5
+    while not _gone(pid) and time.monotonic() < deadline:
+        time.sleep(0.05)
+    assert _gone(pid)
+    # a wedged target (no reply) is killed on timeout
+    b = pil.PilServoBank(ServoConfig(T=0.001), timeout=0.5)
+    pid = b.pid
+    os.kill(pid, 19)   # SIGSTOP: the emulator stops answering
+    with pytest.raises(pil.PilError):
+        b.step()
+    assert _gone(pid)
+    b.close()
+    assert pil.live_emulators() == [] or pid not in pil.live_emulators()
+    assert not [p for p in _pgrep_qemu_children() if p == pid]
+
+
+def test_no_qemu_left():
+    gc.collect()
+    assert pil.live_emulators() == []
+    if shutil.which("pgrep"):
+        assert _pgrep_qemu_children() == []

@@ -1,0 +1,157 @@
+"""Scenario files: every shipped scenario round-trips (file -> run -> metrics)
+within its predicted error bound; bad files are rejected with the key named."""
+from __future__ import annotations
+
+import json
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from firmware_sim import scenario as S
+from ijc_rt.cli import main
+
+SCEN = Path(__file__).resolve().parents[1] / "firmware_sim" / "scenarios"
+SHIPPED = sorted(SCEN.glob("*.toml"))
+
+
+@pytest.fixture(scope="module")
+def results():
+    return {p.stem: S.run(S.load(p), progress=False) for p in SHIPPED}
+
+
+def test_all_thesis_scenarios_and_a_default_are_shipped():
+    names = {p.stem for p in SHIPPED}
+    assert {"default", "thesis_5_2", "thesis_5_3", "thesis_5_4_1", "thesis_5_4_2"} <= names
+
+
+@pytest.mark.parametrize("name", [p.stem for p in SHIPPED])
+def test_scenario_round_trip_within_predicted_bound(results, name):
+    """The plant follows the linear theory: measured max error <= 1.5 x the
+    exact sampled-data LINEAR prediction (scenario.linear_prediction: the
+    designed loop, the feedforward and the disturbance voltage (R_a/k_t) d of
+    THEORY section 1 along the desired path) + 2 encoder counts + one
+    tachometer LSB.  The 1.5 covers what the linear model leaves out (d on the
+    actual rather than the desired path, configuration-dependent inertia); the
+    measured/predicted ratios are 0.8-1.3 here.  With computed torque the
+    residual d is ~0 by construction and the error is all second-order, so
+    those runs are held to the bound of the same run without it."""
+    r = results[name]
+    if r.scenario.controller["computed_torque"] != "none":
+        plain = S.load(r.scenario.source)
+        plain.controller["computed_torque"] = "none"
+        bound = S.error_bound(S.build(plain))
+    else:
+        bound = S.error_bound(r.built)
+    for m, bnd in zip(r.metrics, bound):
+        assert m["faults"] == 0
+        assert np.isfinite(m["max_abs_err"])
+        assert m["max_abs_err"] <= bnd, (name, m, bnd)
+        assert abs(m["final_err"]) < 2e-3        # settled by the end (rad, rad, m)
+        assert m["time_in_saturation"] == 0.0
+
+
+def test_linear_prediction_matches_the_nonlinear_plant_closely(results):
+    """On the thesis runs without computed torque the linear sampled-data model
+    predicts the max error of every joint within 35 %."""
+    for name in ("thesis_5_2", "thesis_5_4_2", "thesis_5_4_1"):
+        r = results[name]
+        pred = np.max(np.abs(S.linear_prediction(r.built)), axis=0)
+        meas = np.array([m["max_abs_err"] for m in r.metrics])
+        big = pred > 1e-4
+        assert big.any()
+        np.testing.assert_allclose(meas[big], pred[big], rtol=0.35)
+
+
+def test_computed_torque_and_decentralized_feedforward_improve_tracking(results):
+    base = S.load(SCEN / "thesis_5_2.toml")
+    no_ff = S.load(SCEN / "thesis_5_2.toml")
+    no_ff.controller["ff"] = "none"
+    r_no = S.run(no_ff, progress=False)
+    r_dec = results["thesis_5_2"]
+    r_ct = results["default"]      # same path, + full computed torque
+    e = lambda r: np.array([m["max_abs_err"] for m in r.metrics])   # noqa: E731
+    assert np.all(e(r_dec) < 0.5 * e(r_no))
+    assert np.all(e(r_ct) <= e(r_dec))
+    assert r_ct.cartesian_max_err < 0.5 * r_dec.cartesian_max_err
+    assert base.controller["computed_torque"] == "none"
+
+
+def test_payload_grasp_droop_and_recovery():
+    """5.3 without the return leg: grasping the cube makes joint 2 droop, the
+    integral action recovers it; the droop is what the linear model predicts."""
+    s = S.load(SCEN / "thesis_5_3.toml")
+    s.trajectory.segments = s.trajectory.segments[:1]
+    s.duration = 1.3
+    r = S.run(s, progress=False)
+    gear = np.asarray(s.drives.gear)
+    e2 = (r.log.pos_d - r.log.pos)[:, 0, 1] / gear[1]
+    k = int(round(0.75 / s.T))
+    droop = np.max(np.abs(e2[k:k + 30]))
+    assert droop > 5 * np.max(np.abs(e2[k - 10:k]))          # the cube makes joint 2 droop ...
+    assert np.max(np.abs(e2[k + 40:])) < 0.15 * droop         # ... and within 0.4 s it has recovered
+    pred = S.linear_prediction(r.built)[:, 1]
+    assert droop == pytest.approx(np.max(np.abs(pred[k:k + 30])), rel=0.35)
+
+
+def test_cli_run_json(capsys):
+    assert main(["run", str(SCEN / "thesis_5_4_2.toml"), "--json", "--quiet"]) == 0
+    out = json.loads(capsys.readouterr().out)
+    assert out["scenario"] == "thesis-5.4.2"
+    assert len(out["joints"]) == 3
+    assert {"max_abs_err", "rms_err", "final_err", "peak_voltage", "time_in_saturation",
+            "faults"} <= set(out["joints"][0])
+
+
+BASE = (SCEN / "thesis_5_4_2.toml").read_text()
+
+
+def _bad(tmp_path, text):
+    p = tmp_path / "bad.toml"
+    p.write_text(text)
+    return p
+
+
+@pytest.mark.parametrize("edit,key,why", [
+    (lambda t: t.replace("duration = 1.5", "duration = -1.5"), "scenario.duration", "> 0"),
+    (lambda t: t.replace("duration = 1.5", 'duration = "long"'), "scenario.duration", "number"),
+    (lambda t: t.replace("substep = 0.0025", "substep = 0.003"), "scenario.substep", "multiple"),
+    (lambda t: t.replace("[plant]", "[plant]\nspeed = 3"), "plant.speed", "unknown key"),
+    (lambda t: t.replace("[drives]\n", "[drives]\nR_a = [1.0, 2.0]\n").replace("R_a = 1.0\n", ""),
+     "drives.R_a", "3 values"),
+    (lambda t: t.replace('scheme = "scheme3"', 'scheme = "scheme9"'), "controller.scheme", "one of"),
+    (lambda t: t.replace("omega_n = 20.0", "omega_n = 0.0"), "controller.omega_n", "> 0"),
+    (lambda t: t.replace('kind = "joint_quintic"', 'kind = "spline"'), "trajectory.segment[0].kind", "one of"),
+    (lambda t: t.replace("t1 = 1.2", "t1 = 9.0"), "trajectory.segment[0].t1", "after the run"),
+    (lambda t: t.replace("dac_bits = 16", "dac_bits = 40"), "sensors.dac_bits", "[0, 32]"),
+])
+def test_bad_scenario_files_name_the_key(tmp_path, edit, key, why):
+    text = edit(BASE)
+    assert text != BASE
+    with pytest.raises(S.ScenarioError) as ei:
+        S.load(_bad(tmp_path, text))
+    assert ei.value.key == key
+    assert why in str(ei.value)
+    assert key in str(ei.value)
+
+
+def test_unreachable_line_is_rejected_with_the_point(tmp_path):
+    # the end point lies inside the cylinder of radius d2 around the joint-1 axis
+    text = (SCEN / "thesis_5_2.toml").read_text().replace("to = [0.325, 0.4, 0.5]", "to = [0.03, 0.0, 0.7]")
+    with pytest.raises(S.ScenarioError) as ei:
+        S.load(_bad(tmp_path, text))
+    assert "trajectory.segment[0]" in ei.value.key
+    assert "0.03" in str(ei.value)
+
+
+def test_infeasible_design_in_a_scenario_names_the_inequality(tmp_path):
+    text = BASE.replace('scheme = "scheme3"', 'scheme = "scheme1"').replace("omega_n = 20.0", "omega_n = 200.0")
+    s = S.load(_bad(tmp_path, text))
+    with pytest.raises(S.ScenarioError, match="2 zeta omega_n T_m < 1"):
+        S.build(s)
+
+
+def test_cli_reports_bad_file_and_exits_2(tmp_path, capsys):
+    p = _bad(tmp_path, BASE.replace("[plant]", "[plant]\nspeed = 3"))
+    assert main(["run", str(p), "--quiet"]) == 2
+    assert "plant.speed" in capsys.readouterr().err
