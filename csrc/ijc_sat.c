@@ -36,8 +36,11 @@ ijc_err_t ijc_sat_init(ijc_sat_t *s, const ijc_sat_cfg_t *cfg, real_t T)
 void ijc_sat_reset(ijc_sat_t *s, real_t y0)
 {
     if (!s) return;
+    /* finiteness first, then the clamp: a non-finite y0 must not leave a
+     * memory (0) outside limits that exclude 0 */
+    if (!ijc_finite(y0)) y0 = R(0.0);
     if (s->cfg.enabled) y0 = ijc_clamp(y0, s->cfg.lo, s->cfg.hi);
-    s->st.y_prev = ijc_finite(y0) ? y0 : R(0.0);
+    s->st.y_prev = y0;
 }
 
 real_t ijc_sat_apply(const ijc_sat_t *s, ijc_sat_state_t *st, real_t x, uint32_t *flags)
