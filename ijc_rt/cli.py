@@ -4,6 +4,8 @@ from __future__ import annotations
 import argparse
 import json
 import sys
+
+import numpy as np
 from typing import Sequence
 
 
@@ -51,6 +53,54 @@ def _cmd_run(a: argparse.Namespace) -> int:
     return 0
 
 
+def _cmd_compare(a: argparse.Namespace) -> int:
+    from .compare import run_compare
+
+    text = run_compare(a.out, plots=not a.no_plots, progress=not a.quiet, arm=not a.linear_only)
+    if not a.quiet:
+        print(text)
+    print(f"report written to {a.out}/report.md", file=sys.stderr)
+    return 0
+
+
+def _cmd_design(a: argparse.Namespace) -> int:
+    from .design import Drive, design, predict
+    from .config import SVFConfig
+    from .sampled import check, max_omega_n
+
+    drv = Drive(a.k_m, a.T_m)
+    g = design(a.scheme, drv, a.omega_n, a.zeta, X_R=a.X_R)
+    p = predict(g)
+    cfg = g.servo_config(T=a.T, sat_u=None, svf=SVFConfig(wn=a.svf_wn, zeta=a.svf_zeta),
+                         vel_source="tach" if a.tach else "svf")
+    v = check(cfg, drv.k_m, drv.T_m, delay=a.delay, min_damping=a.min_damping, on_fail="ignore")
+
+    def mk(w: float):
+        xr = (w * w * g.X_R / (a.omega_n ** 2)) if g.scheme == "scheme3" else None
+        return design(a.scheme, drv, w, a.zeta, X_R=xr).servo_config(
+            T=a.T, sat_u=None, svf=cfg.svf, vel_source=cfg.vel_source)
+
+    out = {"gains": g.as_dict(), "poles": [[z.real, z.imag] for z in p.poles], "bandwidth": p.bandwidth,
+           "ref_to_pos": [p.ref_to_pos[0].tolist(), p.ref_to_pos[1].tolist()],
+           "dist_to_pos": [p.dist_to_pos[0].tolist(), p.dist_to_pos[1].tolist()],
+           "sampled": {"T": a.T, "ok": v.stable, "spectral_radius": v.spectral_radius,
+                       "least_damping": v.min_damping, "message": v.message},
+           "max_omega_n_stable": max_omega_n(mk, drv.k_m, drv.T_m, a.delay),
+           "max_omega_n_damped": max_omega_n(mk, drv.k_m, drv.T_m, a.delay, min_damping=a.min_damping)}
+    if a.json:
+        print(json.dumps(out, indent=2))
+    else:
+        for k, val in g.as_dict().items():
+            if val:
+                print(f"{k:>10} = {val}")
+        print(f"{'poles':>10} = {np.round(p.poles, 4).tolist()}")
+        print(f"{'bandwidth':>10} = {p.bandwidth:.4g} rad/s")
+        print(f"   sampled: {v.message}")
+        print(f"   largest omega_n at T = {a.T} s: {out['max_omega_n_stable']:.4g} rad/s stable, "
+              f"{out['max_omega_n_damped']:.4g} rad/s with damping >= {a.min_damping}")
+    return 0 if v.stable else 1
+
+
 def build_parser() -> argparse.ArgumentParser:
     p = argparse.ArgumentParser(prog="ijc-rt", description="independent-joint-control runtime")
     sub = p.add_subparsers(dest="cmd", required=True)
@@ -68,6 +118,27 @@ def build_parser() -> argparse.ArgumentParser:
     r.add_argument("--precision", choices=("double", "float"), help="host build of the C core")
     r.add_argument("--quiet", action="store_true", help="no progress bar")
     r.set_defaults(func=_cmd_run)
+    c = sub.add_parser("compare", help="the ten-controller comparison study: Markdown report + plots")
+    c.add_argument("--out", default="out/compare", help="output folder (default out/compare)")
+    c.add_argument("--no-plots", action="store_true")
+    c.add_argument("--linear-only", action="store_true", help="skip the Stanford-arm part")
+    c.add_argument("--quiet", action="store_true")
+    c.set_defaults(func=_cmd_compare)
+    g = sub.add_parser("design", help="design a scheme for a drive and check it in discrete time")
+    g.add_argument("scheme", choices=("scheme1", "scheme2", "scheme3"))
+    g.add_argument("--k-m", type=float, required=True, help="drive gain k_m [rad/(V s)]")
+    g.add_argument("--T-m", type=float, required=True, help="drive time constant T_m [s]")
+    g.add_argument("--omega-n", type=float, required=True, help="natural frequency [rad/s]")
+    g.add_argument("--zeta", type=float, default=0.7)
+    g.add_argument("--X-R", type=float, help="disturbance rejection factor (scheme 3)")
+    g.add_argument("--T", type=float, default=0.01, help="sample period [s]")
+    g.add_argument("--svf-wn", type=float, default=150.0)
+    g.add_argument("--svf-zeta", type=float, default=0.7)
+    g.add_argument("--tach", action="store_true", help="velocity from a tachometer")
+    g.add_argument("--delay", action="store_true", help="one-sample computation delay")
+    g.add_argument("--min-damping", type=float, default=0.3)
+    g.add_argument("--json", action="store_true")
+    g.set_defaults(func=_cmd_design)
     return p
 
 

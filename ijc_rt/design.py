@@ -22,6 +22,8 @@ import math
 from dataclasses import asdict, dataclass, field
 from typing import Any
 
+import numpy as np
+
 from .config import Limit, ServoConfig, scheme_name
 
 
@@ -135,9 +137,94 @@ def design(scheme: str | int, drive: Drive, omega_n: float, zeta: float,
     raise DesignError("scheme in {scheme1, scheme2, scheme3}", f"got {scheme!r}")
 
 
+def drive_from_motor(R_a: float, K_t: float, K_B: float, J_m: float, B_v: float, gear: float,
+                     b_ii: float, G_v: float = 1.0, friction: bool = True) -> Drive:
+    """THEORY (B6.8) drive constants of one joint from motor data, motor side.
+
+    ``b_ii`` [kg m^2 or kg] is the link inertia seen by the joint (a
+    configuration value or an average b_bar_ii); I = J_m + b_ii/n^2.  With
+    ``friction`` the viscous friction B_v that (B6.8) neglects is kept:
+    k_m = G_v K_t/(R_a B_v + K_B K_t), T_m = R_a I/(R_a B_v + K_B K_t).
+    """
+    for name, v in (("R_a", R_a), ("K_t", K_t), ("K_B", K_B), ("gear", gear), ("G_v", G_v)):
+        _pos(name, v)
+    if not (math.isfinite(J_m) and J_m >= 0 and math.isfinite(B_v) and B_v >= 0 and math.isfinite(b_ii) and b_ii >= 0):
+        raise DesignError("J_m, B_v, b_ii >= 0", f"J_m={J_m!r}, B_v={B_v!r}, b_ii={b_ii!r}")
+    den = (R_a * B_v if friction else 0.0) + K_B * K_t
+    inertia = J_m + b_ii / gear**2
+    return Drive(G_v * K_t / den, R_a * inertia / den)
+
+
+@dataclass(frozen=True)
+class Prediction:
+    """Continuous-time predictions of a design on its linear drive.
+
+    Transfer functions as (num, den) in descending powers of s:
+    ``ref_to_pos`` is Theta/Theta_d with the decentralized feedforward OFF
+    (regulation form, Theta/Theta_r of THEORY), ``dist_to_pos`` Theta/V_d with
+    V_d = (R_a/k_t) d the disturbance voltage."""
+
+    poles: np.ndarray
+    ref_to_pos: tuple[np.ndarray, np.ndarray]
+    dist_to_pos: tuple[np.ndarray, np.ndarray]
+    X_R: float
+    T_R: float
+    bandwidth: float          # -3 dB frequency of ref_to_pos [rad/s]
+
+    def to_control(self) -> dict[str, Any]:
+        """python-control TransferFunctions (requires ``pip install control``)."""
+        from .analysis import to_control
+        return {"ref_to_pos": to_control(*self.ref_to_pos), "dist_to_pos": to_control(*self.dist_to_pos)}
+
+
+def predict(g: Gains, drive: Drive | None = None) -> Prediction:
+    """Closed-loop poles and transfer functions of the nested scheme ``g`` on the
+    linear drive (THEORY B6.10/B6.11, B6.14/B6.18, P20/P21), with the controller
+    zeros kept (no cancellation assumed: T_V, T_A as designed)."""
+    drv = drive or g.drive
+    if drv is None:
+        raise DesignError("a drive is given", "predict() needs the drive (k_m, T_m)")
+    km, Tm = drv.k_m, drv.T_m
+    M_num, M_den = np.array([km]), np.array([Tm, 1.0, 0.0])       # k_m / (s (1 + s T_m))
+    if g.scheme == "scheme1":
+        # open loop L = K_P k_TP (1 + s T_P)/s * M ;  Theta/Theta_d = L/(1+L) (k_TP folded)
+        C_num, C_den = g.K_P * g.k_tp * np.array([g.T_P, 1.0]), np.array([1.0, 0.0])
+        Lnum, Lden = np.polymul(C_num, M_num), np.polymul(C_den, M_den)
+        char = np.polyadd(Lden, Lnum)
+        ref = (Lnum, char)
+        dist = (np.polymul(-M_num, C_den), char)
+    elif g.scheme == "scheme2":
+        # inner: K_V (1 + s T_V)/s on (u_P - k_TV s theta); outer K_P k_TP
+        Cv_num, Cv_den = g.K_V * np.array([g.T_V, 1.0]), np.array([1.0, 0.0])
+        # theta = M (Cv (K_P k_TP (r - theta) - k_TV s theta) - V_d)
+        num_r = np.polymul(np.polymul(M_num, Cv_num), [g.K_P * g.k_tp])
+        char = np.polyadd(np.polymul(M_den, Cv_den),
+                          np.polymul(np.polymul(M_num, Cv_num), [g.k_tv, g.K_P * g.k_tp]))
+        ref = (num_r, char)
+        dist = (np.polymul(-M_num, Cv_den), char)
+    else:
+        Ca_num, Ca_den = g.K_A * np.array([g.T_A, 1.0]), np.array([1.0, 0.0])
+        # u = Ca (K_V (K_P k_TP (r - th) - k_TV s th) - k_TA s^2 th)
+        fb = np.array([g.k_ta, g.K_V * g.k_tv, g.K_V * g.K_P * g.k_tp])
+        num_r = np.polymul(np.polymul(M_num, Ca_num), [g.K_V * g.K_P * g.k_tp])
+        char = np.polyadd(np.polymul(M_den, Ca_den), np.polymul(np.polymul(M_num, Ca_num), fb))
+        ref = (num_r, char)
+        dist = (np.polymul(-M_num, Ca_den), char)
+    p = np.roots(char)
+    # bandwidth of ref: scan |H(jw)| for the -3 dB point relative to DC
+    w = np.logspace(-2, 4, 4000)
+    H = np.abs(np.polyval(ref[0], 1j * w) / np.polyval(ref[1], 1j * w))
+    dc = abs(np.polyval(ref[0], 0.0) / np.polyval(ref[1], 0.0))
+    below = np.nonzero(H < dc / math.sqrt(2.0))[0]
+    bw = float(w[below[0]]) if below.size else float("inf")
+    return Prediction(p, (np.trim_zeros(ref[0], "f"), ref[1]), (np.trim_zeros(dist[0], "f"), dist[1]),
+                      g.X_R, g.T_R, bw)
+
+
 def max_omega_scheme1(drive: Drive, zeta: float) -> float:
     """Largest omega_n scheme 1 can place for this zeta: 1/(2 zeta T_m) (exclusive)."""
     return 1.0 / (2.0 * _pos("zeta", zeta) * drive.T_m)
 
 
-__all__ = ["Drive", "Gains", "DesignError", "design", "max_omega_scheme1", "Limit"]
+__all__ = ["Drive", "Gains", "DesignError", "Prediction", "design", "predict", "drive_from_motor",
+           "max_omega_scheme1", "Limit"]

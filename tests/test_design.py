@@ -1,0 +1,175 @@
+"""Gain design, predictions and the sampled-data check (THEORY section 2)."""
+from __future__ import annotations
+
+import math
+
+import numpy as np
+import pytest
+from hypothesis import given, settings
+from hypothesis import strategies as st
+
+from firmware_sim.linear_joint import LinearDrive
+from firmware_sim.rig import SensorSuite
+from ijc_rt import SVFConfig
+from ijc_rt.design import DesignError, Drive, design, drive_from_motor, predict
+from ijc_rt.sampled import UnstableDesignError, check, max_omega_n, sampled_loop
+
+from helpers import closed_loop
+
+DRV = Drive(9.9, 0.1)
+LIN = LinearDrive(9.9, 0.1, 20.0)
+
+
+def dominant(p: np.ndarray, wn: float) -> np.ndarray:
+    return p[np.argsort(np.abs(np.abs(p) - wn))][:2]
+
+
+@pytest.mark.parametrize("scheme,wn,zeta,X_R", [
+    ("scheme1", 3.0, 0.7, None), ("scheme1", 5.0, 0.9, None), ("scheme2", 20.0, 0.7, None),
+    ("scheme2", 35.0, 1.0, None), ("scheme3", 20.0, 0.7, 70.0), ("scheme3", 12.0, 0.5, 300.0),
+])
+def test_designed_gains_place_the_asked_poles(scheme, wn, zeta, X_R):
+    g = design(scheme, DRV, wn, zeta, X_R=X_R)
+    p = predict(g).poles
+    target = np.array([complex(-zeta * wn, wn * math.sqrt(max(1 - zeta**2, 0))),
+                       complex(-zeta * wn, -wn * math.sqrt(max(1 - zeta**2, 0)))])
+    # the characteristic polynomial contains (s^2 + 2 zeta wn s + wn^2) exactly
+    char = np.poly(p).real
+    q, r = np.polydiv(char, [1.0, 2 * zeta * wn, wn * wn])
+    assert np.max(np.abs(r)) < 1e-9 * np.max(np.abs(char))
+    third = np.roots(q)[0]
+    if scheme == "scheme1":
+        assert third.real == pytest.approx(-(1 / DRV.T_m - 2 * zeta * wn), rel=1e-9)
+        assert g.X_R == pytest.approx(DRV.T_m * wn**2 * (1 / DRV.T_m - 2 * zeta * wn) / DRV.k_m, rel=1e-12)
+    else:
+        assert third.real == pytest.approx(-1 / DRV.T_m, rel=1e-9)      # the cancelled motor pole
+    if zeta < 1:
+        np.testing.assert_allclose(np.sort_complex(dominant(p, wn)), np.sort_complex(target), rtol=1e-9)
+    if scheme == "scheme2":
+        assert g.X_R == pytest.approx(wn * wn / DRV.k_m, rel=1e-12)
+    if scheme == "scheme3":
+        assert g.K_P * g.k_tp * g.K_V * g.K_A == pytest.approx(X_R, rel=1e-12)
+
+
+def test_infeasible_requests_name_the_violated_condition():
+    with pytest.raises(DesignError, match=r"2 zeta omega_n T_m < 1") as ei:
+        design("scheme1", DRV, 8.0, 0.7)
+    assert "7.143" in str(ei.value)                           # says the largest feasible omega_n
+    with pytest.raises(DesignError, match=r"X_R > omega_n\^2 / k_m") as ei:
+        design("scheme3", DRV, 20.0, 0.7, X_R=30.0)
+    assert "short by 10.4" in str(ei.value)                   # by how much (400/9.9 - 30)
+    with pytest.raises(DesignError, match="X_R given"):
+        design("scheme3", DRV, 20.0, 0.7)
+    with pytest.raises(DesignError, match="omega_n > 0"):
+        design("scheme2", DRV, -1.0, 0.7)
+    with pytest.raises(DesignError, match="zeta > 0"):
+        design("scheme2", DRV, 10.0, float("nan"))
+
+
+def test_drive_from_motor_reduces_to_B68_without_friction():
+    d0 = drive_from_motor(1.0, 0.102, 0.101, 2.33e-4, 3.03e-4, 100.0, 1.27, friction=False)
+    assert d0.k_m == pytest.approx(1 / 0.101)
+    assert d0.T_m == pytest.approx(1.0 * (2.33e-4 + 1.27 / 1e4) / (0.101 * 0.102))
+    d1 = drive_from_motor(1.0, 0.283, 0.303, 2.05e-4, 3.11e-2, 82.9, 4.25)
+    assert d1.k_m == pytest.approx(0.283 / (0.0311 + 0.303 * 0.283))
+
+
+@pytest.mark.parametrize("scheme,wn,X_R,tach,delay", [
+    ("scheme1", 4.0, None, False, False), ("scheme2", 20.0, None, False, True),
+    ("scheme3", 20.0, 60.0, True, False), ("scheme3", 15.0, 40.0, False, True)])
+def test_sampled_model_reproduces_the_c_servo_on_the_plant(scheme, wn, X_R, tach, delay):
+    g = design(scheme, DRV, wn, 0.7, X_R=X_R)
+    cfg = g.servo_config(T=0.01, sat_u=None, svf=SVFConfig(wn=150.0), vel_source="tach" if tach else "svf")
+    loop = sampled_loop(cfg, DRV.k_m, DRV.T_m, delay)
+    n = 300
+    r = np.where(np.arange(n) >= 5, 1.0, 0.0)
+    d = np.where(np.arange(n) >= 150, 0.05, 0.0)
+    th, u = loop.simulate(np.c_[r, 20.0 * d])
+    log = closed_loop([cfg], LIN, 0.01, n, pos_d=r, dist=d, sensors=SensorSuite(delay=delay))
+    np.testing.assert_allclose(log.pos[:, 0, 0], th, atol=1e-11)
+    np.testing.assert_allclose(log.u_cmd[:, 0, 0], u, atol=1e-9 * np.max(np.abs(u)))
+
+
+@settings(max_examples=30)
+@given(scheme=st.sampled_from(["scheme1", "scheme2", "scheme3"]), frac=st.floats(0.1, 1.0),
+       zeta=st.floats(0.4, 1.3), g=st.floats(0.05, 3.0), wf=st.floats(60.0, 300.0),
+       tach=st.booleans(), delay=st.booleans())
+def test_sampled_check_verdict_agrees_with_simulation(scheme, frac, zeta, g, wf, tach, delay):
+    """stable => the C servo on the plant converges; unstable => it grows."""
+    wmax = {"scheme1": 0.98 / (2 * zeta * DRV.T_m), "scheme2": 120.0, "scheme3": 120.0}[scheme]
+    wn = max(wmax * frac, 1.0)
+    X_R = wn * wn * (1 + g) / DRV.k_m if scheme == "scheme3" else None
+    cfg = design(scheme, DRV, wn, zeta, X_R=X_R).servo_config(
+        T=0.01, sat_u=None, svf=SVFConfig(wn=wf), vel_source="tach" if tach else "svf", input_max=1e12)
+    loop = sampled_loop(cfg, DRV.k_m, DRV.T_m, delay)
+    rho = loop.spectral_radius
+    if abs(rho - 1.0) < 2e-3:
+        return                                   # too close to the boundary to simulate a verdict
+    if rho < 1:
+        n = int(min(math.log(1e-7) / math.log(rho), 20000)) + 50
+    else:
+        n = int(math.log(1e4) / math.log(rho)) + 50
+    log = closed_loop([cfg], LIN, 0.01, n, pos_d=np.ones(n), sensors=SensorSuite(delay=delay))
+    e = np.abs(log.err[:, 0, 0])
+    faulted = (log.status[:, 0, 0] & 0xF0000).any()
+    if rho < 1:
+        assert not faulted
+        assert e[-1] < 1e-4 * max(e.max(), 1.0), (rho, e[-1])
+    else:
+        assert faulted or e[-20:].max() > 100 * e[:20].max()
+
+
+def test_check_refuses_or_warns_with_the_numbers():
+    g = design("scheme3", DRV, 20.0, 0.7, X_R=400.0)
+    cfg = g.servo_config(T=0.01, svf=SVFConfig(wn=200.0))
+    with pytest.raises(UnstableDesignError, match="UNSTABLE") as ei:
+        check(cfg, DRV.k_m, DRV.T_m)
+    assert ei.value.verdict.spectral_radius > 1.0
+    with pytest.warns(RuntimeWarning, match="spectral radius"):
+        v = check(cfg, DRV.k_m, DRV.T_m, on_fail="warn")
+    assert not v.stable
+    ok = check(design("scheme2", DRV, 20.0, 0.7).servo_config(T=0.01, vel_source="tach"), DRV.k_m, DRV.T_m)
+    assert ok.stable and ok.min_damping > 0.6
+
+
+@pytest.mark.parametrize("scheme", ["scheme1", "scheme2", "scheme3"])
+def test_largest_omega_n_is_the_stability_boundary(scheme):
+    def mk(w):
+        X_R = w * w * 1.25 / DRV.k_m if scheme == "scheme3" else None
+        return design(scheme, DRV, w, 0.7, X_R=X_R).servo_config(T=0.01, svf=SVFConfig(wn=150.0))
+    w = max_omega_n(mk, DRV.k_m, DRV.T_m)
+    assert w > 1.0
+    if scheme == "scheme1":
+        assert w == pytest.approx(1 / (2 * 0.7 * DRV.T_m), rel=2e-3)   # the design limit comes first
+        return
+    assert sampled_loop(mk(w), DRV.k_m, DRV.T_m).stable
+    assert not sampled_loop(mk(w * 1.01), DRV.k_m, DRV.T_m).stable
+
+
+@pytest.mark.parametrize("scheme,wn,X_R", [("scheme1", 4.0, None), ("scheme2", 20.0, None),
+                                           ("scheme3", 20.0, 70.0), ("scheme3", 10.0, 25.0)])
+def test_measured_XR_equals_predicted(scheme, wn, X_R):
+    """X_R_meas = V_d / (T sum e) after a step disturbance voltage V_d: exact for the
+    discrete loop too (the integrator ends at V_d, the velocity/acceleration
+    estimates sum to zero), so ideal sensors give the design value to ~1e-6
+    (the tail cut-off); a 4096-count encoder within 15 % (limit cycles)."""
+    g = design(scheme, DRV, wn, 0.7, X_R=X_R)
+    cfg = g.servo_config(T=0.01, sat_u=None, svf=SVFConfig(wn=150.0, zeta=1.5))
+    assert sampled_loop(cfg, DRV.k_m, DRV.T_m).stable
+    n = 1500 if scheme != "scheme1" else 3000
+    d = np.where(np.arange(n) >= 10, 0.05, 0.0)
+    log = closed_loop([cfg], LIN, 0.01, n, dist=d)
+    X_meas = 20.0 * 0.05 / (0.01 * np.sum(log.err[:, 0, 0]))
+    assert X_meas == pytest.approx(g.X_R, rel=1e-6)
+    log_q = closed_loop([cfg], LIN, 0.01, n, dist=d, sensors=SensorSuite(encoder_cpr=4096))
+    X_q = 20.0 * 0.05 / (0.01 * np.sum(log_q.err[:, 0, 0]))
+    assert X_q == pytest.approx(g.X_R, rel=0.15)
+
+
+def test_python_control_interop():
+    control = pytest.importorskip("control")
+    p = predict(design("scheme2", DRV, 20.0, 0.7))
+    tfs = p.to_control()
+    np.testing.assert_allclose(np.sort_complex(control.poles(tfs["ref_to_pos"])), np.sort_complex(p.poles),
+                               rtol=1e-9)
+    assert float(control.dcgain(tfs["ref_to_pos"])) == pytest.approx(1.0)
