@@ -13,7 +13,7 @@ CHDR   := $(wildcard csrc/*.h)
 CSTRICT := -std=c99 -Wall -Wextra -Werror -pedantic -ffp-contract=off -Wdouble-promotion -Wshadow -Wstrict-prototypes
 OUT    := out
 
-.PHONY: help install run demo test test-c test-py lint-c sanitize clean distclean
+.PHONY: help install run demo compare test test-c test-py lint-c sanitize clean distclean
 
 help:  ## list the targets
 	@echo "ijc_rt -- independent-joint-control runtime"
@@ -45,6 +45,9 @@ run: $(STAMP)  ## the default scenario (+ single-joint demo)
 	$(PY) -m ijc_rt demo --plot $(OUT)/demo_single_joint.png
 	@if [ -f firmware_sim/scenarios/default.toml ]; then \
 	  $(PY) -m ijc_rt run firmware_sim/scenarios/default.toml --plot $(OUT)/default.png; fi
+
+compare: $(STAMP)  ## the ten-controller comparison study: out/compare/report.md + plots
+	$(PY) -m ijc_rt compare --out $(OUT)/compare --quiet
 
 lint-c:  ## compile csrc/ strictly (-Werror -pedantic, no FMA) in double and float
 	@for p in "" "-DIJC_REAL_FLOAT"; do for f in $(CSRC); do \

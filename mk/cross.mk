@@ -70,8 +70,9 @@ cross: cross-fw  ## Cortex-M4F build of csrc/ + firmware (warning-free) and the 
 cross-report: cross-fw  ## print the flash/RAM/stack/state-per-servo report (checks the budgets)
 	@$(HOSTPY) $(MCU)/report.py $(XDIR)
 
-pil: $(STAMP) cross-fw  ## PIL smoke run of each scheme on emulated Cortex-M4 vs host float; instruction counts
+pil: $(STAMP) cross-fw  ## PIL: smoke run of each scheme vs host float (instruction counts), then the thesis scenarios on the emulated MCU
 	$(PY) -m ijc_rt.pil --smoke
+	@for f in firmware_sim/scenarios/thesis_*.toml; do $(PY) -m ijc_rt run $$f --target pil --quiet || exit 1; done
 
 cross-flags:  ## (internal) print the compiler flags used for csrc/ on the target
 	@echo $(ARM_CC) $(XCORE)
