@@ -18,6 +18,7 @@
 #define IJC_SINH    sinhf
 #define IJC_FABS    fabsf
 #define IJC_PI      3.14159265f
+#define IJC_EPS     1.1920929e-7f   /* FLT_EPSILON */
 #else
 #define R(x)        x
 #define IJC_SQRT    sqrt
@@ -28,6 +29,7 @@
 #define IJC_SINH    sinh
 #define IJC_FABS    fabs
 #define IJC_PI      3.14159265358979323846
+#define IJC_EPS     2.220446049250313e-16   /* DBL_EPSILON */
 #endif
 
 /* finite test that does not depend on fast-math assumptions */

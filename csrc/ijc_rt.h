@@ -93,7 +93,36 @@ typedef enum {
     IJC_E_SAT_V = 58,        /* sat_v: invalid limits or rate (see IJC_E_SAT_*) */
     IJC_E_SAT_A = 59,        /* sat_a: invalid limits or rate */
     IJC_E_SAT_U = 60,        /* sat_u: invalid limits or rate */
-    IJC_E_SAFE_VALUE = 61    /* safe_value: must be finite and within sat_u limits */
+    IJC_E_SAFE_VALUE = 61,   /* safe_value: must be finite and within sat_u limits */
+    /* recursive least squares (ijc_rls_*) */
+    IJC_E_RLS_N = 70,        /* n: number of parameters must be 1..IJC_RLS_MAX */
+    IJC_E_RLS_LAMBDA = 71,   /* lambda: forgetting factor must be finite, 0 < lambda <= 1 */
+    IJC_E_RLS_SIGMA = 72,    /* sigma: F(0) = sigma I, must be finite and > 0 */
+    IJC_E_RLS_FORM = 73,     /* form: unknown RLS form */
+    IJC_E_RLS_BOUND = 74,    /* bound: unknown covariance-bound mode */
+    IJC_E_RLS_TRACE = 75,    /* trace_max: must be finite and >= n * max(sigma, reset_sigma) */
+    IJC_E_RLS_RESET = 76,    /* reset_sigma: must be finite and > 0 */
+    IJC_E_RLS_B0_INDEX = 77, /* b0_index: must be -1 (no projection) or < n */
+    IJC_E_RLS_B0 = 78,       /* b0_min/b0_max: finite, b0_min < b0_max, interval excludes 0 */
+    IJC_E_RLS_DEADZONE = 79, /* dead_zone: must be finite and >= 0 */
+    /* adaptive velocity loop (ijc_adapt_*) */
+    IJC_E_AD_MODEL = 80,     /* model: unknown subsystem model (1, 2, 3) */
+    IJC_E_AD_NJOINTS = 81,   /* n_joints: must be 1..IJC_MAX_JOINTS */
+    IJC_E_AD_JOINT = 82,     /* joint: own index must be < n_joints */
+    IJC_E_AD_NPARAM = 83,    /* model/n_joints: more parameters than IJC_RLS_MAX */
+    IJC_E_AD_CR = 84,        /* c_R1: must be finite with |c_R1| < 1 (C_R stable) */
+    IJC_E_AD_INIT = 85,      /* init: unknown initial-estimate mode */
+    IJC_E_AD_J = 86,         /* J: drive inertia must be finite and > 0 */
+    IJC_E_AD_BV = 87,        /* B_v: viscous friction must be finite and >= 0 */
+    IJC_E_AD_KT = 88,        /* K_t: torque constant must be finite and > 0 */
+    IJC_E_AD_KB = 89,        /* K_B: back-emf constant must be finite and >= 0 */
+    IJC_E_AD_RM = 90,        /* R_m: armature resistance must be finite and > 0 */
+    IJC_E_AD_GEAR = 91,      /* n_gear: gear ratio must be finite and > 0 */
+    IJC_E_AD_B0 = 92,        /* b0_min/b0_max: finite, 0 < b0_min < b0_max (or both 0 = auto
+                                with init = drive) and the crude b0 must be finite, > 0 */
+    IJC_E_AD_LEARN_AMP = 93, /* learn_amp: must be finite and >= 0 */
+    IJC_E_AD_LEARN_TIME = 94,/* learn_time: must be finite and >= 0 */
+    IJC_E_AD_LEARN_HOLD = 95 /* learn_hold: must be >= 1 sample */
 } ijc_err_t;
 
 /* ------------------------------------------------------------------------ */
@@ -252,6 +281,227 @@ bool      ijc_svf_apply(const ijc_svf_t *f, ijc_svf_state_t *st, real_t w, real_
 size_t    ijc_svf_run(ijc_svf_t *f, const real_t *w, real_t *y, size_t n);
 
 /* ------------------------------------------------------------------------ */
+/* Recursive least squares with forgetting factor (THEORY section 7)         */
+/*                                                                            */
+/* One update, given the regressor phi = phi(k-1) and the measured target     */
+/* y = y(k) (for the adaptive loop y = C_R ydot(k)):                          */
+/*   a priori error  eps = y - theta^T phi                                    */
+/*   g = F phi,  s = phi^T F phi                                              */
+/*   APRIORI (Landau, T4.3.14-15; default):                                   */
+/*      theta += g eps / (1 + s)                                              */
+/*   EXACT (exponentially weighted least squares):                            */
+/*      theta += g eps / (lambda + s)          (= F(k) phi eps)               */
+/*   both:  F = (F - g g^T / (lambda + s)) / lambda                           */
+/* For lambda = 1 both equal the batch least-squares estimate regularized by  */
+/* (theta - theta0)^T F(0)^-1 (theta - theta0); for lambda < 1 the EXACT form */
+/* minimizes sum_j lambda^(k-j) e_j^2 + lambda^k (theta-theta0)^T F(0)^-1 (..)*/
+/*                                                                            */
+/* Numerical safety (every step, in this order):                              */
+/*  1. non-finite phi or y, or a non-finite / overflowing intermediate: the   */
+/*     sample is rejected, theta and F are left exactly as they were          */
+/*     (IJC_RLS_REJECTED);                                                    */
+/*  2. dead zone: |eps| <= dead_zone freezes theta AND F (no wind-up while    */
+/*     the error is at noise level; IJC_RLS_DEADZONE); 0 = off;               */
+/*  3. symmetric update: only the upper triangle is computed and mirrored, so */
+/*     F is exactly (bitwise) symmetric at all times;                         */
+/*  4. the new F is certified positive definite (Rump's test: Cholesky of    */
+/*     F - 2 (n+1) eps trace(F) I succeeds, which proves lambda_min(F) > 0    */
+/*     despite rounding); if that fails (round-off, or cond F beyond about    */
+/*     1/(2 (n+1) eps): 4e5 in float for n = 11), F is reset to               */
+/*     reset_sigma I (IJC_RLS_NOT_PD | IJC_RLS_COV_RESET);                    */
+/*  5. covariance bound: if trace F > trace_max, F is reset to reset_sigma I  */
+/*     (bound RESET, default) or scaled to trace trace_max (bound SCALE)      */
+/*     (IJC_RLS_COV_RESET); n * reset_sigma <= trace_max is validated, so     */
+/*     after every update 0 < eig(F) <= trace F <= trace_max;                 */
+/*  6. projection: theta[b0_index] is clamped into [b0_min, b0_max], an       */
+/*     interval that excludes 0 (IJC_RLS_PROJECTED).                          */
+/* Memory: fixed, IJC_RLS_MAX parameters (F stored full, IJC_RLS_MAX^2).      */
+/* Raise IJC_RLS_MAX by compiling every unit (and the cffi build) with        */
+/* -DIJC_RLS_MAX=<n>; model 1 needs 2 + 3 N parameters, model 3 2 N + 1.      */
+/* ------------------------------------------------------------------------ */
+#ifndef IJC_RLS_MAX
+#define IJC_RLS_MAX 12
+#endif
+
+typedef enum { IJC_RLS_APRIORI = 0, IJC_RLS_EXACT = 1 } ijc_rls_form_t;
+typedef enum { IJC_RLS_BOUND_NONE = 0, IJC_RLS_BOUND_RESET = 1, IJC_RLS_BOUND_SCALE = 2 } ijc_rls_bound_t;
+
+/* ijc_rls_update flags (bit-or of): */
+#define IJC_RLS_UPDATED   0x01u  /* theta and F were updated */
+#define IJC_RLS_DEADZONE  0x02u  /* |eps| <= dead_zone: theta and F frozen */
+#define IJC_RLS_REJECTED  0x04u  /* non-finite data or intermediate: sample rejected */
+#define IJC_RLS_PROJECTED 0x08u  /* theta[b0_index] was clamped into [b0_min, b0_max] */
+#define IJC_RLS_COV_RESET 0x10u  /* the covariance bound acted (reset or scale) */
+#define IJC_RLS_NOT_PD    0x20u  /* the updated F failed the Cholesky test (then reset) */
+
+typedef struct {
+    uint32_t        n;          /* number of parameters, 1..IJC_RLS_MAX */
+    real_t          lambda;     /* forgetting factor [-], 0 < lambda <= 1 (default 0.98) */
+    real_t          sigma;      /* F(0) = sigma I [(theta unit)^2 / (target unit)^2 ... per entry: the
+                                   prior variance of each parameter relative to unit noise]; default 100 */
+    ijc_rls_form_t  form;       /* APRIORI (Landau, default) or EXACT weighted LS */
+    ijc_rls_bound_t bound;      /* covariance bound: RESET (default), SCALE, NONE */
+    real_t          trace_max;  /* largest trace of F [(theta unit)^2]; default 1e4 */
+    real_t          reset_sigma;/* F after a bound/PD reset = reset_sigma I [(theta unit)^2]; default 100 */
+    int32_t         b0_index;   /* parameter kept in [b0_min, b0_max]; -1: none (default 0) */
+    real_t          b0_min;     /* projection interval [theta unit], excludes 0 (default 1e-6) */
+    real_t          b0_max;     /* (default 1e6) */
+    real_t          dead_zone;  /* no update while |eps| <= dead_zone [target unit]; 0 = off (default) */
+} ijc_rls_cfg_t;
+
+typedef struct {
+    real_t   theta[IJC_RLS_MAX];               /* estimate theta^(k) */
+    real_t   F[IJC_RLS_MAX * IJC_RLS_MAX];     /* covariance, row-major n x n (stride n), symmetric */
+    real_t   eps;          /* last a priori error [target unit] (0 if rejected) */
+    uint32_t n_updates;    /* accepted updates */
+    uint32_t n_deadzone;   /* samples frozen by the dead zone */
+    uint32_t n_rejected;   /* samples rejected (non-finite data or intermediate) */
+    uint32_t n_projected;  /* projections of theta[b0_index] */
+    uint32_t n_resets;     /* covariance resets / scalings (bound or PD failure) */
+} ijc_rls_state_t;
+
+typedef struct {
+    ijc_rls_cfg_t   cfg;
+    real_t          theta0[IJC_RLS_MAX];       /* initial estimate restored by ijc_rls_reset */
+    ijc_rls_state_t st;
+} ijc_rls_t;
+
+void      ijc_rls_cfg_default(ijc_rls_cfg_t *cfg);   /* n=3, defaults above */
+ijc_err_t ijc_rls_validate(const ijc_rls_cfg_t *cfg);
+/* theta0 may be NULL (zeros); it is projected.  Non-finite entries -> 0. */
+ijc_err_t ijc_rls_init(ijc_rls_t *r, const ijc_rls_cfg_t *cfg, const real_t *theta0);
+/* theta = theta0 (NULL: the one given at init), F = sigma I, counters 0. */
+void      ijc_rls_reset(ijc_rls_t *r, const real_t *theta0);
+/* theta^T phi (phi has n entries); non-finite result possible only for non-finite phi. */
+real_t    ijc_rls_predict(const ijc_rls_t *r, const real_t *phi);
+/* One update; returns IJC_RLS_* flags; eps (may be NULL) gets the a priori error. */
+uint32_t  ijc_rls_update(ijc_rls_t *r, const real_t *phi, real_t y, real_t *eps);
+/* State-explicit form (used by the adaptive servo so that a sample commits only if finite). */
+uint32_t  ijc_rls_apply(const ijc_rls_t *r, ijc_rls_state_t *st, const real_t *phi, real_t y);
+/* m updates in one call: phi is m x n row-major, y has m entries.  eps, flags
+ * (m entries) and theta_hist (m x n: theta after each update) may be NULL.
+ * Returns the number of rejected samples. */
+size_t    ijc_rls_run(ijc_rls_t *r, const real_t *phi, const real_t *y, size_t m,
+                      real_t *eps, uint32_t *flags, real_t *theta_hist);
+/* trace of F */
+real_t    ijc_rls_trace(const ijc_rls_t *r);
+
+/* ------------------------------------------------------------------------ */
+/* Decentralized adaptive velocity loop (THEORY section 7, thesis ch. 4)     */
+/*                                                                            */
+/* Coordinates: the loop works on whatever coordinate the servo is fed.  The */
+/* rig feeds MOTOR-side angles theta = n q [rad] and the bus carries the      */
+/* motor-side positions/velocities of all joints.  The models are linear, so  */
+/* a scaling of y only rescales the parameters; the crude initial estimate    */
+/* takes that into account through joint_side (see below).                   */
+/*                                                                            */
+/* Per sample k (thesis Fig. 4.2), own velocity w = ydot (vel_source):        */
+/*  1. eps(k) = C_R w(k) - theta^(k-1)^T phi(k-1), C_R w(k) = w(k) + c_R1 w(k-1),*/
+/*     phi(k-1) holding the input ACTUALLY APPLIED at k-1 (after sat_u);      */
+/*     RLS update -> theta^(k)  (skipped on the first sample after reset);    */
+/*  2. velocity demand wd(k+1) = sat_v( w_r(k+1) + c (y_r(k) - y(k)) ),       */
+/*     c = K_P k_tp [1/s], w_r(k+1) = vel_d + T acc_d + T^2/2 jerk_d          */
+/*     (the reference velocity one sample ahead);                             */
+/*  3. u_a(k) = [C_R wd(k+1) - sum_{l>=1} theta^_l phi_l(k)] / b0^  (T4.3.10), */
+/*     C_R wd(k+1) = wd(k+1) + c_R1 wd(k);                                    */
+/*  4. v = u_a + v_ff, u = sat_u(v); phi(k)[0] = u - v_ff (the adaptive       */
+/*     loop's share of what was applied: v_ff is a known input whose effect   */
+/*     the coupling parameters then need not learn).                          */
+/* Models (theta, phi), N joints, own joint i, v_j from the bus (own: servo   */
+/* input):                                                                     */
+/*   1: [b0, r0, c_j0, c_j1, c_j2 (j=0..N-1)], [u, w_i, y_j(k), y_j(k-1), y_j(k-2)] */
+/*   2: [b0, r0, h],                             [u, w_i, 1]                  */
+/*   3: [b0, r0, c_j0, c_j1 (j != i), h],        [u, w_i, w_j(k), w_j(k-1), 1] */
+/* r0 = c_R1 - a1.  Crude initial estimate (T4.2.4-7), init = DRIVE:          */
+/*   alpha = K_t / (J R_m) (motor side) or K_t / (n_gear J R_m) (joint_side), */
+/*   beta = (B_v + K_t K_B / R_m) / J, a1 = -e^{-beta T},                      */
+/*   b0 = (alpha/beta)(1 - e^{-beta T})  (alpha T when beta = 0),             */
+/*   theta^(0) = [b0, c_R1 - a1, 0 ...].  init = ZERO: theta^(0) = 0 except   */
+/*   b0^ = b0_min (use with a learning signal).                               */
+/* Learning signal: for the first learn_time [s] after reset u is a PRBS of   */
+/* amplitude learn_amp [V] (16-bit LFSR, seed learn_seed, a new bit every     */
+/* learn_hold samples), open loop (learn_closed = false, thesis) or added to  */
+/* the adaptive control (learn_closed = true).                                */
+/* ------------------------------------------------------------------------ */
+#ifndef IJC_MAX_JOINTS
+#define IJC_MAX_JOINTS 6
+#endif
+
+typedef enum { IJC_AD_MODEL1 = 1, IJC_AD_MODEL2 = 2, IJC_AD_MODEL3 = 3 } ijc_ad_model_t;
+typedef enum { IJC_AD_INIT_DRIVE = 0, IJC_AD_INIT_ZERO = 1 } ijc_ad_init_t;
+
+typedef struct {
+    ijc_ad_model_t model;     /* subsystem model 1, 2 (default) or 3 */
+    uint32_t       n_joints;  /* N, joints on the bus, 1..IJC_MAX_JOINTS (default 1) */
+    uint32_t       joint;     /* own index i, < n_joints (default 0) */
+    real_t         c_R1;      /* C_R(z^-1) = 1 + c_R1 z^-1 [-], |c_R1| < 1; 0 = deadbeat (default) */
+    ijc_rls_cfg_t  rls;       /* estimator; n and b0_index are set from the model (b0 = index 0) */
+    real_t         b0_min;    /* b0^ projection interval [coordinate unit/(s V)]; both 0 (default): */
+    real_t         b0_max;    /*   [b0_crude/10, 10 b0_crude] (init = DRIVE only) */
+    ijc_ad_init_t  init;      /* initial estimate: DRIVE (crude drive model, default) or ZERO */
+    real_t         J;         /* motor-side inertia incl. reflected link inertia J_m + d_ii/n^2 [kg m^2] */
+    real_t         B_v;       /* motor-side viscous friction [N m s/rad] */
+    real_t         K_t;       /* torque constant [N m/A] */
+    real_t         K_B;       /* back-emf constant [V s/rad] */
+    real_t         R_m;       /* armature resistance [Ohm] */
+    real_t         n_gear;    /* gear ratio n [-] (theta = n q) */
+    bool           joint_side;/* false (default): servo fed motor-side angles; true: joint coordinates */
+    real_t         learn_amp; /* learning-signal amplitude [V], >= 0 (default 0 = none) */
+    real_t         learn_time;/* learning-signal duration after reset [s], >= 0 (default 0) */
+    uint32_t       learn_hold;/* samples per PRBS bit, >= 1 (default 1) */
+    uint32_t       learn_seed;/* LFSR seed (0 is replaced by 0xACE1) */
+    bool           learn_closed; /* false: u = PRBS only (default); true: u = adaptive law + PRBS */
+} ijc_adapt_cfg_t;
+
+typedef struct {
+    ijc_rls_state_t rls;      /* estimator state */
+    real_t   phi[IJC_RLS_MAX];/* phi(k-1), with the applied input */
+    real_t   w_prev;          /* own velocity at k-1 [coordinate unit/s] */
+    real_t   wd_prev;         /* velocity demand wd(k) issued at k-1 [coordinate unit/s] */
+    real_t   yh[IJC_MAX_JOINTS][2];   /* model 1: y_j(k-1), y_j(k-2) */
+    real_t   wh[IJC_MAX_JOINTS];      /* model 3: w_j(k-1) */
+    uint32_t k;               /* samples since reset (saturates) */
+    uint32_t lfsr;            /* PRBS state */
+    real_t   prbs;            /* current PRBS level [-], +-1 */
+    uint32_t flags;           /* last IJC_RLS_* flags */
+    bool     primed;          /* phi(k-1) is valid */
+} ijc_adapt_state_t;
+
+typedef struct {
+    ijc_adapt_cfg_t   cfg;
+    real_t            T;           /* sample period [s] */
+    uint32_t          np;          /* number of parameters */
+    uint32_t          learn_n;     /* learning samples = round(learn_time / T) */
+    real_t            a1, b0;      /* crude drive model (0 for init = ZERO) */
+    ijc_rls_t         rls;         /* estimator config + theta0 */
+    ijc_adapt_state_t st;
+} ijc_adapt_t;
+
+void      ijc_adapt_cfg_default(ijc_adapt_cfg_t *cfg);
+ijc_err_t ijc_adapt_validate(const ijc_adapt_cfg_t *cfg, real_t T);
+ijc_err_t ijc_adapt_init(ijc_adapt_t *a, const ijc_adapt_cfg_t *cfg, real_t T);
+void      ijc_adapt_reset(ijc_adapt_t *a);
+/* Parameter count of a model for N joints (0 if unknown). */
+uint32_t  ijc_adapt_nparams(ijc_ad_model_t model, uint32_t n_joints, uint32_t joint);
+/* Crude initial estimate a1, b0 of T4.2.4-7 for this config and T. */
+void      ijc_adapt_crude(const ijc_adapt_cfg_t *cfg, real_t T, real_t *a1, real_t *b0);
+/* ijc_adapt_output flags: the IJC_RLS_* flags of this sample's update, plus */
+#define IJC_AD_LEARNING 0x100u   /* the learning signal is on */
+#define IJC_AD_OPEN     0x200u   /* ... open loop: the output is the learning signal only */
+/* Two-phase step (the servo's use; usable stand-alone).  Phase 1: adapt with
+ * the new measurement (own position y, own velocity w, bus_pos/bus_vel: the
+ * n_joints entries of the bus; the own entries are ignored) and return the
+ * adaptive control u_a(k) [V] for the velocity demand wd_next = wd(k+1).
+ * Works on a copy st of the state so that the caller can discard a sample. */
+real_t    ijc_adapt_output(const ijc_adapt_t *a, ijc_adapt_state_t *st, real_t y, real_t w,
+                           const real_t *bus_pos, const real_t *bus_vel, real_t wd_next,
+                           uint32_t *flags);
+/* Phase 2: the adaptive loop's share of the input actually applied (after
+ * saturation, minus any added feedforward) enters phi(k). */
+void      ijc_adapt_commit(const ijc_adapt_t *a, ijc_adapt_state_t *st, real_t u_share);
+bool      ijc_adapt_state_finite(const ijc_adapt_t *a, const ijc_adapt_state_t *st);
+
+/* ------------------------------------------------------------------------ */
 /* Joint servo                                                               */
 /* ------------------------------------------------------------------------ */
 typedef enum {
@@ -260,7 +510,8 @@ typedef enum {
     IJC_SCHEME_3 = 3,   /* P pos + P vel + PI accel:  C_P = K_P, C_V = K_V, C_A = K_A (1 + s T_A)/s */
     IJC_REG_PI = 11,    /* scheme-1 equivalent:  K_P k_tp (1 + s T_P)/s on e                 */
     IJC_REG_PID = 12,   /* scheme-2 equivalent:  K_V (1 + s T_V)(K_P k_tp + k_tv s)/s on e   */
-    IJC_REG_PIDD2 = 13  /* scheme-3 equivalent:  K_A (1 + s T_A)(K_V K_P k_tp + K_V k_tv s + k_ta s^2)/s */
+    IJC_REG_PIDD2 = 13, /* scheme-3 equivalent:  K_A (1 + s T_A)(K_V K_P k_tp + K_V k_tv s + k_ta s^2)/s */
+    IJC_SCHEME_ADAPTIVE = 20 /* P position (c = K_P k_tp [1/s]) + adaptive velocity loop (THEORY 7) */
 } ijc_scheme_t;
 
 typedef enum { IJC_FF_NONE = 0, IJC_FF_DECENTRALIZED = 1 } ijc_ff_mode_t;
@@ -273,6 +524,10 @@ typedef enum { IJC_VEL_SVF = 0, IJC_VEL_TACH = 1 } ijc_vel_source_t;
  *   scheme 2 / REG_PID:   K_P [1/s] (rad -> rad/s demand), K_V [V/rad], T_V [s]
  *   scheme 3 / REG_PIDD2: K_P [1/s], K_V [1/s] (rad/s -> rad/s^2 demand),
  *                         K_A [V s/rad], T_A [s]
+ *   ADAPTIVE:             K_P k_tp = c [1/s]; sat_v limits the velocity demand
+ *                         wd(k+1); the adaptive law (cfg.adaptive) replaces
+ *                         the velocity PI; sat_u, v_ff, faults as for the
+ *                         fixed schemes; the velocity fed back is vel_source.
  * Fields a scheme does not use are ignored (not validated).
  */
 typedef struct {
@@ -301,6 +556,7 @@ typedef struct {
     ijc_safe_mode_t   safe_mode; /* output while a fault is latched: 0 V, last good, or safe_value */
     real_t            safe_value;/* safe output [V] for IJC_SAFE_VALUE */
     real_t            input_max; /* largest accepted |input| [input unit]; beyond it: fault */
+    ijc_adapt_cfg_t   adaptive;  /* adaptive velocity loop (scheme ADAPTIVE only) */
 } ijc_servo_cfg_t;
 
 /* One sample of servo input.  All members real_t: an array of these is an
@@ -314,8 +570,14 @@ typedef struct {
     real_t jerk_d;   /* desired motor jerk [rad/s^3] (reserved for reference-form feedforward) */
     real_t v_ff;     /* additive feedforward voltage at the innermost point [V]
                         (computed-torque (R_a/k_t) d_d of THEORY section 6; 0 if unused) */
+    real_t bus_pos[IJC_MAX_JOINTS]; /* positions of all joints of the arm, as on a shared
+                        bus [rad, same coordinate as pos]; used by the adaptive scheme
+                        (models 1), the own entry is ignored (pos is used) */
+    real_t bus_vel[IJC_MAX_JOINTS]; /* velocities of all joints [rad/s] (model 3) */
 } ijc_servo_in_t;
-#define IJC_SERVO_IN_N 7
+/* 7 + 2 IJC_MAX_JOINTS (literal for the cffi cdef; checked in ijc_servo.c).
+ * Every column, bus included, must be finite and within input_max. */
+#define IJC_SERVO_IN_N 19
 
 /* One sample of servo output (all real_t; status is returned separately). */
 typedef struct {
@@ -326,8 +588,11 @@ typedef struct {
     real_t ref_v;    /* velocity reference after sat_v [rad/s] (schemes 2, 3; else 0) */
     real_t ref_a;    /* acceleration reference after sat_a [rad/s^2] (scheme 3; else 0) */
     real_t u_unsat;  /* control voltage before sat_u [V] */
+    real_t b0_est;   /* adaptive: estimate b0^ [rad/(s V)] (else 0) */
+    real_t eps;      /* adaptive: a priori adaptation error eps(k) [rad/s] (else 0) */
+    real_t trace_f;  /* adaptive: trace of the covariance F(k) (else 0) */
 } ijc_servo_out_t;
-#define IJC_SERVO_OUT_N 7
+#define IJC_SERVO_OUT_N 10
 
 /* Status word bits */
 #define IJC_ST_SAT_V_HI     0x00000001u  /* velocity reference limited from above */
@@ -338,6 +603,12 @@ typedef struct {
 #define IJC_ST_SAT_U_LO     0x00000020u
 #define IJC_ST_RATE         0x00000040u  /* a rate limit acted */
 #define IJC_ST_SAT_ANY      0x0000007Fu
+#define IJC_ST_AD_LEARN     0x00000100u  /* adaptive: learning signal on */
+#define IJC_ST_AD_PROJ      0x00000200u  /* adaptive: b0^ projected into its interval */
+#define IJC_ST_AD_COV       0x00000400u  /* adaptive: covariance bound / PD reset acted */
+#define IJC_ST_AD_DEADZONE  0x00000800u  /* adaptive: error in the dead zone, estimates frozen */
+#define IJC_ST_AD_REJECT    0x00001000u  /* adaptive: estimator rejected the sample */
+#define IJC_ST_AD_ANY       0x00001F00u
 #define IJC_ST_FAULT_INPUT  0x00010000u  /* a non-finite or out-of-range input (latched) */
 #define IJC_ST_FAULT_NUMERIC 0x00020000u /* a non-finite intermediate; sample discarded (latched) */
 #define IJC_ST_FAULT_CONFIG 0x00040000u  /* servo not initialised with a valid config */
@@ -366,6 +637,7 @@ typedef struct {
     real_t            ff_uv;     /* vel_d  -> voltage [V s/rad]                       */
     real_t            ff_ua;     /* acc_d  -> voltage [V s^2/rad]                     */
     ijc_servo_state_t st;
+    ijc_adapt_t       ad;        /* adaptive loop (scheme ADAPTIVE; its own state ad.st) */
 } ijc_servo_t;
 
 void      ijc_servo_cfg_default(ijc_servo_cfg_t *cfg);

@@ -5,7 +5,8 @@
 static bool scheme_known(ijc_scheme_t sc)
 {
     return sc == IJC_SCHEME_1 || sc == IJC_SCHEME_2 || sc == IJC_SCHEME_3 ||
-           sc == IJC_REG_PI || sc == IJC_REG_PID || sc == IJC_REG_PIDD2;
+           sc == IJC_REG_PI || sc == IJC_REG_PID || sc == IJC_REG_PIDD2 ||
+           sc == IJC_SCHEME_ADAPTIVE;
 }
 static bool uses_vel_loop(ijc_scheme_t sc)   /* k_tv, K_V used */
 {
@@ -49,6 +50,7 @@ void ijc_servo_cfg_default(ijc_servo_cfg_t *c)
     c->safe_mode = IJC_SAFE_ZERO;
     c->safe_value = R(0.0);
     c->input_max = R(1e6);
+    ijc_adapt_cfg_default(&c->adaptive);
 }
 
 ijc_err_t ijc_servo_validate(const ijc_servo_cfg_t *c)
@@ -71,7 +73,8 @@ ijc_err_t ijc_servo_validate(const ijc_servo_cfg_t *c)
     if (c->aw != IJC_AW_CLAMP && c->aw != IJC_AW_BACKCALC && c->aw != IJC_AW_NONE)
         return IJC_E_PI_AW;
     if (c->aw == IJC_AW_BACKCALC && !(ijc_finite(c->Tt) && c->Tt >= c->T)) return IJC_E_PI_TT;
-    if (c->sat_v.enabled && !(c->scheme == IJC_SCHEME_2 || c->scheme == IJC_SCHEME_3))
+    if (c->sat_v.enabled && !(c->scheme == IJC_SCHEME_2 || c->scheme == IJC_SCHEME_3 ||
+                              c->scheme == IJC_SCHEME_ADAPTIVE))
         return IJC_E_SAT_V_UNUSED;
     if (ijc_sat_validate(&c->sat_v) != IJC_OK) return IJC_E_SAT_V;
     if (c->sat_a.enabled && c->scheme != IJC_SCHEME_3) return IJC_E_SAT_A_UNUSED;
@@ -95,6 +98,7 @@ ijc_err_t ijc_servo_validate(const ijc_servo_cfg_t *c)
          (c->sat_u.enabled && (c->safe_value < c->sat_u.lo || c->safe_value > c->sat_u.hi))))
         return IJC_E_SAFE_VALUE;
     if (!ijc_pos_finite(c->input_max)) return IJC_E_INPUT_MAX;
+    if (c->scheme == IJC_SCHEME_ADAPTIVE) return ijc_adapt_validate(&c->adaptive, c->T);
     return IJC_OK;
 }
 
@@ -146,6 +150,9 @@ ijc_err_t ijc_servo_init(ijc_servo_t *s, const ijc_servo_cfg_t *c)
         pc.K = c->K_A; pc.Ti = c->T_A;
         if (ff) { s->ff_p = c->k_tv; s->ff_a = c->k_ta + R(1.0) / (c->ff_k_m * c->K_A); }
         break;
+    case IJC_SCHEME_ADAPTIVE:
+        pc.K = R(1.0); pc.Ti = R(0.0);   /* integrator unused */
+        break;
     case IJC_REG_PIDD2:
     default:
         pc.K = c->K_A; pc.Ti = c->T_A;
@@ -162,6 +169,9 @@ ijc_err_t ijc_servo_init(ijc_servo_t *s, const ijc_servo_cfg_t *c)
     svf = c->svf;
     svf.T = c->T;
     if ((e = ijc_svf_init(&s->svf, &svf)) != IJC_OK) return e;
+    if (c->scheme == IJC_SCHEME_ADAPTIVE &&
+        (e = ijc_adapt_init(&s->ad, &c->adaptive, c->T)) != IJC_OK)
+        return e;
     s->ok = true;
     ijc_servo_reset(s, R(0.0));
     return IJC_OK;
@@ -183,6 +193,7 @@ void ijc_servo_reset(ijc_servo_t *s, real_t pos0)
     s->st.svf = s->svf.st;
     s->st.u_last = R(0.0);
     s->st.fault = 0u;
+    if (s->cfg.scheme == IJC_SCHEME_ADAPTIVE) ijc_adapt_reset(&s->ad);
 }
 
 static real_t safe_output(const ijc_servo_t *s)
@@ -197,11 +208,14 @@ static real_t safe_output(const ijc_servo_t *s)
 
 static bool input_ok(const ijc_servo_in_t *in, real_t lim)
 {
-    const real_t v[IJC_SERVO_IN_N] = { in->pos, in->vel, in->pos_d, in->vel_d,
+    const real_t v[7] = { in->pos, in->vel, in->pos_d, in->vel_d,
                                        in->acc_d, in->jerk_d, in->v_ff };
     int i;
-    for (i = 0; i < IJC_SERVO_IN_N; ++i)
+    for (i = 0; i < 7; ++i)
         if (!(IJC_FABS(v[i]) <= lim)) return false;   /* false for NaN too */
+    for (i = 0; i < IJC_MAX_JOINTS; ++i)
+        if (!(IJC_FABS(in->bus_pos[i]) <= lim) || !(IJC_FABS(in->bus_vel[i]) <= lim))
+            return false;
     return true;
 }
 
@@ -223,13 +237,19 @@ static void out_safe(const ijc_servo_t *s, ijc_servo_out_t *out, real_t u)
     out->ref_v = R(0.0);
     out->ref_a = R(0.0);
     out->u_unsat = u;
+    out->b0_est = R(0.0);
+    out->eps = R(0.0);
+    out->trace_f = R(0.0);
 }
 
 uint32_t ijc_servo_step(ijc_servo_t *s, const ijc_servo_in_t *in, ijc_servo_out_t *out)
 {
     ijc_servo_state_t nx;
+    ijc_adapt_state_t ast;
     real_t y[3], pos_e, vel_e, acc_e, e, x, v, u, ref_v = R(0.0), ref_a = R(0.0);
-    uint32_t fv = 0u, fa = 0u, fu = 0u, status = 0u;
+    real_t vff_used = R(0.0);
+    uint32_t fv = 0u, fa = 0u, fu = 0u, af = 0u, status = 0u;
+    bool adaptive;
     const ijc_servo_cfg_t *c;
 
     if (!s || !s->ok || !in) {
@@ -246,6 +266,8 @@ uint32_t ijc_servo_step(ijc_servo_t *s, const ijc_servo_in_t *in, ijc_servo_out_
     }
 
     nx = s->st;
+    adaptive = (c->scheme == IJC_SCHEME_ADAPTIVE);
+    if (adaptive) ast = s->ad.st;
     /* --- estimates ------------------------------------------------------ */
     if (c->svf.input == IJC_SVF_POSITION) {
         (void)ijc_svf_apply(&s->svf, &nx.svf, in->pos, y);
@@ -279,6 +301,18 @@ uint32_t ijc_servo_step(ijc_servo_t *s, const ijc_servo_in_t *in, ijc_servo_out_
         v = ijc_pi_output(&s->pi, &nx.pi, x) + in->v_ff;
         break;
     }
+    case IJC_SCHEME_ADAPTIVE: {
+        /* THEORY 7: wd(k+1) = w_r(k+1) + c (y_r(k) - y(k)), w_r one sample ahead */
+        real_t wr = in->vel_d + c->T * in->acc_d + R(0.5) * c->T * c->T * in->jerk_d;
+        real_t uP = c->K_P * c->k_tp * e + wr;
+        real_t ua;
+        ref_v = ijc_sat_apply(&s->sat_v, &nx.sat_v, uP, &fv);
+        ua = ijc_adapt_output(&s->ad, &ast, in->pos, vel_e, in->bus_pos, in->bus_vel, ref_v, &af);
+        vff_used = (af & IJC_AD_OPEN) ? R(0.0) : in->v_ff;
+        x = R(0.0);
+        v = ua + vff_used;
+        break;
+    }
     case IJC_SCHEME_1:
     case IJC_REG_PI:
     case IJC_REG_PID:
@@ -293,7 +327,17 @@ uint32_t ijc_servo_step(ijc_servo_t *s, const ijc_servo_in_t *in, ijc_servo_out_
     }
     }
     u = ijc_sat_apply(&s->sat_u, &nx.sat_u, v, &fu);
-    ijc_pi_update(&s->pi, &nx.pi, x, v, u, 0);
+    if (adaptive) {
+        /* the regressor gets the input actually applied (after sat_u) */
+        ijc_adapt_commit(&s->ad, &ast, u - vff_used);
+        if (af & IJC_AD_LEARNING) status |= IJC_ST_AD_LEARN;
+        if (af & IJC_RLS_PROJECTED) status |= IJC_ST_AD_PROJ;
+        if (af & IJC_RLS_COV_RESET) status |= IJC_ST_AD_COV;
+        if (af & IJC_RLS_DEADZONE) status |= IJC_ST_AD_DEADZONE;
+        if (af & IJC_RLS_REJECTED) status |= IJC_ST_AD_REJECT;
+    } else {
+        ijc_pi_update(&s->pi, &nx.pi, x, v, u, 0);
+    }
 
     if (fv & IJC_SAT_HI) status |= IJC_ST_SAT_V_HI;
     if (fv & IJC_SAT_LO) status |= IJC_ST_SAT_V_LO;
@@ -304,13 +348,15 @@ uint32_t ijc_servo_step(ijc_servo_t *s, const ijc_servo_in_t *in, ijc_servo_out_
     if ((fv | fa | fu) & IJC_SAT_RATE) status |= IJC_ST_RATE;
 
     if (!ijc_finite(u) || !ijc_finite(v) || !ijc_finite(pos_e) || !ijc_finite(vel_e) ||
-        !ijc_finite(acc_e) || !state_finite(&nx) || ((fv | fa | fu) & IJC_SAT_FAULT)) {
+        !ijc_finite(acc_e) || !state_finite(&nx) || ((fv | fa | fu) & IJC_SAT_FAULT) ||
+        (adaptive && !ijc_adapt_state_finite(&s->ad, &ast))) {
         s->st.fault = IJC_ST_FAULT_NUMERIC;       /* discard the sample */
         out_safe(s, out, safe_output(s));
         return s->st.fault | IJC_ST_FAULT | status;
     }
     nx.u_last = u;
     s->st = nx;
+    if (adaptive) s->ad.st = ast;
     if (out) {
         out->u = u;
         out->pos_est = pos_e;
@@ -319,6 +365,17 @@ uint32_t ijc_servo_step(ijc_servo_t *s, const ijc_servo_in_t *in, ijc_servo_out_
         out->ref_v = ref_v;
         out->ref_a = ref_a;
         out->u_unsat = v;
+        out->b0_est = R(0.0);
+        out->eps = R(0.0);
+        out->trace_f = R(0.0);
+        if (adaptive) {
+            uint32_t i, np = s->ad.np;
+            real_t tr = R(0.0);
+            for (i = 0; i < np; ++i) tr += ast.rls.F[i * np + i];
+            out->b0_est = ast.rls.theta[0];
+            out->eps = ast.rls.eps;
+            out->trace_f = tr;
+        }
     }
     return status;
 }
@@ -343,4 +400,5 @@ void ijc_servo_reset_batch(ijc_servo_t *s, size_t n, const real_t *pos0)
 
 /* compile-time layout checks: the in/out structs are plain real_t arrays */
 typedef char ijc_check_in_layout[(sizeof(ijc_servo_in_t) == IJC_SERVO_IN_N * sizeof(real_t)) ? 1 : -1];
+typedef char ijc_check_in_n[(IJC_SERVO_IN_N == 7 + 2 * IJC_MAX_JOINTS) ? 1 : -1];
 typedef char ijc_check_out_layout[(sizeof(ijc_servo_out_t) == IJC_SERVO_OUT_N * sizeof(real_t)) ? 1 : -1];

@@ -21,8 +21,10 @@ from cffi import FFI
 
 HERE = os.path.dirname(os.path.abspath(__file__))
 CSRC = os.path.normpath(os.path.join(HERE, os.pardir, "csrc"))
-SOURCES = ("ijc_sat.c", "ijc_pi.c", "ijc_svf.c", "ijc_servo.c")
+SOURCES = ("ijc_sat.c", "ijc_pi.c", "ijc_svf.c", "ijc_rls.c", "ijc_adaptive.c", "ijc_servo.c")
 # No fused multiply-add: the host float build must compute what the MCU computes.
+# compile-time sizes used as array dimensions in the public structs
+ARRAY_DIMS = ("IJC_RLS_MAX", "IJC_MAX_JOINTS")
 CFLAGS = ["-std=c99", "-O2", "-ffp-contract=off", "-fno-fast-math"]
 
 
@@ -38,7 +40,12 @@ def header_cdef(real: str) -> str:
         line = raw.strip()
         if line.startswith("#"):
             m = re.match(r"#define\s+(IJC_[A-Z0-9_]+)\s+(0x[0-9A-Fa-f]+u?|\d+u?)\s*$", line)
-            if m and m.group(1) not in ("IJC_REAL_IS_FLOAT",):
+            if m and m.group(1) in ARRAY_DIMS:
+                # array dimensions must be literal in the cdef; the API-mode
+                # build checks the struct layout, so a -D override that differs
+                # fails loudly instead of corrupting memory
+                out.append(f"#define {m.group(1)} {m.group(2)}")
+            elif m and m.group(1) not in ("IJC_REAL_IS_FLOAT",):
                 out.append(f"#define {m.group(1)} ...")
             if line.startswith("#ifdef IJC_REAL_FLOAT") or line.startswith("#ifdef __cplusplus"):
                 depth_skip += 1

@@ -11,11 +11,12 @@ from dataclasses import dataclass, field, fields, replace
 from typing import Any, Mapping
 
 from ._lib import Backend, backend
+from .adaptive import AdaptiveConfig
 from .errors import IjcConfigError, raise_for_code
 
 SCHEMES: dict[str, int] = {
     "scheme1": 1, "scheme2": 2, "scheme3": 3,
-    "pi": 11, "pid": 12, "pidd2": 13,
+    "pi": 11, "pid": 12, "pidd2": 13, "adaptive": 20,
 }
 SCHEME_NAMES = {v: k for k, v in SCHEMES.items()}
 EQUIVALENT = {"scheme1": "pi", "scheme2": "pid", "scheme3": "pidd2"}
@@ -92,7 +93,9 @@ class ServoConfig:
 
     Gain units depend on the scheme (transducer constants dimensionless):
     scheme1/pi: K_P [V/(rad s)], T_P [s]; scheme2/pid: K_P [1/s], K_V [V/rad],
-    T_V [s]; scheme3/pidd2: K_P [1/s], K_V [1/s], K_A [V s/rad], T_A [s].
+    T_V [s]; scheme3/pidd2: K_P [1/s], K_V [1/s], K_A [V s/rad], T_A [s];
+    adaptive: K_P k_tp = c [1/s] (position gain of THEORY 7); ``adaptive`` is
+    the adaptive velocity loop (None: the C defaults, = AdaptiveConfig()).
     """
 
     scheme: str | int = "scheme2"
@@ -120,6 +123,7 @@ class ServoConfig:
     safe: str = "zero"              # output while faulted: zero | hold | value
     safe_value: float = 0.0         # [V] for safe = value
     input_max: float = 1e6          # largest accepted |input| [input unit]
+    adaptive: AdaptiveConfig | None = None  # adaptive velocity loop (scheme 'adaptive')
 
     def replace(self, **kw: Any) -> "ServoConfig":
         return replace(self, **kw)
@@ -129,6 +133,9 @@ class ServoConfig:
         v["svf.wn"], v["svf.zeta"] = self.svf.wn, self.svf.zeta
         v["svf.disc"], v["svf.input"] = self.svf.disc, self.svf.input
         v["lo/hi"] = None
+        if self.adaptive is not None:
+            for k, val in self.adaptive.values().items():
+                v.setdefault(k, val)
         return v
 
     def fill(self, c: Any) -> None:
@@ -151,6 +158,8 @@ class ServoConfig:
         c.vel_source = _enum(VEL_SOURCE, self.vel_source, "vel_source")
         c.ff_mode = _enum(FF, self.ff, "ff")
         c.safe_mode = _enum(SAFE, self.safe, "safe")
+        if self.adaptive is not None:
+            self.adaptive.fill(c.adaptive)
 
     def to_c(self, be: Backend | None = None) -> Any:
         be = be or backend()

@@ -1,0 +1,288 @@
+/* ijc_adaptive.c -- decentralized model-reference adaptive velocity loop
+ * (THEORY section 7, thesis chapter 4): regressors of models 1/2/3, crude
+ * initial estimate, PRBS learning signal, control law T4.3.10. */
+#include "ijc_internal.h"
+
+void ijc_adapt_cfg_default(ijc_adapt_cfg_t *c)
+{
+    if (!c) return;
+    c->model = IJC_AD_MODEL2;
+    c->n_joints = 1u;
+    c->joint = 0u;
+    c->c_R1 = R(0.0);
+    ijc_rls_cfg_default(&c->rls);
+    c->b0_min = R(0.0);
+    c->b0_max = R(0.0);
+    c->init = IJC_AD_INIT_DRIVE;
+    /* linear test drive of firmware_sim/linear_joint.py (k_m = 9.9 rad/(V s),
+     * T_m = 0.08 s) expressed as a DC motor: K_B = 1/k_m, K_t = K_B, R_m = 1,
+     * J = T_m K_t K_B / R_m; motor side, no friction */
+    c->K_B = R(1.0) / R(9.9);
+    c->K_t = R(1.0) / R(9.9);
+    c->R_m = R(1.0);
+    c->J = R(0.08) / (R(9.9) * R(9.9));
+    c->B_v = R(0.0);
+    c->n_gear = R(1.0);
+    c->joint_side = false;
+    c->learn_amp = R(0.0);
+    c->learn_time = R(0.0);
+    c->learn_hold = 1u;
+    c->learn_seed = 0xACE1u;
+    c->learn_closed = false;
+}
+
+uint32_t ijc_adapt_nparams(ijc_ad_model_t model, uint32_t N, uint32_t joint)
+{
+    (void)joint;
+    switch (model) {
+    case IJC_AD_MODEL1: return 2u + 3u * N;
+    case IJC_AD_MODEL2: return 3u;
+    case IJC_AD_MODEL3: return N >= 1u ? 2u * N + 1u : 0u;
+    default: return 0u;
+    }
+}
+
+/* (1 - e^{-x}) / x for x >= 0, accurate near 0 */
+static real_t one_minus_exp_over(real_t x)
+{
+    if (x < R(1e-4)) return R(1.0) - x * (R(0.5) - x / R(6.0));
+    return (R(1.0) - IJC_EXP(-x)) / x;
+}
+
+void ijc_adapt_crude(const ijc_adapt_cfg_t *c, real_t T, real_t *a1, real_t *b0)
+{
+    real_t alpha, beta;
+    if (!c) return;
+    alpha = c->K_t / (c->J * c->R_m);
+    if (c->joint_side) alpha = alpha / c->n_gear;
+    beta = (c->B_v + c->K_t * c->K_B / c->R_m) / c->J;
+    if (a1) *a1 = -IJC_EXP(-beta * T);
+    if (b0) *b0 = alpha * T * one_minus_exp_over(beta * T);
+}
+
+static bool model_known(ijc_ad_model_t m)
+{
+    return m == IJC_AD_MODEL1 || m == IJC_AD_MODEL2 || m == IJC_AD_MODEL3;
+}
+
+/* resolved b0 interval (auto from the crude model when both are 0) */
+static void b0_interval(const ijc_adapt_cfg_t *c, real_t b0c, real_t *lo, real_t *hi)
+{
+    if (c->b0_min == R(0.0) && c->b0_max == R(0.0)) {
+        *lo = b0c / R(10.0);
+        *hi = b0c * R(10.0);
+    } else {
+        *lo = c->b0_min;
+        *hi = c->b0_max;
+    }
+}
+
+static ijc_err_t validate_and_rls(const ijc_adapt_cfg_t *c, real_t T, ijc_rls_cfg_t *rc,
+                                  real_t *a1, real_t *b0)
+{
+    uint32_t np;
+    real_t lo, hi;
+    ijc_err_t e;
+    if (!c) return IJC_E_NULL;
+    if (!ijc_pos_finite(T)) return IJC_E_T;
+    if (!model_known(c->model)) return IJC_E_AD_MODEL;
+    if (c->n_joints < 1u || c->n_joints > (uint32_t)IJC_MAX_JOINTS) return IJC_E_AD_NJOINTS;
+    if (c->joint >= c->n_joints) return IJC_E_AD_JOINT;
+    np = ijc_adapt_nparams(c->model, c->n_joints, c->joint);
+    if (np < 1u || np > (uint32_t)IJC_RLS_MAX) return IJC_E_AD_NPARAM;
+    if (!(ijc_finite(c->c_R1) && IJC_FABS(c->c_R1) < R(1.0))) return IJC_E_AD_CR;
+    if (c->init != IJC_AD_INIT_DRIVE && c->init != IJC_AD_INIT_ZERO) return IJC_E_AD_INIT;
+    *a1 = R(0.0);
+    *b0 = R(0.0);
+    if (c->init == IJC_AD_INIT_DRIVE) {
+        if (!ijc_pos_finite(c->J)) return IJC_E_AD_J;
+        if (!ijc_nonneg_finite(c->B_v)) return IJC_E_AD_BV;
+        if (!ijc_pos_finite(c->K_t)) return IJC_E_AD_KT;
+        if (!ijc_nonneg_finite(c->K_B)) return IJC_E_AD_KB;
+        if (!ijc_pos_finite(c->R_m)) return IJC_E_AD_RM;
+        if (!ijc_pos_finite(c->n_gear)) return IJC_E_AD_GEAR;
+        ijc_adapt_crude(c, T, a1, b0);
+        if (!(ijc_pos_finite(*b0) && ijc_finite(*a1))) return IJC_E_AD_B0;
+    } else if (c->b0_min == R(0.0) && c->b0_max == R(0.0)) {
+        return IJC_E_AD_B0;   /* auto interval needs the crude model */
+    }
+    b0_interval(c, *b0, &lo, &hi);
+    if (!(ijc_finite(lo) && ijc_finite(hi) && lo > R(0.0) && lo < hi)) return IJC_E_AD_B0;
+    if (!ijc_nonneg_finite(c->learn_amp)) return IJC_E_AD_LEARN_AMP;
+    if (!ijc_nonneg_finite(c->learn_time) || !(c->learn_time / T < R(4e9)))
+        return IJC_E_AD_LEARN_TIME;
+    if (c->learn_hold < 1u) return IJC_E_AD_LEARN_HOLD;
+    *rc = c->rls;
+    rc->n = np;
+    rc->b0_index = 0;
+    rc->b0_min = lo;
+    rc->b0_max = hi;
+    e = ijc_rls_validate(rc);
+    return e;
+}
+
+ijc_err_t ijc_adapt_validate(const ijc_adapt_cfg_t *c, real_t T)
+{
+    ijc_rls_cfg_t rc;
+    real_t a1, b0;
+    return validate_and_rls(c, T, &rc, &a1, &b0);
+}
+
+ijc_err_t ijc_adapt_init(ijc_adapt_t *a, const ijc_adapt_cfg_t *c, real_t T)
+{
+    ijc_rls_cfg_t rc;
+    real_t a1, b0, th[IJC_RLS_MAX];
+    uint32_t i;
+    ijc_err_t e;
+    if (!a) return IJC_E_NULL;
+    e = validate_and_rls(c, T, &rc, &a1, &b0);
+    if (e != IJC_OK) return e;
+    a->cfg = *c;
+    a->cfg.rls = rc;
+    a->T = T;
+    a->np = rc.n;
+    a->learn_n = (uint32_t)(c->learn_time / T + R(0.5));
+    if (c->learn_amp == R(0.0)) a->learn_n = 0u;
+    a->a1 = a1;
+    a->b0 = b0;
+    for (i = 0; i < (uint32_t)IJC_RLS_MAX; ++i) th[i] = R(0.0);
+    if (c->init == IJC_AD_INIT_DRIVE) {
+        th[0] = b0;
+        th[1] = c->c_R1 - a1;            /* r0 = c_R1 - a1 */
+    } else {
+        th[0] = rc.b0_min;
+    }
+    e = ijc_rls_init(&a->rls, &rc, th);
+    if (e != IJC_OK) return e;
+    ijc_adapt_reset(a);
+    return IJC_OK;
+}
+
+void ijc_adapt_reset(ijc_adapt_t *a)
+{
+    uint32_t i;
+    if (!a) return;
+    ijc_rls_reset(&a->rls, NULL);
+    a->st.rls = a->rls.st;
+    for (i = 0; i < (uint32_t)IJC_RLS_MAX; ++i) a->st.phi[i] = R(0.0);
+    for (i = 0; i < (uint32_t)IJC_MAX_JOINTS; ++i) {
+        a->st.yh[i][0] = a->st.yh[i][1] = R(0.0);
+        a->st.wh[i] = R(0.0);
+    }
+    a->st.w_prev = R(0.0);
+    a->st.wd_prev = R(0.0);
+    a->st.k = 0u;
+    a->st.lfsr = (a->cfg.learn_seed & 0xFFFFu) ? (a->cfg.learn_seed & 0xFFFFu) : 0xACE1u;
+    a->st.prbs = R(1.0);
+    a->st.flags = 0u;
+    a->st.primed = false;
+}
+
+real_t ijc_adapt_output(const ijc_adapt_t *a, ijc_adapt_state_t *st, real_t y, real_t w,
+                        const real_t *bus_pos, const real_t *bus_vel, real_t wd_next,
+                        uint32_t *flags)
+{
+    const ijc_adapt_cfg_t *c;
+    real_t phi[IJC_RLS_MAX], num, u;
+    uint32_t i, j, p, N, me, f = 0u;
+    if (flags) *flags = 0u;
+    if (!a || !st || !bus_pos || !bus_vel) return R(0.0);
+    c = &a->cfg;
+    N = c->n_joints;
+    me = c->joint;
+
+    /* own signals come from the servo input, not the bus */
+#define YJ(j) ((j) == me ? y : bus_pos[(j)])
+#define WJ(j) ((j) == me ? w : bus_vel[(j)])
+    if (!st->primed) {
+        for (j = 0; j < N; ++j) {
+            st->yh[j][0] = st->yh[j][1] = YJ(j);
+            st->wh[j] = WJ(j);
+        }
+        st->w_prev = w;
+        st->wd_prev = w;
+    } else {
+        /* 1. adaptation with the regressor holding the applied input */
+        f = ijc_rls_apply(&a->rls, &st->rls, st->phi, w + c->c_R1 * st->w_prev);
+    }
+    /* regressor phi(k); phi[0] = u(k) is filled in by ijc_adapt_commit */
+    for (i = 0; i < (uint32_t)IJC_RLS_MAX; ++i) phi[i] = R(0.0);
+    phi[1] = w;
+    p = 2u;
+    switch (c->model) {
+    case IJC_AD_MODEL1:
+        for (j = 0; j < N; ++j) {
+            phi[p++] = YJ(j);
+            phi[p++] = st->yh[j][0];
+            phi[p++] = st->yh[j][1];
+        }
+        break;
+    case IJC_AD_MODEL3:
+        for (j = 0; j < N; ++j) {
+            if (j == me) continue;
+            phi[p++] = WJ(j);
+            phi[p++] = st->wh[j];
+        }
+        phi[p++] = R(1.0);
+        break;
+    case IJC_AD_MODEL2:
+    default:
+        phi[p++] = R(1.0);
+        break;
+    }
+    /* 3. control law T4.3.10: theta^T phi(k) = C_R wd(k+1) solved for u(k) */
+    num = wd_next + c->c_R1 * st->wd_prev;
+    for (i = 1u; i < a->np; ++i) num -= st->rls.theta[i] * phi[i];
+    u = num / st->rls.theta[0];          /* theta[0] in [b0_min, b0_max] > 0 */
+    /* learning signal */
+    if (st->k < a->learn_n) {
+        if (st->k % c->learn_hold == 0u) {
+            uint32_t l = st->lfsr;
+            l = (l >> 1) ^ ((0u - (l & 1u)) & 0xB400u);
+            st->lfsr = l & 0xFFFFu;
+            st->prbs = (st->lfsr & 1u) ? R(1.0) : R(-1.0);
+        }
+        f |= IJC_AD_LEARNING;
+        if (c->learn_closed) {
+            u += c->learn_amp * st->prbs;
+        } else {
+            u = c->learn_amp * st->prbs;
+            f |= IJC_AD_OPEN;
+        }
+    }
+    /* histories for the next sample */
+    for (j = 0; j < N; ++j) {
+        st->yh[j][1] = st->yh[j][0];
+        st->yh[j][0] = YJ(j);
+        st->wh[j] = WJ(j);
+    }
+#undef YJ
+#undef WJ
+    for (i = 0; i < (uint32_t)IJC_RLS_MAX; ++i) st->phi[i] = phi[i];
+    st->w_prev = w;
+    st->wd_prev = wd_next;
+    if (st->k < 0xFFFFFFFFu) ++st->k;
+    st->flags = f;
+    if (flags) *flags = f;
+    return u;
+}
+
+void ijc_adapt_commit(const ijc_adapt_t *a, ijc_adapt_state_t *st, real_t u_share)
+{
+    (void)a;
+    if (!st) return;
+    st->phi[0] = u_share;
+    st->primed = true;
+}
+
+bool ijc_adapt_state_finite(const ijc_adapt_t *a, const ijc_adapt_state_t *st)
+{
+    uint32_t i;
+    if (!a || !st) return false;
+    for (i = 0; i < a->np; ++i) if (!ijc_finite(st->rls.theta[i]) || !ijc_finite(st->phi[i])) return false;
+    for (i = 0; i < a->np * a->np; ++i) if (!ijc_finite(st->rls.F[i])) return false;
+    for (i = 0; i < a->cfg.n_joints; ++i)
+        if (!ijc_finite(st->yh[i][0]) || !ijc_finite(st->yh[i][1]) || !ijc_finite(st->wh[i]))
+            return false;
+    return ijc_finite(st->w_prev) && ijc_finite(st->wd_prev) && ijc_finite(st->rls.eps);
+}

@@ -1,0 +1,275 @@
+/* ijc_rls.c -- recursive least squares with forgetting factor, a priori
+ * (Landau) and exact exponentially weighted forms, with the numerical
+ * safeguards documented in ijc_rt.h.  Fixed memory (IJC_RLS_MAX). */
+#include "ijc_internal.h"
+
+typedef char ijc_check_rls_max[(IJC_RLS_MAX >= 1 && IJC_RLS_MAX <= 64) ? 1 : -1];
+
+void ijc_rls_cfg_default(ijc_rls_cfg_t *c)
+{
+    if (!c) return;
+    c->n = 3u;
+    c->lambda = R(0.98);
+    c->sigma = R(100.0);
+    c->form = IJC_RLS_APRIORI;
+    c->bound = IJC_RLS_BOUND_RESET;
+    c->trace_max = R(1e4);
+    c->reset_sigma = R(100.0);
+    c->b0_index = 0;
+    c->b0_min = R(1e-6);
+    c->b0_max = R(1e6);
+    c->dead_zone = R(0.0);
+}
+
+ijc_err_t ijc_rls_validate(const ijc_rls_cfg_t *c)
+{
+    real_t smax;
+    if (!c) return IJC_E_NULL;
+    if (c->n < 1u || c->n > (uint32_t)IJC_RLS_MAX) return IJC_E_RLS_N;
+    if (!(ijc_finite(c->lambda) && c->lambda > R(0.0) && c->lambda <= R(1.0)))
+        return IJC_E_RLS_LAMBDA;
+    if (!ijc_pos_finite(c->sigma)) return IJC_E_RLS_SIGMA;
+    if (c->form != IJC_RLS_APRIORI && c->form != IJC_RLS_EXACT) return IJC_E_RLS_FORM;
+    if (c->bound != IJC_RLS_BOUND_NONE && c->bound != IJC_RLS_BOUND_RESET &&
+        c->bound != IJC_RLS_BOUND_SCALE)
+        return IJC_E_RLS_BOUND;
+    if (c->bound != IJC_RLS_BOUND_NONE && !ijc_pos_finite(c->reset_sigma)) return IJC_E_RLS_RESET;
+    if (c->bound != IJC_RLS_BOUND_NONE) {
+        smax = c->sigma > c->reset_sigma ? c->sigma : c->reset_sigma;
+        if (!(ijc_finite(c->trace_max) && c->trace_max >= (real_t)c->n * smax))
+            return IJC_E_RLS_TRACE;
+    } else if (!ijc_pos_finite(c->reset_sigma)) {
+        return IJC_E_RLS_RESET;   /* still used after a failed PD test */
+    }
+    if (c->b0_index < -1 || (c->b0_index >= 0 && (uint32_t)c->b0_index >= c->n))
+        return IJC_E_RLS_B0_INDEX;
+    if (c->b0_index >= 0 &&
+        !(ijc_finite(c->b0_min) && ijc_finite(c->b0_max) && c->b0_min < c->b0_max &&
+          (c->b0_min > R(0.0) || c->b0_max < R(0.0))))
+        return IJC_E_RLS_B0;
+    if (!ijc_nonneg_finite(c->dead_zone)) return IJC_E_RLS_DEADZONE;
+    return IJC_OK;
+}
+
+static void set_diag(real_t *F, uint32_t n, real_t s)
+{
+    uint32_t i, j;
+    for (i = 0; i < n; ++i)
+        for (j = 0; j < n; ++j) F[i * n + j] = (i == j) ? s : R(0.0);
+}
+
+static bool project(const ijc_rls_cfg_t *c, real_t *theta)
+{
+    real_t v;
+    if (c->b0_index < 0) return false;
+    v = theta[c->b0_index];
+    if (v < c->b0_min) { theta[c->b0_index] = c->b0_min; return true; }
+    if (v > c->b0_max) { theta[c->b0_index] = c->b0_max; return true; }
+    return false;
+}
+
+ijc_err_t ijc_rls_init(ijc_rls_t *r, const ijc_rls_cfg_t *c, const real_t *theta0)
+{
+    ijc_err_t e;
+    uint32_t i;
+    if (!r || !c) return IJC_E_NULL;
+    e = ijc_rls_validate(c);
+    if (e != IJC_OK) return e;
+    r->cfg = *c;
+    for (i = 0; i < (uint32_t)IJC_RLS_MAX; ++i) {
+        real_t v = (theta0 && i < c->n) ? theta0[i] : R(0.0);
+        r->theta0[i] = ijc_finite(v) ? v : R(0.0);
+    }
+    (void)project(&r->cfg, r->theta0);
+    ijc_rls_reset(r, NULL);
+    return IJC_OK;
+}
+
+void ijc_rls_reset(ijc_rls_t *r, const real_t *theta0)
+{
+    uint32_t i, n;
+    if (!r) return;
+    n = r->cfg.n;
+    if (n < 1u || n > (uint32_t)IJC_RLS_MAX) return;
+    for (i = 0; i < (uint32_t)IJC_RLS_MAX; ++i) {
+        real_t v = r->theta0[i];
+        if (theta0 && i < n && ijc_finite(theta0[i])) v = theta0[i];
+        r->st.theta[i] = (i < n) ? v : R(0.0);
+    }
+    (void)project(&r->cfg, r->st.theta);
+    for (i = 0; i < (uint32_t)(IJC_RLS_MAX * IJC_RLS_MAX); ++i) r->st.F[i] = R(0.0);
+    set_diag(r->st.F, n, r->cfg.sigma);
+    r->st.eps = R(0.0);
+    r->st.n_updates = r->st.n_deadzone = r->st.n_rejected = 0u;
+    r->st.n_projected = r->st.n_resets = 0u;
+}
+
+real_t ijc_rls_predict(const ijc_rls_t *r, const real_t *phi)
+{
+    uint32_t i;
+    real_t s = R(0.0);
+    if (!r || !phi) return R(0.0);
+    for (i = 0; i < r->cfg.n; ++i) s += r->st.theta[i] * phi[i];
+    return s;
+}
+
+real_t ijc_rls_trace(const ijc_rls_t *r)
+{
+    uint32_t i;
+    real_t t = R(0.0);
+    if (!r) return R(0.0);
+    for (i = 0; i < r->cfg.n; ++i) t += r->st.F[i * r->cfg.n + i];
+    return t;
+}
+
+/* Positive-definiteness certificate (Rump's test): the Cholesky factorization
+ * of F - s I, s = 2 (n + 1) eps trace(F), must succeed with every pivot finite
+ * and > 0 (eps = machine epsilon of real_t).  Its backward error is below
+ * (n + 1) eps trace(F) < s, so success proves lambda_min(F) > 0 for the
+ * stored F itself, independently of rounding order (LAPACK agrees).  The
+ * price: F is rejected once cond(F) exceeds about 1 / (2 (n + 1) eps)
+ * (4e5 in float for n = 11, 2e14 in double), and then reset. */
+static bool chol_pd(const real_t *F, uint32_t n)
+{
+    real_t L[IJC_RLS_MAX * IJC_RLS_MAX];
+    real_t tr = R(0.0), sh;
+    uint32_t i, j, k;
+    for (j = 0; j < n; ++j) {
+        if (!(ijc_finite(F[j * n + j]) && F[j * n + j] > R(0.0))) return false;
+        tr += F[j * n + j];
+    }
+    if (!ijc_finite(tr)) return false;
+    sh = R(2.0) * (real_t)(n + 1u) * IJC_EPS * tr;
+    for (j = 0; j < n; ++j) {
+        real_t d = F[j * n + j] - sh;
+        for (k = 0; k < j; ++k) d -= L[j * n + k] * L[j * n + k];
+        if (!(ijc_finite(d) && d > R(0.0))) return false;
+        d = IJC_SQRT(d);
+        L[j * n + j] = d;
+        for (i = j + 1u; i < n; ++i) {
+            real_t v = F[i * n + j];
+            for (k = 0; k < j; ++k) v -= L[i * n + k] * L[j * n + k];
+            L[i * n + j] = v / d;
+            if (!ijc_finite(L[i * n + j])) return false;
+        }
+    }
+    return true;
+}
+
+uint32_t ijc_rls_apply(const ijc_rls_t *r, ijc_rls_state_t *st, const real_t *phi, real_t y)
+{
+    const ijc_rls_cfg_t *c;
+    real_t g[IJC_RLS_MAX], th[IJC_RLS_MAX], Fn[IJC_RLS_MAX * IJC_RLS_MAX];
+    real_t pred = R(0.0), s = R(0.0), eps, den, gain_den, tr = R(0.0), il;
+    uint32_t i, j, n, flags = 0u;
+
+    if (!r || !st || !phi) return IJC_RLS_REJECTED;
+    c = &r->cfg;
+    n = c->n;
+    if (n < 1u || n > (uint32_t)IJC_RLS_MAX) return IJC_RLS_REJECTED;
+    /* 1. data and a priori error */
+    if (!ijc_finite(y)) goto reject;
+    for (i = 0; i < n; ++i) if (!ijc_finite(phi[i])) goto reject;
+    for (i = 0; i < n; ++i) pred += st->theta[i] * phi[i];
+    eps = y - pred;
+    if (!ijc_finite(eps)) goto reject;
+    /* 2. dead zone */
+    if (IJC_FABS(eps) <= c->dead_zone) {
+        st->eps = eps;
+        ++st->n_deadzone;
+        return IJC_RLS_DEADZONE;
+    }
+    /* g = F phi, s = phi^T F phi */
+    for (i = 0; i < n; ++i) {
+        real_t a = R(0.0);
+        for (j = 0; j < n; ++j) a += st->F[i * n + j] * phi[j];
+        g[i] = a;
+        if (!ijc_finite(a)) goto reject;
+    }
+    for (i = 0; i < n; ++i) s += phi[i] * g[i];
+    if (!ijc_finite(s)) goto reject;
+    if (s < R(0.0)) {            /* round-off on a near-singular F: restart the covariance */
+        set_diag(st->F, n, c->reset_sigma);
+        ++st->n_resets;
+        ++st->n_rejected;
+        st->eps = R(0.0);
+        return IJC_RLS_REJECTED | IJC_RLS_NOT_PD | IJC_RLS_COV_RESET;
+    }
+    den = c->lambda + s;
+    gain_den = (c->form == IJC_RLS_EXACT) ? den : R(1.0) + s;
+    if (!ijc_finite(den) || !ijc_finite(gain_den)) goto reject;
+    /* parameter update */
+    for (i = 0; i < n; ++i) {
+        th[i] = st->theta[i] + g[i] * (eps / gain_den);
+        if (!ijc_finite(th[i])) goto reject;
+    }
+    /* 3. symmetric covariance update: upper triangle, mirrored */
+    il = R(1.0) / c->lambda;
+    for (i = 0; i < n; ++i) {
+        real_t gi = g[i] / den;
+        for (j = i; j < n; ++j) {
+            real_t v = (st->F[i * n + j] - gi * g[j]) * il;
+            Fn[i * n + j] = v;
+            Fn[j * n + i] = v;
+        }
+        tr += Fn[i * n + i];
+    }
+    /* 4. positive-definiteness certificate (also catches non-finite entries) */
+    if (!chol_pd(Fn, n)) {
+        set_diag(Fn, n, c->reset_sigma);
+        flags |= IJC_RLS_NOT_PD | IJC_RLS_COV_RESET;
+        tr = (real_t)n * c->reset_sigma;
+    }
+    /* 5. covariance bound */
+    if (c->bound != IJC_RLS_BOUND_NONE && tr > c->trace_max) {
+        if (c->bound == IJC_RLS_BOUND_SCALE) {
+            real_t f = c->trace_max / tr;
+            for (i = 0; i < n * n; ++i) Fn[i] *= f;
+            if (!chol_pd(Fn, n)) set_diag(Fn, n, c->reset_sigma);
+        } else {
+            set_diag(Fn, n, c->reset_sigma);
+        }
+        flags |= IJC_RLS_COV_RESET;
+    }
+    /* 6. projection */
+    if (project(c, th)) { flags |= IJC_RLS_PROJECTED; ++st->n_projected; }
+    /* commit */
+    for (i = 0; i < n; ++i) st->theta[i] = th[i];
+    for (i = 0; i < n * n; ++i) st->F[i] = Fn[i];
+    st->eps = eps;
+    ++st->n_updates;
+    if (flags & IJC_RLS_COV_RESET) ++st->n_resets;
+    return flags | IJC_RLS_UPDATED;
+
+reject:
+    st->eps = R(0.0);
+    ++st->n_rejected;
+    return IJC_RLS_REJECTED;
+}
+
+uint32_t ijc_rls_update(ijc_rls_t *r, const real_t *phi, real_t y, real_t *eps)
+{
+    uint32_t f;
+    if (!r) return IJC_RLS_REJECTED;
+    f = ijc_rls_apply(r, &r->st, phi, y);
+    if (eps) *eps = r->st.eps;
+    return f;
+}
+
+size_t ijc_rls_run(ijc_rls_t *r, const real_t *phi, const real_t *y, size_t m,
+                   real_t *eps, uint32_t *flags, real_t *theta_hist)
+{
+    size_t k, rej = 0;
+    uint32_t n, i;
+    if (!r || !phi || !y) return 0;
+    n = r->cfg.n;
+    for (k = 0; k < m; ++k) {
+        uint32_t f = ijc_rls_apply(r, &r->st, phi + k * n, y[k]);
+        if (f & IJC_RLS_REJECTED) ++rej;
+        if (eps) eps[k] = r->st.eps;
+        if (flags) flags[k] = f;
+        if (theta_hist)
+            for (i = 0; i < n; ++i) theta_hist[k * n + i] = r->st.theta[i];
+    }
+    return rej;
+}
