@@ -76,14 +76,37 @@ class _Sensors:
             [e.resolution if e else 0.0 for e in self.enc])
         self._dac_ok = any(d is not None for d in self.dac)
         self._tach_ok = any(t is not None for t in self.tach)
+        self._enc_div = None if self._enc_q is None else np.where(self._enc_q > 0, self._enc_q, 1.0)
+        self._enc_all = self._enc_q is not None and bool(np.all(self._enc_q > 0))
+        # every joint quantised: one vectorized pass, elementwise identical to Quantizer.read
+        self._tach_vec = self._vec(self.tach)
+        self._dac_vec = self._vec(self.dac)
+
+    @staticmethod
+    def _vec(qs: list[Any]) -> tuple[np.ndarray, np.ndarray, np.ndarray] | None:
+        if not qs or any(x is None for x in qs):
+            return None
+        fs = np.array([float(x.full_scale) for x in qs])
+        return -fs, fs, np.array([x.lsb for x in qs])
+
+    @staticmethod
+    def _quantize(x: np.ndarray, vec: tuple[np.ndarray, np.ndarray, np.ndarray]) -> np.ndarray:
+        lo, hi, lsb = vec
+        x = np.clip(np.asarray(x, dtype=float), lo, hi)
+        return np.clip(np.round(x / lsb) * lsb, lo, hi)
 
     def read(self, pos: np.ndarray, vel: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
         pos = self.pos_noise(pos)
         vel = self.vel_noise(vel)
         if self._enc_q is not None:
             q = self._enc_q
-            pos = np.where(q > 0, np.round(pos / np.where(q > 0, q, 1.0)) * q, pos)
-        if self._tach_ok:
+            if self._enc_all:
+                pos = np.round(pos / q) * q
+            else:
+                pos = np.where(q > 0, np.round(pos / self._enc_div) * q, pos)
+        if self._tach_vec is not None:
+            vel = self._quantize(vel, self._tach_vec)
+        elif self._tach_ok:
             vel = vel.copy()
             for j, t in enumerate(self.tach):
                 if t is not None:
@@ -93,6 +116,8 @@ class _Sensors:
     def write(self, v: np.ndarray) -> np.ndarray:
         if not self._dac_ok:
             return v
+        if self._dac_vec is not None:
+            return self._quantize(v, self._dac_vec)
         v = v.copy()
         for j, d in enumerate(self.dac):
             if d is not None:
@@ -216,6 +241,16 @@ def run_loop(servos: Any, plant: Plant, ref: Reference, T: float,
     dist_arr = disturbance if isinstance(disturbance, np.ndarray) else None
     dist_fn = disturbance if callable(disturbance) else None
     bar = Progress(N, progress if isinstance(progress, str) else "run") if progress else None
+    # adaptive diagnostics beyond the 7 standard output columns (b0_est, eps, trace_f)
+    out_names = tuple(getattr(servos, "out_fields", ()) or ())
+    if not out_names:
+        try:
+            from ijc_rt.servo import OUT_FIELDS as out_names  # type: ignore[assignment]
+        except ImportError:  # pragma: no cover
+            out_names = ()
+    n_extra_out = max(servos.outputs.shape[-1] - 7, 0)
+    extra_out_names = tuple(out_names[7:7 + n_extra_out]) if len(out_names) >= 7 + n_extra_out else tuple(
+        f"out{7 + i}" for i in range(n_extra_out))
     for k in range(N):
         if on_tick is not None:
             on_tick(k)
@@ -238,6 +273,12 @@ def run_loop(servos: Any, plant: Plant, ref: Reference, T: float,
         log.u_cmd[k], log.pos_est[k], log.vel_est[k], log.acc_est[k] = u, o[..., 1], o[..., 2], o[..., 3]
         log.ref_v[k], log.ref_a[k], log.u_unsat[k] = o[..., 4], o[..., 5], o[..., 6]
         log.status[k] = st.reshape(B, J)
+        if n_extra_out:
+            for i, name in enumerate(extra_out_names):
+                buf = log.extra.get(name)
+                if buf is None:
+                    buf = log.extra[name] = np.zeros(shape)
+                buf[k] = o[..., 7 + i]
         uq = sens.write(u)
         if sens.cfg.delay:
             applied, held = held, uq
@@ -248,7 +289,10 @@ def run_loop(servos: Any, plant: Plant, ref: Reference, T: float,
         plant.step(applied, d)
         if record_extra is not None:
             for name, val in record_extra(k).items():
-                log.extra.setdefault(name, np.empty((N,) + np.shape(val)))[k] = val
+                buf = log.extra.get(name)
+                if buf is None:
+                    buf = log.extra[name] = np.empty((N,) + np.shape(val))
+                buf[k] = val
         if bar is not None:
             bar.update(k)
     if bar is not None:

@@ -352,7 +352,9 @@ def _trajectory(raw: Any, arm: Any, duration: float, src: str) -> tuple[Trajecto
 CTRL_KEYS = {"type", "scheme", "ff", "computed_torque", "inertia_average", "omega_n", "zeta", "X_R",
              "accel_gain", "k_tp", "k_tv", "k_ta", "svf_wn", "svf_zeta", "svf_disc", "vel_source", "aw",
              "disc", "Tt", "sat_u", "sat_v", "sat_a", "precision", "gains", "Kp", "Kd", "target",
-             "sampled_check", "min_damping"}
+             "sampled_check", "min_damping", "adaptive"}
+ADAPT_KEYS = {"model", "lam", "sigma", "c", "c_R1", "form", "bound", "trace_max", "reset_sigma",
+              "dead_zone", "init", "learn_amp", "learn_time", "learn_hold", "learn_closed", "b0_range"}
 
 
 def _controller(raw: Any, src: str) -> dict[str, Any]:
@@ -369,7 +371,7 @@ def _controller(raw: Any, src: str) -> dict[str, Any]:
         return c
     sch = raw.get("scheme", "scheme3")
     schemes = sch if isinstance(sch, list) else [sch] * N_JOINTS
-    valid = ("scheme1", "scheme2", "scheme3", "pi", "pid", "pidd2")
+    valid = ("scheme1", "scheme2", "scheme3", "pi", "pid", "pidd2", "adaptive")
     if len(schemes) != N_JOINTS or not all(isinstance(s, str) and s in valid for s in schemes):
         raise ct.err("scheme", f"must be one of {list(valid)} or a list of {N_JOINTS} of them")
     c["scheme"] = schemes
@@ -396,6 +398,20 @@ def _controller(raw: Any, src: str) -> dict[str, Any]:
     if ct.has("gains"):
         g = ct.sub("gains", {"K_P", "T_P", "K_V", "T_V", "K_A", "T_A"})
         c["gains"] = {k_: g.per_joint(k_, lo=0) for k_ in g.data}
+    if "adaptive" in schemes or ct.has("adaptive"):
+        a = ct.sub("adaptive", ADAPT_KEYS)
+        c["adaptive"] = {
+            "model": a.int_("model", 2, 1, 3), "lam": a.num("lam", 0.98, lo=0, lo_open=True, hi=1.0),
+            "sigma": a.num("sigma", 100.0, lo=0, lo_open=True), "c": a.per_joint("c", 10.0, lo=0, lo_open=True),
+            "c_R1": a.num("c_R1", 0.0), "form": a.str_("form", "apriori", ("apriori", "exact")),
+            "bound": a.str_("bound", "reset", ("none", "reset", "scale")),
+            "trace_max": a.num("trace_max", 1e4, lo=0, lo_open=True),
+            "reset_sigma": a.num("reset_sigma", 100.0, lo=0, lo_open=True),
+            "dead_zone": a.num("dead_zone", 0.0, lo=0), "init": a.str_("init", "drive", ("drive", "zero")),
+            "learn_amp": a.per_joint("learn_amp", 0.0, lo=0), "learn_time": a.num("learn_time", 0.0, lo=0),
+            "learn_hold": a.int_("learn_hold", 1, 1, 1000), "learn_closed": a.bool_("learn_closed", False),
+            "b0_range": a.num("b0_range", 10.0, lo=1.0, lo_open=True),
+        }
     return c
 
 
@@ -445,6 +461,38 @@ def drive_model(d: DriveParams, b_bar: np.ndarray) -> tuple[np.ndarray, np.ndarr
     return Gv * kt / den, R * inertia / den
 
 
+def _adaptive_config(s: Scenario, j: int, b_bar: np.ndarray) -> ServoConfig:
+    """Adaptive velocity loop (THEORY 7) for joint j: crude initial model from the
+    drive data at b_bar (motor side, T4.2.4-7), the other joints on the bus."""
+    from ijc_rt.adaptive import AdaptiveConfig
+
+    c, d = s.controller, s.drives
+    a = c["adaptive"]
+    pj = lambda x: float(np.broadcast_to(np.asarray(x, float), (N_JOINTS,))[j])  # noqa: E731
+    gear = pj(d.gear)
+    J = pj(d.J_m) + float(b_bar[j]) / gear**2
+    ad = AdaptiveConfig(
+        model=int(a["model"]), n_joints=N_JOINTS, joint=j, c_R1=a["c_R1"], lam=a["lam"], sigma=a["sigma"],
+        form=a["form"], bound=a["bound"], trace_max=a["trace_max"], reset_sigma=a["reset_sigma"],
+        dead_zone=a["dead_zone"], init=a["init"], J=J, B_v=pj(d.B_v), K_t=pj(d.K_t), K_B=pj(d.K_B),
+        R_m=pj(d.R_a), n_gear=gear, learn_amp=float(a["learn_amp"][j]), learn_time=a["learn_time"],
+        learn_hold=a["learn_hold"], learn_closed=a["learn_closed"], learn_seed=0xACE1 + 7 * j)
+    a1, b0 = ad.crude(s.T)
+    ad = ad.replace(b0_min=b0 / a["b0_range"], b0_max=b0 * a["b0_range"])
+    v_sup = pj(d.v_supply) / pj(d.G_v)
+    sat_u = float(c["sat_u"][j]) if c["sat_u"] is not None else v_sup
+    extra: dict[str, Any] = {}
+    if c["sat_v"] is not None:
+        extra["sat_v"] = Limit.symmetric(float(c["sat_v"][j]) * gear)
+    cfg = ServoConfig(scheme="adaptive", T=s.T, K_P=float(a["c"][j]), k_tp=1.0, vel_source="tach",
+                      sat_u=Limit.symmetric(sat_u), adaptive=ad, input_max=1e7, **extra)
+    try:
+        cfg.validate(c["precision"])
+    except IjcConfigError as exc:
+        raise ScenarioError(f"controller.adaptive (joint {j + 1})", exc.value, str(exc), s.source) from None
+    return cfg
+
+
 def servo_configs(s: Scenario, b_bar: np.ndarray) -> tuple[list[ServoConfig], list[Gains | None]]:
     """Per-joint servo configs: gains designed from the drive model at b_bar
     (or taken from [controller.gains]); limits in motor-side units."""
@@ -454,6 +502,10 @@ def servo_configs(s: Scenario, b_bar: np.ndarray) -> tuple[list[ServoConfig], li
     cfgs, gains = [], []
     for j in range(N_JOINTS):
         scheme = c["scheme"][j]
+        if scheme == "adaptive":
+            cfgs.append(_adaptive_config(s, j, b_bar))
+            gains.append(None)
+            continue
         base = {"scheme1": "scheme1", "pi": "scheme1", "scheme2": "scheme2", "pid": "scheme2",
                 "scheme3": "scheme3", "pidd2": "scheme3"}[scheme]
         wn = float(c["omega_n"][j])
@@ -523,6 +575,9 @@ def build(s: Scenario, batch: int = 1, servo_factory: Callable[..., Any] | None 
     c = s.controller
     if c["type"] == "decentralized":
         cfgs, gains = servo_configs(s, b_bar)
+        if any(cf.scheme == "adaptive" for cf in cfgs) and s.sensors.tach is None:
+            raise ScenarioError("sensors.tach_bits", 0, "the adaptive loop feeds back measured velocity: "
+                                "configure a tachometer (tach_bits > 0)", s.source)
         flat = cfgs * batch
         if servo_factory is not None:
             servos = servo_factory(flat)
@@ -615,7 +670,7 @@ JOINT_UNITS = ("rad", "rad", "m")
 
 
 def run(s: Scenario, batch: int = 1, progress: bool = True,
-        servo_factory: Callable[..., Any] | None = None) -> Result:
+        servo_factory: Callable[..., Any] | None = None, record_theta: bool = False) -> Result:
     """Build and run ``s``; metrics are joint side (rad, rad, m) per joint."""
     b = build(s, batch, servo_factory)
     gear = np.asarray(s.drives.gear, float)
@@ -631,8 +686,14 @@ def run(s: Scenario, batch: int = 1, progress: bool = True,
     try:
         with warnings.catch_warnings():
             warnings.simplefilter("once", PlantLimitWarning)
+            rec = None
+            if record_theta and hasattr(b.servos, "adaptive_state"):
+                ad = [i for i, cf in enumerate(b.configs) if cf.scheme == "adaptive"]
+
+                def rec(k: int) -> dict[str, np.ndarray]:
+                    return {f"theta_j{i + 1}": b.servos.adaptive_state(i)["theta"] for i in ad}
             log = run_loop(b.servos, b.plant, b.ref, s.T, sensors=s.sensors, v_ff=b.v_ff,
-                           disturbance=b.dist, on_tick=on_tick,
+                           disturbance=b.dist, on_tick=on_tick, record_extra=rec,
                            progress=f"{s.name}" if progress else False)
     finally:
         close = getattr(b.servos, "close", None)

@@ -63,6 +63,16 @@ def _cmd_compare(a: argparse.Namespace) -> int:
     return 0
 
 
+def _cmd_adaptive_report(a: argparse.Namespace) -> int:
+    from .adaptive_report import run_report
+
+    text = run_report(a.out, plots=not a.no_plots)
+    if not a.quiet:
+        print(text)
+    print(f"report written to {a.out}/report.md", file=sys.stderr)
+    return 0
+
+
 def _cmd_design(a: argparse.Namespace) -> int:
     from .design import Drive, design, predict
     from .config import SVFConfig
@@ -124,6 +134,11 @@ def build_parser() -> argparse.ArgumentParser:
     c.add_argument("--linear-only", action="store_true", help="skip the Stanford-arm part")
     c.add_argument("--quiet", action="store_true")
     c.set_defaults(func=_cmd_compare)
+    ar = sub.add_parser("adaptive-report", help="thesis experiments with adaptive controls 1/2/3 vs fixed gains")
+    ar.add_argument("--out", default="out/adaptive")
+    ar.add_argument("--no-plots", action="store_true")
+    ar.add_argument("--quiet", action="store_true")
+    ar.set_defaults(func=_cmd_adaptive_report)
     g = sub.add_parser("design", help="design a scheme for a drive and check it in discrete time")
     g.add_argument("scheme", choices=("scheme1", "scheme2", "scheme3"))
     g.add_argument("--k-m", type=float, required=True, help="drive gain k_m [rad/(V s)]")
