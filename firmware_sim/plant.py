@@ -27,6 +27,7 @@ from numpy.typing import ArrayLike, NDArray
 
 from .arm import SerialArm
 from .drives import DriveParams
+from .stanford import closed_form_dynamics, solve3_sym
 
 __all__ = ["ManipulatorPlant", "PlantLimitWarning", "validate_substeps", "motor_side_disturbance"]
 
@@ -97,6 +98,9 @@ class ManipulatorPlant:
             raise ValueError(f"drives have {drives.n} joints but the arm has {arm.n}")
         if int(batch) != batch or batch < 1:
             raise ValueError(f"batch must be a positive integer, got {batch!r}")
+        self._extra_inertia = np.zeros(arm.n) if drives is None else drives.reflected_inertia
+        self._drive_coeffs: tuple | None = None
+        self._cf_cache: dict[int, tuple[SerialArm, object, object]] = {}
         self.base_arm = arm
         self.arm = arm
         self.drives = drives
@@ -107,13 +111,111 @@ class ManipulatorPlant:
         self._k = validate_substeps(self.dt_control, self.substep)
         self.warn_limits = warn_limits
         self._warned: set[int] = set()
-        self._extra_inertia = np.zeros(self.n) if drives is None else drives.reflected_inertia
         self.t = 0.0
         self.q = np.zeros((self.batch, self.n))
         self.qd = np.zeros((self.batch, self.n))
         self.current = np.zeros((self.batch, self.n))
         self._last_input = np.zeros((self.batch, self.n))
         self.reset(q0, qd0)
+
+    # ------------------------------------------------------------------ fast path
+    @property
+    def arm(self) -> SerialArm:
+        """The rigid-body model in use (assigning it also selects the dynamics path)."""
+        return self._arm
+
+    @arm.setter
+    def arm(self, value: SerialArm) -> None:
+        self._arm = value
+        entry = self._cf_cache.get(id(value))
+        if entry is None or entry[0] is not value:
+            plain = closed_form_dynamics(value)
+            fast = None
+            if plain is not None:
+                fast = closed_form_dynamics(value, self._extra_inertia)
+            if len(self._cf_cache) > 16:
+                self._cf_cache.clear()
+            entry = (value, plain, fast)
+            self._cf_cache[id(value)] = entry
+        self._cf_plain, self._cf_fast = entry[1], entry[2]
+
+    def _fast_terms(self) -> tuple | None:
+        """(closed form incl. rotor inertia, A, D): joint torque ``A u - D q̇`` from the
+        drive input u, or None when the general path is needed (inductive drive, Coulomb
+        friction, a non-Stanford arm, or a user hook on ``_derivatives``)."""
+        cf = self._cf_fast
+        if cf is None or "_derivatives" in self.__dict__ or type(self)._derivatives is not ManipulatorPlant._derivatives:
+            return None
+        d = self.drives
+        if d is None:
+            return cf, (1.0, 1.0, 1.0), (0.0, 0.0, 0.0)
+        if d.inductive or np.any(d.coulomb > 0):
+            return None
+        if self._drive_coeffs is None:
+            if d.control == "current":
+                a = d.gear * d.K_t
+                damp = d.reflected_viscous
+            else:
+                a = d.gear * d.K_t / d.R_a
+                damp = d.gear * d.K_t * d.K_B * d.gear / d.R_a + d.reflected_viscous
+            self._drive_coeffs = (tuple(float(x) for x in a), tuple(float(x) for x in damp))
+        return (cf,) + self._drive_coeffs
+
+    def _rk4_fast(self, fast: tuple, drive_in: NDArray, ext: NDArray | None, k: int, h: float) -> None:
+        """Fixed-step RK4 of the rigid arm + static drive on per-joint columns.
+
+        The same arithmetic runs on Python floats (one scenario, no per-scenario
+        parameters: no numpy call overhead) or on (B,) columns (a batch); it uses only
+        ``+ - * /`` and numpy's sin/cos, so a scenario's trajectory is bit-identical
+        alone or inside a batch."""
+        cf, (A1, A2, A3), (D1, D2, D3) = fast
+        kern, K = cf._kernel, cf._consts
+        u = drive_in * np.array((A1, A2, A3))
+        if ext is not None:
+            u = u + ext
+        scalar = self.batch == 1 and not cf.batched
+        sin, cos = np.sin, np.cos
+        if scalar:
+            U1, U2, U3 = u[0].tolist()
+            q1, q2, q3 = self.q[0].tolist()
+            w1, w2, w3 = self.qd[0].tolist()
+        else:
+            U1, U2, U3 = np.ascontiguousarray(u.T)
+            q1, q2, q3 = np.ascontiguousarray(self.q.T)
+            w1, w2, w3 = np.ascontiguousarray(self.qd.T)
+
+        def acc(q1, q2, q3, w1, w2, w3):  # type: ignore[no-untyped-def]
+            if scalar:
+                t = np.array((q1, q2))
+                s1, s2 = sin(t).tolist()
+                c1, c2 = cos(t).tolist()
+            else:
+                s1, s2, c1, c2 = sin(q1), sin(q2), cos(q1), cos(q2)
+            b11, b12, b13, b22, b23, b33, h1, h2, h3 = kern(c1, s1, c2, s2, q3, w1, w2, w3, *K)
+            return solve3_sym(b11, b12, b13, b22, b23, b33,
+                              U1 - D1 * w1 - h1, U2 - D2 * w2 - h2, U3 - D3 * w3 - h3)
+
+        hh, h6 = 0.5 * h, h / 6.0
+        for _ in range(k):
+            a1, a2, a3 = acc(q1, q2, q3, w1, w2, w3)
+            v1, v2, v3 = w1 + hh * a1, w2 + hh * a2, w3 + hh * a3
+            b1, b2, b3 = acc(q1 + hh * w1, q2 + hh * w2, q3 + hh * w3, v1, v2, v3)
+            x1, x2, x3 = w1 + hh * b1, w2 + hh * b2, w3 + hh * b3
+            c1, c2, c3 = acc(q1 + hh * v1, q2 + hh * v2, q3 + hh * v3, x1, x2, x3)
+            y1, y2, y3 = w1 + h * c1, w2 + h * c2, w3 + h * c3
+            d1, d2, d3 = acc(q1 + h * x1, q2 + h * x2, q3 + h * x3, y1, y2, y3)
+            q1 = q1 + h6 * (w1 + 2.0 * v1 + 2.0 * x1 + y1)
+            q2 = q2 + h6 * (w2 + 2.0 * v2 + 2.0 * x2 + y2)
+            q3 = q3 + h6 * (w3 + 2.0 * v3 + 2.0 * x3 + y3)
+            w1 = w1 + h6 * (a1 + 2.0 * b1 + 2.0 * c1 + d1)
+            w2 = w2 + h6 * (a2 + 2.0 * b2 + 2.0 * c2 + d2)
+            w3 = w3 + h6 * (a3 + 2.0 * b3 + 2.0 * c3 + d3)
+        if scalar:
+            self.q = np.array(((q1, q2, q3),))
+            self.qd = np.array(((w1, w2, w3),))
+        else:
+            self.q = np.stack((q1, q2, q3), -1)
+            self.qd = np.stack((w1, w2, w3), -1)
 
     # ------------------------------------------------------------------ state
     @property
@@ -191,7 +293,8 @@ class ManipulatorPlant:
     def _derivatives(
         self, q: NDArray, qd: NDArray, current: NDArray, drive_in: NDArray, tau_ext: NDArray | None
     ) -> tuple[NDArray, NDArray, NDArray]:
-        mass, bias = self.arm.dynamics_terms(q, qd)
+        cf = self._cf_plain
+        mass, bias = (cf if cf is not None else self.arm).dynamics_terms(q, qd)
         drives = self.drives
         di = np.zeros_like(current)
         if drives is None:
@@ -246,6 +349,14 @@ class ManipulatorPlant:
             ext = load if ext is None else ext + load
         drive_in = self._drive_input(u_)
         self._last_input = drive_in
+        fast = self._fast_terms()
+        if fast is not None:
+            self._rk4_fast(fast, drive_in, ext, k, h)
+            self.current = self.armature_current()
+            self.t += h * k
+            if self.warn_limits:
+                self._warn_limits()
+            return self.q.copy(), self.qd.copy()
         q, qd, cur = self.q, self.qd, self.current
         f = self._derivatives
         for _ in range(k):
@@ -274,6 +385,10 @@ class ManipulatorPlant:
         return np.stack(qs), np.stack(qds)
 
     def _warn_limits(self) -> None:
+        ql = self.arm.qlim
+        q = self.q
+        if not ((q < ql[:, 0]) | (q > ql[:, 1])).any():
+            return
         mask = self.arm.check_limits(self.q).any(axis=0)
         for j in np.flatnonzero(mask):
             if int(j) not in self._warned:

@@ -79,10 +79,11 @@ def _plot(name: str, results: dict[str, Any], path: str) -> None:
         g = np.asarray(r.scenario.drives.gear, float)
         e = (r.log.pos_d - r.log.pos)[:, 0, :] / g
         for j in range(3):
-            ax[j].plot(r.log.t, e[:, j], label=lab)
+            ax[j].plot(r.log.t, e[:, j], color=f"C{list(results).index(lab)}", label=lab)
         th = r.log.extra.get("theta_j2")
         if th is not None:
-            ax[3].plot(r.log.t, r.log.extra["b0_est"][:, 0, 1], label=f"{lab} (joint 2)")
+            ax[3].plot(r.log.t, r.log.extra["b0_est"][:, 0, 1], color=f"C{list(results).index(lab)}",
+                       label=f"{lab} (joint 2)")
             for k in range(th.shape[1]):
                 ax[4].plot(r.log.t, th[:, k], lw=0.8, color=f"C{list(results).index(lab)}",
                            label=lab if k == 0 else None)
