@@ -122,7 +122,8 @@ typedef enum {
                                 with init = drive) and the crude b0 must be finite, > 0 */
     IJC_E_AD_LEARN_AMP = 93, /* learn_amp: must be finite and >= 0 */
     IJC_E_AD_LEARN_TIME = 94,/* learn_time: must be finite and >= 0 */
-    IJC_E_AD_LEARN_HOLD = 95 /* learn_hold: must be >= 1 sample */
+    IJC_E_AD_LEARN_HOLD = 95,/* learn_hold: must be >= 1 sample */
+    IJC_E_AD_STORAGE = 96    /* scheme ADAPTIVE: no ijc_adapt_t attached (ijc_servo_attach_adaptive) */
 } ijc_err_t;
 
 /* ------------------------------------------------------------------------ */
@@ -637,11 +638,18 @@ typedef struct {
     real_t            ff_uv;     /* vel_d  -> voltage [V s/rad]                       */
     real_t            ff_ua;     /* acc_d  -> voltage [V s^2/rad]                     */
     ijc_servo_state_t st;
-    ijc_adapt_t       ad;        /* adaptive loop (scheme ADAPTIVE; its own state ad.st) */
+    ijc_adapt_t      *ad;        /* caller-owned adaptive block (scheme ADAPTIVE only, attached with
+                                    ijc_servo_attach_adaptive before init; NULL otherwise).  Kept out
+                                    of the servo so a fixed-gain servo costs no RLS memory. */
 } ijc_servo_t;
 
 void      ijc_servo_cfg_default(ijc_servo_cfg_t *cfg);
 ijc_err_t ijc_servo_validate(const ijc_servo_cfg_t *cfg);
+/* Give servo s the storage of its adaptive loop (scheme ADAPTIVE).  Call before
+ * ijc_servo_init; the block must outlive the servo.  A servo struct must be
+ * zero-initialised (static, or memset) or have this called, so that s->ad is
+ * NULL or valid. */
+void      ijc_servo_attach_adaptive(ijc_servo_t *s, ijc_adapt_t *ad);
 /* Validates, precomputes coefficients and resets at pos0 = 0.  On error the
  * servo is left unconfigured: every step returns the safe output 0 V with
  * IJC_ST_FAULT_CONFIG | IJC_ST_FAULT. */

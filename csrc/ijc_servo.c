@@ -19,6 +19,11 @@ static bool uses_acc_loop(ijc_scheme_t sc)   /* k_ta, K_A used */
 static bool is_pi_pos(ijc_scheme_t sc) { return sc == IJC_SCHEME_1 || sc == IJC_REG_PI; }
 static bool is_pi_vel(ijc_scheme_t sc) { return sc == IJC_SCHEME_2 || sc == IJC_REG_PID; }
 
+void ijc_servo_attach_adaptive(ijc_servo_t *s, ijc_adapt_t *ad)
+{
+    if (s) s->ad = ad;
+}
+
 void ijc_servo_cfg_default(ijc_servo_cfg_t *c)
 {
     if (!c) return;
@@ -169,9 +174,10 @@ ijc_err_t ijc_servo_init(ijc_servo_t *s, const ijc_servo_cfg_t *c)
     svf = c->svf;
     svf.T = c->T;
     if ((e = ijc_svf_init(&s->svf, &svf)) != IJC_OK) return e;
-    if (c->scheme == IJC_SCHEME_ADAPTIVE &&
-        (e = ijc_adapt_init(&s->ad, &c->adaptive, c->T)) != IJC_OK)
-        return e;
+    if (c->scheme == IJC_SCHEME_ADAPTIVE) {
+        if (!s->ad) return IJC_E_AD_STORAGE;
+        if ((e = ijc_adapt_init(s->ad, &c->adaptive, c->T)) != IJC_OK) return e;
+    }
     s->ok = true;
     ijc_servo_reset(s, R(0.0));
     return IJC_OK;
@@ -193,7 +199,7 @@ void ijc_servo_reset(ijc_servo_t *s, real_t pos0)
     s->st.svf = s->svf.st;
     s->st.u_last = R(0.0);
     s->st.fault = 0u;
-    if (s->cfg.scheme == IJC_SCHEME_ADAPTIVE) ijc_adapt_reset(&s->ad);
+    if (s->cfg.scheme == IJC_SCHEME_ADAPTIVE && s->ad) ijc_adapt_reset(s->ad);
 }
 
 static real_t safe_output(const ijc_servo_t *s)
@@ -267,7 +273,7 @@ uint32_t ijc_servo_step(ijc_servo_t *s, const ijc_servo_in_t *in, ijc_servo_out_
 
     nx = s->st;
     adaptive = (c->scheme == IJC_SCHEME_ADAPTIVE);
-    if (adaptive) ast = s->ad.st;
+    if (adaptive) ast = s->ad->st;
     /* --- estimates ------------------------------------------------------ */
     if (c->svf.input == IJC_SVF_POSITION) {
         (void)ijc_svf_apply(&s->svf, &nx.svf, in->pos, y);
@@ -307,7 +313,7 @@ uint32_t ijc_servo_step(ijc_servo_t *s, const ijc_servo_in_t *in, ijc_servo_out_
         real_t uP = c->K_P * c->k_tp * e + wr;
         real_t ua;
         ref_v = ijc_sat_apply(&s->sat_v, &nx.sat_v, uP, &fv);
-        ua = ijc_adapt_output(&s->ad, &ast, in->pos, vel_e, in->bus_pos, in->bus_vel, ref_v, &af);
+        ua = ijc_adapt_output(s->ad, &ast, in->pos, vel_e, in->bus_pos, in->bus_vel, ref_v, &af);
         vff_used = (af & IJC_AD_OPEN) ? R(0.0) : in->v_ff;
         x = R(0.0);
         v = ua + vff_used;
@@ -329,7 +335,7 @@ uint32_t ijc_servo_step(ijc_servo_t *s, const ijc_servo_in_t *in, ijc_servo_out_
     u = ijc_sat_apply(&s->sat_u, &nx.sat_u, v, &fu);
     if (adaptive) {
         /* the regressor gets the input actually applied (after sat_u) */
-        ijc_adapt_commit(&s->ad, &ast, u - vff_used);
+        ijc_adapt_commit(s->ad, &ast, u - vff_used);
         if (af & IJC_AD_LEARNING) status |= IJC_ST_AD_LEARN;
         if (af & IJC_RLS_PROJECTED) status |= IJC_ST_AD_PROJ;
         if (af & IJC_RLS_COV_RESET) status |= IJC_ST_AD_COV;
@@ -349,14 +355,14 @@ uint32_t ijc_servo_step(ijc_servo_t *s, const ijc_servo_in_t *in, ijc_servo_out_
 
     if (!ijc_finite(u) || !ijc_finite(v) || !ijc_finite(pos_e) || !ijc_finite(vel_e) ||
         !ijc_finite(acc_e) || !state_finite(&nx) || ((fv | fa | fu) & IJC_SAT_FAULT) ||
-        (adaptive && !ijc_adapt_state_finite(&s->ad, &ast))) {
+        (adaptive && !ijc_adapt_state_finite(s->ad, &ast))) {
         s->st.fault = IJC_ST_FAULT_NUMERIC;       /* discard the sample */
         out_safe(s, out, safe_output(s));
         return s->st.fault | IJC_ST_FAULT | status;
     }
     nx.u_last = u;
     s->st = nx;
-    if (adaptive) s->ad.st = ast;
+    if (adaptive) s->ad->st = ast;
     if (out) {
         out->u = u;
         out->pos_est = pos_e;
@@ -369,7 +375,7 @@ uint32_t ijc_servo_step(ijc_servo_t *s, const ijc_servo_in_t *in, ijc_servo_out_
         out->eps = R(0.0);
         out->trace_f = R(0.0);
         if (adaptive) {
-            uint32_t i, np = s->ad.np;
+            uint32_t i, np = s->ad->np;
             real_t tr = R(0.0);
             for (i = 0; i < np; ++i) tr += ast.rls.F[i * np + i];
             out->b0_est = ast.rls.theta[0];

@@ -68,6 +68,7 @@ ERRORS: dict[int, tuple[str, str]] = {
     93: ("learn_amp", "learning-signal amplitude must be finite and >= 0"),
     94: ("learn_time", "learning-signal duration must be finite and >= 0"),
     95: ("learn_hold", "samples per PRBS bit must be >= 1"),
+    96: ("adaptive", "scheme 'adaptive' needs an ijc_adapt_t attached (ijc_servo_attach_adaptive)"),
 }
 
 

@@ -589,7 +589,9 @@ class HostFloat:
         be = self._be = backend("float")
         self.n = len(configs)
         self._s = be.ffi.new("ijc_servo_t[]", self.n)
+        self._ad = be.ffi.new("ijc_adapt_t[]", self.n)     # storage for adaptive servos
         for i, c in enumerate(configs):
+            be.lib.ijc_servo_attach_adaptive(self._s + i, self._ad + i)
             raise_for_code(int(be.lib.ijc_servo_init(self._s + i, c.to_c(be))), c.values(), f"servo {i}")
         self.inputs = np.zeros((self.n, int(be.lib.IJC_SERVO_IN_N)), np.float32)
         self.outputs = np.zeros((self.n, int(be.lib.IJC_SERVO_OUT_N)), np.float32)

@@ -9,7 +9,7 @@ from typing import Any, Sequence
 import numpy as np
 
 from ._lib import backend
-from .config import ServoConfig
+from .config import ServoConfig, scheme_code
 from .errors import raise_for_code
 
 MAX_JOINTS = 6  # IJC_MAX_JOINTS of csrc/ijc_rt.h (checked against the build)
@@ -83,12 +83,19 @@ class ServoBank:
         self.bus = bus
         self.configs = cfg_list
         self._servos = be.ffi.new("ijc_servo_t[]", self.n)
+        # adaptive servos get their RLS block as separate caller-owned storage
+        n_ad = sum(1 for c in cfg_list if scheme_code(c.scheme) == 20)
+        self._adapt = be.ffi.new("ijc_adapt_t[]", n_ad) if n_ad else None
         cache: dict[int, Any] = {}
+        k_ad = 0
         for i, cfg in enumerate(cfg_list):
             c = cache.get(id(cfg))
             if c is None:
                 c = cfg.to_c(be)
                 cache[id(cfg)] = c
+            if scheme_code(cfg.scheme) == 20:
+                be.lib.ijc_servo_attach_adaptive(self._servos + i, self._adapt + k_ad)
+                k_ad += 1
             code = int(be.lib.ijc_servo_init(self._servos + i, c))
             raise_for_code(code, cfg.values(), where=f"servo {i}")
         self.inputs = np.zeros((self.n, len(IN_FIELDS)), dtype=be.dtype)
@@ -151,9 +158,9 @@ class ServoBank:
         """Estimator state of servo ``i`` (scheme 'adaptive'): theta (np,), F (np, np),
         eps, counters, and the crude model (a1, b0) it started from."""
         s = self._servos[i]
-        n = int(s.ad.np)
-        if int(s.cfg.scheme) != 20 or n == 0:
+        if int(s.cfg.scheme) != 20 or s.ad == self._be.ffi.NULL or int(s.ad.np) == 0:
             raise ValueError(f"servo {i} is not adaptive")
+        n = int(s.ad.np)
         st = s.ad.st.rls
         theta = np.array([float(st.theta[k]) for k in range(n)])
         F = np.array([float(st.F[k]) for k in range(n * n)]).reshape(n, n)

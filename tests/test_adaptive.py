@@ -370,3 +370,19 @@ def test_saturation_status_reported():
     x[0, 2] = -100.0
     out, st = bank.step(x)
     assert out[0, 0] == -1.0 and st[0] & ST_SAT_U_LO
+
+
+def test_adaptive_servo_needs_attached_storage():
+    """A fixed-gain servo carries no RLS memory; an adaptive one refuses to init
+    without its caller-owned ijc_adapt_t (IJC_E_AD_STORAGE)."""
+    from ijc_rt._lib import backend
+    from ijc_rt.adaptive import AdaptiveConfig, adaptive_servo
+
+    be = backend("double")
+    s = be.ffi.new("ijc_servo_t *")
+    cfg = adaptive_servo(AdaptiveConfig()).to_c(be)
+    assert int(be.lib.ijc_servo_init(s, cfg)) == 96
+    ad = be.ffi.new("ijc_adapt_t *")
+    be.lib.ijc_servo_attach_adaptive(s, ad)
+    assert int(be.lib.ijc_servo_init(s, cfg)) == 0
+    assert be.ffi.sizeof("ijc_servo_t") < be.ffi.sizeof("ijc_adapt_t")

@@ -30,6 +30,7 @@ typedef char fw_check_cfg_fits[(RAW_MAX >= PROTO_HDR + 4u + CFG_WIRE_BYTES + FW_
 typedef char fw_check_real[(sizeof(real_t) == 4u) ? 1 : -1];
 
 static ijc_servo_t     servo[FW_MAX_JOINTS];
+static ijc_adapt_t     adapt_block[FW_MAX_JOINTS];   /* RLS storage, used by adaptive servos only */
 static fw_model_t      model[FW_MAX_JOINTS];
 static ijc_servo_in_t  in_buf[FW_MAX_JOINTS];
 static ijc_servo_out_t out_buf[FW_MAX_JOINTS];
@@ -144,6 +145,7 @@ static void on_config(uint16_t seq, const uint8_t *p, uint16_t len)
     if (bad) { send_error(PERR_FIELD, MSG_CONFIG, seq, bad); return; }
     if (j == 0u) { n_joints = n; cfg_ok_mask = 0u; }
     pil_probe_init_begin();
+    ijc_servo_attach_adaptive(&servo[j], &adapt_block[j]);
     e = ijc_servo_init(&servo[j], &c);            /* validated on the target */
     pil_probe_init_end();
     if (e == IJC_OK) cfg_ok_mask |= 1u << j;

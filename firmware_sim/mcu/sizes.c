@@ -24,11 +24,7 @@ SZ(bool_t, sizeof(bool));
 SZ(live_scheme1, LIVE(1));
 SZ(live_scheme2, LIVE(2));
 SZ(live_scheme3, LIVE(3));
-/* the adaptive block of issue 5 (present when the header defines it): every
- * ijc_servo_t carries it, whatever the scheme */
-#ifdef IJC_RLS_MAX
+/* the adaptive block of issue 5: caller-owned storage attached to adaptive
+ * servos only (ijc_servo_attach_adaptive); a fixed-gain servo is ijc_servo_t alone */
 SZ(ijc_adapt_t, sizeof(ijc_adapt_t));
-SZ(servo_without_adapt, sizeof(ijc_servo_t) - sizeof(ijc_adapt_t));
-#else
 SZ(servo_without_adapt, sizeof(ijc_servo_t));
-#endif
