@@ -174,9 +174,10 @@ void       ijc_sat_run(ijc_sat_t *s, const real_t *x, real_t *y, uint32_t *flags
 /*     limited and dI pushes further into the limit;                          */
 /*   back-calculation: I(k) = I(k-1) + dI(k) + (T/Tt) (u_sat(k) - u(k)).      */
 /* In both the integrator is kept inside [u_min, u_max] when limits are on.   */
-/* Proven bound (tests/test_properties.py): with limits on, once the error    */
-/* has the sign that leaves the limit, the output is strictly inside the      */
-/* limit after at most 2 samples (Tustin) or 1 sample (backward Euler).       */
+/* Proven bound (tests/test_block_properties.py): with limits on, once the    */
+/* error has the sign that leaves the limit, the output is strictly inside    */
+/* the limit after at most 2 samples (Tustin) or 1 sample (backward Euler)    */
+/* (strictly: by at least K T |e|, which must exceed the rounding of u_max).  */
 /* ------------------------------------------------------------------------ */
 typedef enum { IJC_DISC_TUSTIN = 0, IJC_DISC_BACKWARD_EULER = 1 } ijc_disc_t;
 typedef enum { IJC_AW_CLAMP = 0, IJC_AW_BACKCALC = 1, IJC_AW_NONE = 2 } ijc_aw_t;
@@ -237,7 +238,10 @@ void      ijc_pi_run(ijc_pi_t *pi, const real_t *e, real_t *u, uint32_t *flags, 
 /*   velocity) as the acceleration estimate.                                  */
 /* Discretized at T by Tustin (bilinear, default: every output has direct     */
 /* feed-through, state in the scipy cont2discrete 'bilinear' realization) or  */
-/* by exact zero-order hold (outputs x1, x2 lag one sample behind the input). */
+/* by exact zero-order hold (outputs x1, x2 lag one sample behind the input;  */
+/* the acceleration output combines the current input with those lagging     */
+/* states, so for slow signals its relative error is about wn^2 T/(2 w):      */
+/* prefer Tustin for acceleration estimates).                                 */
 /* Steady-state gains are exact in both: a constant input gives zero          */
 /* derivatives.                                                               */
 /* ------------------------------------------------------------------------ */
@@ -655,7 +659,8 @@ void      ijc_servo_attach_adaptive(ijc_servo_t *s, ijc_adapt_t *ad);
  * IJC_ST_FAULT_CONFIG | IJC_ST_FAULT. */
 ijc_err_t ijc_servo_init(ijc_servo_t *s, const ijc_servo_cfg_t *cfg);
 /* Clears integrators, rate-limiter memories and latched faults; the filter
- * starts at rest at the measured position pos0 [rad] (velocity 0). */
+ * starts at rest at the measured position pos0 [rad] (velocity 0).  A pos0
+ * that is non-finite or beyond input_max is replaced by 0. */
 void      ijc_servo_reset(ijc_servo_t *s, real_t pos0);
 /* One control period.  out may be NULL.  Returns the status word. */
 uint32_t  ijc_servo_step(ijc_servo_t *s, const ijc_servo_in_t *in, ijc_servo_out_t *out);

@@ -186,7 +186,8 @@ ijc_err_t ijc_servo_init(ijc_servo_t *s, const ijc_servo_cfg_t *c)
 void ijc_servo_reset(ijc_servo_t *s, real_t pos0)
 {
     if (!s || !s->ok) return;
-    if (!ijc_finite(pos0)) pos0 = R(0.0);
+    /* a reset position the step would reject as an input is not a valid start */
+    if (!ijc_finite(pos0) || !(IJC_FABS(pos0) <= s->cfg.input_max)) pos0 = R(0.0);
     ijc_pi_reset(&s->pi, R(0.0));
     ijc_sat_reset(&s->sat_v, R(0.0));
     ijc_sat_reset(&s->sat_a, R(0.0));

@@ -436,14 +436,13 @@ class Built:
 
 
 def effective_inertia(s: Scenario, q_d: np.ndarray) -> np.ndarray:
+    """b_ii per joint for the design: controller.inertia_average of the scenario."""
+    from .joint_models import effective_inertia as eff
+
     mode = s.controller.get("inertia_average", "workspace")
-    arm = s.arm
-    if mode == "trajectory":
-        return np.diagonal(arm.mass_matrix(q_d), axis1=-2, axis2=-1).mean(axis=0)
     if mode == "start":
-        return np.diagonal(arm.mass_matrix(q_d[:1]), axis1=-2, axis2=-1)[0]
-    lo, hi = arm.qlim[:, 0], arm.qlim[:, 1]
-    return mean_effective_inertia(arm, lo, hi, samples=4000, seed=1)
+        return eff(s.arm, q=q_d[0])
+    return eff(s.arm, average=mode, q_traj=q_d)
 
 
 def drive_model(d: DriveParams, b_bar: np.ndarray) -> tuple[np.ndarray, np.ndarray]:

@@ -173,3 +173,24 @@ def test_python_control_interop():
     np.testing.assert_allclose(np.sort_complex(control.poles(tfs["ref_to_pos"])), np.sort_complex(p.poles),
                                rtol=1e-9)
     assert float(control.dcgain(tfs["ref_to_pos"])) == pytest.approx(1.0)
+
+
+def test_joint_drive_models_of_the_stanford_arm():
+    from firmware_sim.joint_models import effective_inertia, joint_drives
+    from firmware_sim.stanford import stanford_arm, stanford_drives
+
+    arm, drv = stanford_arm(), stanford_drives()
+    q = np.array([0.3, 1.2, 0.9])
+    models = joint_drives(arm, drv, q=q, friction=False)
+    B = arm.mass_matrix(q[None])[0]
+    for j, m in enumerate(models):
+        n, Kt, Kb, Jm = drv.gear[j], drv.K_t[j], drv.K_B[j], drv.J_m[j]
+        assert m.k_m == pytest.approx(1 / Kb)
+        assert m.T_m == pytest.approx(1.0 * (Jm + B[j, j] / n**2) / (Kb * Kt), rel=1e-12)
+    ws = effective_inertia(arm, average="workspace")
+    qs = np.random.default_rng(0).uniform(arm.qlim[:, 0], arm.qlim[:, 1], size=(500, 3))
+    d = np.diagonal(arm.mass_matrix(qs), axis1=-2, axis2=-1)
+    assert np.all(ws > d.min(axis=0)) and np.all(ws < d.max(axis=0))
+    np.testing.assert_allclose(ws, d.mean(axis=0), rtol=0.05)
+    with pytest.raises(ValueError, match="exactly one"):
+        effective_inertia(arm)

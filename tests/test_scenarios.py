@@ -37,6 +37,17 @@ def test_scenario_round_trip_within_predicted_bound(results, name):
     residual d is ~0 by construction and the error is all second-order, so
     those runs are held to the bound of the same run without it."""
     r = results[name]
+    c = r.scenario.controller
+    if c["type"] != "decentralized":
+        # centralized PD(+gravity): a regulation law; at steady velocity K_P e = K_D q'_d,
+        # so the lag is about (K_D/K_P) max|q'_d| (joint space; x2 for the transients)
+        for m in r.metrics:
+            assert m["faults"] == 0 and abs(m["final_err"]) < 1e-3
+        if c["type"] == "pd_gravity":
+            lag = c["Kd"] / c["Kp"] * np.max(np.abs(r.built.qd_d), axis=0)
+            for m, b in zip(r.metrics, lag):
+                assert m["max_abs_err"] <= 2.0 * b
+        return
     if r.scenario.controller["computed_torque"] != "none":
         plain = S.load(r.scenario.source)
         plain.controller["computed_torque"] = "none"
