@@ -58,7 +58,8 @@ class Setup:
     omega1: float = 4.0            # scheme 1 (limited to 1/(2 zeta T_m) = 7.1 rad/s)
     accel_gain: float = 1.0        # scheme 3: k_m K_A k_TA (X_R = (1+g) omega^2/k_m)
     svf_wn: float = 150.0
-    svf_zeta: float = 1.5          # accel-loop damping ~ zeta_f / sqrt(1 + g): see decisions.md
+    svf_zeta: float = 0.7          # schemes 1, 2 (velocity from the SVF)
+    svf_zeta3: float = 1.5         # scheme 3: accel-loop damping ~ zeta_f / sqrt(1 + g): see decisions.md
     move: float = 2.0              # quintic move [motor rad] on [0.1, 1.1] s
     load: float = 0.02             # known load torque d = load * sin(theta) [N m] (inverse model)
     dist: float = 0.05             # unknown step disturbance at dist_time [N m] (V_d = 1 V)
@@ -80,7 +81,8 @@ def gains_for(s: Setup, scheme: str) -> Gains:
 def config_for(s: Setup, scheme: str, ff: bool, sat_u: float | None = None, aw: str = "clamp") -> ServoConfig:
     g = gains_for(s, scheme)
     cfg = g.servo_config(T=s.T, sat_u=Limit.symmetric(sat_u or s.sat_u), aw=aw,
-                         svf=SVFConfig(wn=min(s.svf_wn, 0.9 * math.pi / s.T), zeta=s.svf_zeta),
+                         svf=SVFConfig(wn=min(s.svf_wn, 0.9 * math.pi / s.T),
+                                       zeta=s.svf_zeta3 if BASE[scheme] == "scheme3" else s.svf_zeta),
                          ff="decentralized" if ff else "none")
     return cfg if scheme.startswith("scheme") else cfg.equivalent
 
@@ -204,7 +206,7 @@ def effects(s: Setup) -> dict[str, str]:
     rows = []
     for T, wf, zf, g, cpr in ((0.01, 150.0, 1.5, 1.0, 4096), (0.001, 1000.0, 1.5, 1.0, 4096),
                               (0.001, 1000.0, 3.0, 4.0, 4096), (0.001, 1000.0, 3.0, 4.0, None)):
-        s2 = Setup(**{**s.__dict__, "T": T, "svf_wn": wf, "svf_zeta": zf, "accel_gain": g, "encoder_cpr": cpr})
+        s2 = Setup(**{**s.__dict__, "T": T, "svf_wn": wf, "svf_zeta3": zf, "accel_gain": g, "encoder_cpr": cpr})
         cases = [(f"S{k} T={T}", config_for(s2, f"scheme{k}", True), False) for k in (1, 2, 3)]
         r = run_linear(s2, cases)
         dr = disturbance_run(s2, cases)
@@ -419,7 +421,8 @@ def run_compare(outdir: str = "out/compare", plots: bool = True, progress: bool 
         f"T = {s.T} s, encoder {s.encoder_cpr} counts/rev, 16-bit DAC ±10 V, sat_u ±{s.sat_u} V. "
         f"Design ζ = {s.zeta}; ω_n = {s.omega1} rad/s for scheme 1 (its limit 1/(2ζT_m) = "
         f"{1 / (2 * s.zeta * s.drive.T_m):.3g}), {s.omega} rad/s for schemes 2 and 3; scheme 3 with "
-        f"k_m K_A k_TA = {s.accel_gain} (X_R = {g3.X_R:.4g}), SVF ω_f = {s.svf_wn} rad/s, ζ_f = {s.svf_zeta}. "
+        f"k_m K_A k_TA = {s.accel_gain} (X_R = {g3.X_R:.4g}), SVF ω_f = {s.svf_wn} rad/s, ζ_f = {s.svf_zeta} "
+        f"(scheme 3: {s.svf_zeta3}). "
         f"Reference: quintic move of {s.move} rad on 0.1-1.1 s. Load: a known torque "
         f"{s.load} sin θ N m (what controller 10's inverse model compensates) and an unknown step "
         f"{s.dist} N m (= {s.dist * s.drive.Ra_over_kt:g} V) at {s.dist_time} s.",

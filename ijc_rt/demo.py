@@ -15,6 +15,7 @@ from firmware_sim.sensors import Quantizer
 from .config import Limit, ServoConfig, SVFConfig
 from .design import Drive, Gains, design
 from .metrics import SAT_MASK, step_metrics
+from .sampled import sampled_loop
 from .servo import ServoBank
 
 
@@ -22,15 +23,17 @@ from .servo import ServoBank
 class DemoSetup:
     drive: LinearDrive = field(default_factory=lambda: LinearDrive(k_m=9.9, T_m=0.1, Ra_over_kt=20.0))
     T: float = 0.01                 # control period [s]
-    duration: float = 3.0           # [s]
+    duration: float = 5.0           # [s]
     step_time: float = 0.1          # reference step instant [s]
     step: float = 1.0               # reference step [motor rad]
-    dist_time: float = 1.5          # disturbance step instant [s]
+    dist_time: float = 2.5          # disturbance step instant [s]
     dist: float = 0.05              # disturbance torque [N m] (= 1 V at R_a/k_t = 20)
     zeta: float = 0.7
     omega: dict[str, float] = field(default_factory=lambda: {"scheme1": 4.0, "scheme2": 20.0, "scheme3": 20.0})
-    X_R3: float = 70.0              # scheme-3 X_R: 1.73 omega_n^2/k_m (accel-loop gain 0.73, stable at T = 10 ms)
-    svf_wn: float = 200.0           # SVF a decade above the servo bandwidth [rad/s]
+    X_R3: float = 80.8              # scheme-3 X_R = (1 + 1.0) omega_n^2/k_m: accel-loop gain 1.0
+    svf_wn: float = 150.0           # SVF natural frequency [rad/s]
+    svf_zeta: float = 0.7           # schemes 1, 2
+    svf_zeta3: float = 1.5          # scheme 3: accel-loop damping ~ zeta_f/sqrt(1 + gain) (decisions.md)
     encoder_cpr: float | None = 4096
     dac: Quantizer | None = field(default_factory=lambda: Quantizer(12, 10.0))
     delay: bool = False
@@ -48,7 +51,8 @@ def demo_configs(s: DemoSetup) -> list[tuple[str, ServoConfig, Gains]]:
         if name == "scheme3":
             extra["sat_a"] = Limit.symmetric(1000.0)
         cfg = g.servo_config(T=s.T, sat_u=Limit.symmetric(10.0),
-                             svf=SVFConfig(wn=s.svf_wn, zeta=0.7), **extra)
+                             svf=SVFConfig(wn=s.svf_wn, zeta=s.svf_zeta3 if name == "scheme3" else s.svf_zeta),
+                             **extra)
         out.append((name, cfg, g))
         out.append((cfg.equivalent.scheme, cfg.equivalent, g))
     return out
@@ -77,8 +81,10 @@ def run_demo(s: DemoSetup | None = None) -> tuple[list[dict[str, Any]], RunLog, 
         after = t >= s.dist_time
         e = s.step - y
         tail = t >= s.duration - 0.2
+        loop = sampled_loop(cfg, s.drive.k_m, s.drive.T_m, delay=s.delay)
         rows.append({
             "controller": name,
+            "discrete_damping": loop.min_damping,
             "omega_n": g.omega_n, "zeta": g.zeta, "X_R": g.X_R,
             "overshoot_pct": sm["overshoot_pct"],
             "settling_time_s": sm["settling_time"],
@@ -92,12 +98,14 @@ def run_demo(s: DemoSetup | None = None) -> tuple[list[dict[str, Any]], RunLog, 
 
 def format_table(rows: list[dict[str, Any]]) -> str:
     hdr = ("controller", "wn", "X_R", "overshoot%", "t_settle[s]", "peak_dist_err[rad]",
-           "ss_err[rad]", "t_sat[s]")
+           "ss_err[rad]", "t_sat[s]", "discrete_ζ")
     lines = ["  ".join(f"{h:>18}" if i == 5 else f"{h:>11}" for i, h in enumerate(hdr))]
     for r in rows:
         vals = (r["controller"], f"{r['omega_n']:.3g}", f"{r['X_R']:.4g}",
-                f"{r['overshoot_pct']:.2f}", f"{r['settling_time_s']:.3f}",
-                f"{r['peak_dist_err_rad']:.3e}", f"{r['ss_err_rad']:.2e}", f"{r['time_in_sat_s']:.2f}")
+                f"{r['overshoot_pct']:.2f}",
+                f"{r['settling_time_s']:.3f}" if r["settling_time_s"] != float("inf") else "not settled",
+                f"{r['peak_dist_err_rad']:.3e}", f"{r['ss_err_rad']:.2e}", f"{r['time_in_sat_s']:.2f}",
+                f"{r['discrete_damping']:.2f}")
         lines.append("  ".join(f"{v:>18}" if i == 5 else f"{v:>11}" for i, v in enumerate(vals)))
     return "\n".join(lines)
 
@@ -107,24 +115,28 @@ def plot_demo(log: RunLog, names: list[str], s: DemoSetup, path: str) -> None:
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
 
-    fig, ax = plt.subplots(3, 1, figsize=(10, 10), sharex=True)
+    fig, ax = plt.subplots(3, 2, figsize=(13, 10), sharex=True)
     for b, n in enumerate(names):
+        col = 0 if n in ("scheme1", "pi") else 1
         ls = "-" if n.startswith("scheme") else "--"
-        ax[0].plot(log.t, log.pos[:, b, 0], ls, label=n)
-        ax[1].plot(log.t, (log.pos_d - log.pos)[:, b, 0], ls, label=n)
-        ax[2].plot(log.t, log.u_applied[:, b, 0], ls, label=n)
-    ax[0].plot(log.t, log.pos_d[:, 0, 0], "k:", label="reference")
-    ax[0].set_ylabel("motor position [rad]")
-    ax[1].set_ylabel("error [rad]")
-    ax[1].set_ylim(-0.05, 0.05)
-    ax[1].axvline(s.dist_time, color="grey", lw=0.5)
-    ax[2].set_ylabel("applied voltage [V]")
-    ax[2].set_xlabel("time [s]")
-    ax[0].legend(ncol=4, fontsize=8)
-    ax[0].set_title(f"single joint, k_m={s.drive.k_m}, T_m={s.drive.T_m} s, T={s.T} s: "
-                    f"step at {s.step_time} s, disturbance {s.dist} N m at {s.dist_time} s")
-    for a in ax:
-        a.grid(True, alpha=0.3)
+        ax[0, col].plot(log.t, log.pos[:, b, 0], ls, label=n)
+        ax[1, col].plot(log.t, (log.pos_d - log.pos)[:, b, 0], ls, label=n)
+        ax[2, col].plot(log.t, log.u_applied[:, b, 0], ls, label=n)
+    for col, title in enumerate(("scheme 1 / PI (omega_n limited to 1/(2 zeta T_m))",
+                                 "schemes 2, 3 / PID, PIDD2")):
+        ax[0, col].plot(log.t, log.pos_d[:, 0, 0], "k:", label="reference")
+        ax[0, col].set_title(title)
+        ax[0, col].legend(fontsize=8)
+        ax[2, col].set_xlabel("time [s]")
+        for a in ax[:, col]:
+            a.axvline(s.dist_time, color="grey", lw=0.5)
+            a.grid(True, alpha=0.3)
+    ax[1, 1].set_ylim(-0.2, 0.2)
+    ax[0, 0].set_ylabel("motor position [rad]")
+    ax[1, 0].set_ylabel("error [rad]")
+    ax[2, 0].set_ylabel("applied voltage [V]")
+    fig.suptitle(f"single joint k_m={s.drive.k_m} rad/(V s), T_m={s.drive.T_m} s, T={s.T} s: step at "
+                 f"{s.step_time} s, disturbance {s.dist} N m at {s.dist_time} s (dashed: equivalent regulators)")
     fig.tight_layout()
-    fig.savefig(path, dpi=110)
+    fig.savefig(path, dpi=100)
     plt.close(fig)
