@@ -15,6 +15,15 @@ The command is held constant (zero-order hold) over each control period ``dt_con
 (default 10 ms, thesis), integrated with ``k = dt_control / substep`` classical RK4 steps
 (default substep 2.5 ms, thesis).  Every array carries a leading batch axis ``B``: one
 plant simulates ``B`` independent scenarios in lock-step with no Python loop over them.
+
+Fast path: for an arm with the Stanford R-R-P structure (any inertial data, payloads
+per scenario, any gravity) and a static voltage/current drive without Coulomb friction,
+``step`` integrates with the closed-form ``B(q)``/``h(q, q̇)`` of
+:class:`firmware_sim.stanford.ClosedFormDynamics` and a cofactor 3x3 solve, on per-joint
+columns: Python floats for a single scenario, (B,) arrays for a batch -- the same
+arithmetic, so a scenario is bit-identical alone or in a batch.  It equals the generic
+RNE path to rounding (tests/test_batch_identity.py).  Other arms, inductive drives,
+Coulomb friction, or an instance hook on ``_derivatives`` use the generic path.
 """
 
 from __future__ import annotations
@@ -27,7 +36,7 @@ from numpy.typing import ArrayLike, NDArray
 
 from .arm import SerialArm
 from .drives import DriveParams
-from .stanford import closed_form_dynamics, solve3_sym
+from .stanford import closed_form_dynamics
 
 __all__ = ["ManipulatorPlant", "PlantLimitWarning", "validate_substeps", "motor_side_disturbance"]
 
@@ -151,15 +160,15 @@ class ManipulatorPlant:
             return cf, (1.0, 1.0, 1.0), (0.0, 0.0, 0.0)
         if d.inductive or np.any(d.coulomb > 0):
             return None
-        if self._drive_coeffs is None:
+        if self._drive_coeffs is None or self._drive_coeffs[0] is not d:
             if d.control == "current":
                 a = d.gear * d.K_t
                 damp = d.reflected_viscous
             else:
                 a = d.gear * d.K_t / d.R_a
                 damp = d.gear * d.K_t * d.K_B * d.gear / d.R_a + d.reflected_viscous
-            self._drive_coeffs = (tuple(float(x) for x in a), tuple(float(x) for x in damp))
-        return (cf,) + self._drive_coeffs
+            self._drive_coeffs = (d, tuple(float(x) for x in a), tuple(float(x) for x in damp))
+        return (cf,) + self._drive_coeffs[1:]
 
     def _rk4_fast(self, fast: tuple, drive_in: NDArray, ext: NDArray | None, k: int, h: float) -> None:
         """Fixed-step RK4 of the rigid arm + static drive on per-joint columns.
@@ -168,8 +177,9 @@ class ManipulatorPlant:
         parameters: no numpy call overhead) or on (B,) columns (a batch); it uses only
         ``+ - * /`` and numpy's sin/cos, so a scenario's trajectory is bit-identical
         alone or inside a batch."""
-        cf, (A1, A2, A3), (D1, D2, D3) = fast
-        kern, K = cf._kernel, cf._consts
+        cf, (A1, A2, A3), damping = fast
+        kern, K = cf.accel_kernel(damping), cf._consts
+        need_q1 = cf.uses_q1
         u = drive_in * np.array((A1, A2, A3))
         if ext is not None:
             u = u + ext
@@ -189,11 +199,12 @@ class ManipulatorPlant:
                 t = np.array((q1, q2))
                 s1, s2 = sin(t).tolist()
                 c1, c2 = cos(t).tolist()
-            else:
+            elif need_q1:
                 s1, s2, c1, c2 = sin(q1), sin(q2), cos(q1), cos(q2)
-            b11, b12, b13, b22, b23, b33, h1, h2, h3 = kern(c1, s1, c2, s2, q3, w1, w2, w3, *K)
-            return solve3_sym(b11, b12, b13, b22, b23, b33,
-                              U1 - D1 * w1 - h1, U2 - D2 * w2 - h2, U3 - D3 * w3 - h3)
+            else:                                   # vertical gravity: q1 does not enter
+                s1 = c1 = 0.0
+                s2, c2 = sin(q2), cos(q2)
+            return kern(c1, s1, c2, s2, q3, w1, w2, w3, U1, U2, U3, *K)
 
         hh, h6 = 0.5 * h, h / 6.0
         for _ in range(k):

@@ -251,6 +251,11 @@ def run_loop(servos: Any, plant: Plant, ref: Reference, T: float,
     n_extra_out = max(servos.outputs.shape[-1] - 7, 0)
     extra_out_names = tuple(out_names[7:7 + n_extra_out]) if len(out_names) >= 7 + n_extra_out else tuple(
         f"out{7 + i}" for i in range(n_extra_out))
+    # the reference columns of the servo input never depend on the loop: one block per step
+    pre = np.empty((N, B, J, 5))
+    pre[..., 0], pre[..., 1], pre[..., 2], pre[..., 3], pre[..., 4] = ref.pos, ref.vel, ref.acc, jerk, log.v_ff
+    out_log: np.ndarray | None = None      # every servo output, one copy per step, split at the end
+    delay = sens.cfg.delay
     for k in range(N):
         if on_tick is not None:
             on_tick(k)
@@ -259,28 +264,18 @@ def run_loop(servos: Any, plant: Plant, ref: Reference, T: float,
         log.pos[k], log.vel[k], log.pos_meas[k], log.vel_meas[k] = pos, vel, pm, vm
         inp[..., 0] = pm
         inp[..., 1] = vm
-        inp[..., 2] = ref.pos[k]
-        inp[..., 3] = ref.vel[k]
-        inp[..., 4] = ref.acc[k]
-        inp[..., 5] = jerk[k]
-        inp[..., 6] = log.v_ff[k]
+        inp[..., 2:7] = pre[k]
         if bus_max:
             inp[..., 7:7 + J] = pm[:, None, :]
             inp[..., 7 + bus_max:7 + bus_max + J] = vm[:, None, :]
         out, st = servos.step()
-        o = out.reshape(B, J, -1)
-        u = o[..., 0].astype(f)
-        log.u_cmd[k], log.pos_est[k], log.vel_est[k], log.acc_est[k] = u, o[..., 1], o[..., 2], o[..., 3]
-        log.ref_v[k], log.ref_a[k], log.u_unsat[k] = o[..., 4], o[..., 5], o[..., 6]
+        if out_log is None:
+            out_log = np.empty((N,) + np.shape(out), np.asarray(out).dtype)
+        out_log[k] = out
         log.status[k] = st.reshape(B, J)
-        if n_extra_out:
-            for i, name in enumerate(extra_out_names):
-                buf = log.extra.get(name)
-                if buf is None:
-                    buf = log.extra[name] = np.zeros(shape)
-                buf[k] = o[..., 7 + i]
+        u = out[:, 0].reshape(B, J).astype(f)
         uq = sens.write(u)
-        if sens.cfg.delay:
+        if delay:
             applied, held = held, uq
         else:
             applied = uq
@@ -295,6 +290,13 @@ def run_loop(servos: Any, plant: Plant, ref: Reference, T: float,
                 buf[k] = val
         if bar is not None:
             bar.update(k)
+    if out_log is not None:
+        o = out_log.reshape(N, B, J, -1)
+        log.u_cmd[...], log.pos_est[...], log.vel_est[...], log.acc_est[...] = (
+            o[..., 0], o[..., 1], o[..., 2], o[..., 3])
+        log.ref_v[...], log.ref_a[...], log.u_unsat[...] = o[..., 4], o[..., 5], o[..., 6]
+        for i, name in enumerate(extra_out_names[:max(o.shape[-1] - 7, 0)]):
+            log.extra[name] = o[..., 7 + i].astype(f)
     if bar is not None:
         bar.close()
     return log

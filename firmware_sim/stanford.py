@@ -21,7 +21,7 @@ Geometry (standard DH, frame convention of :mod:`firmware_sim.arm`; choices and 
 from __future__ import annotations
 
 import warnings
-from typing import Literal
+from typing import Any, Literal
 
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
@@ -48,6 +48,9 @@ __all__ = [
     "ikine",
     "fkine",
     "check_limits",
+    "ClosedFormDynamics",
+    "closed_form_dynamics",
+    "solve3_sym",
 ]
 
 #: Shoulder offset that reproduces the thesis's d31 = -0.428 kg·m at q2 = 90° (= 0.428 / m3).
@@ -377,10 +380,25 @@ class ClosedFormDynamics:
                 rows.append((mono, f"k{len(consts) - 1}"))
             table[out] = rows
         self._consts = consts
-        self._kernel = self._compile(table, consts)
+        self._table = table
+        self._kernel, self.source = self._compile(table, consts)
+        # sin/cos q1 only enter through gravity components off the joint-1 axis
+        self.uses_q1 = any(e[0] or e[1] for rows in table.values() for e, _ in rows)
+        self._accel: dict[tuple[float, ...], Any] = {}
+
+    def accel_kernel(self, damping: tuple[float, float, float]):  # type: ignore[no-untyped-def]
+        """Generated ``q̈ = (B + diag)⁻¹ (U − D q̇ − h)`` for fixed joint damping ``D`` with
+        the structural zeros of this arm folded out of the cofactor solve; called as
+        ``f(c1, s1, c2, s2, q3, w1, w2, w3, U1, U2, U3)``.  Only ``+ - * /``."""
+        key = tuple(float(x) for x in damping)
+        f = self._accel.get(key)
+        if f is None:
+            f = self._accel[key] = self._compile(self._table, self._consts, damping=key)[0]
+        return f
 
     @staticmethod
-    def _compile(table: dict[str, list[tuple[tuple[int, ...], str]]], consts: list[object]):
+    def _compile(table: dict[str, list[tuple[tuple[int, ...], str]]], consts: list[object],
+                 damping: tuple[float, ...] | None = None):
         gens = ("c1", "s1", "c2", "s2", "q3", "w1", "w2", "w3")
         lines: list[str] = []
         names: dict[tuple[int, ...], str] = {}
@@ -415,14 +433,18 @@ class ClosedFormDynamics:
                 parts.append(f"{vm} * ({inner})" if vm else (f"({inner})" if len(ts) > 1 else inner))
             outs.append(f"    {out} = " + (" + ".join(parts) if parts else "0.0"))
         args = ", ".join(f"k{i}" for i in range(len(consts)))
-        src = (f"def kernel(c1, s1, c2, s2, q3, w1, w2, w3, {args}):\n" + "\n".join(lines + outs)
-               + f"\n    return {', '.join(_CF_OUTPUTS)}\n")
+        if damping is None:
+            src = (f"def kernel(c1, s1, c2, s2, q3, w1, w2, w3, {args}):\n" + "\n".join(lines + outs)
+                   + f"\n    return {', '.join(_CF_OUTPUTS)}\n")
+        else:
+            zero = {o for o, row in zip(_CF_OUTPUTS, outs) if row.endswith("= 0.0")}
+            body = [row for o, row in zip(_CF_OUTPUTS, outs) if o not in zero]
+            body += _solve_lines(zero, damping)
+            src = (f"def kernel(c1, s1, c2, s2, q3, w1, w2, w3, U1, U2, U3, {args}):\n"
+                   + "\n".join(lines + body) + "\n    return x1, x2, x3\n")
         glb: dict[str, object] = {}
         exec(compile(src, "<stanford closed form>", "exec"), glb)  # noqa: S102 (generated above)
-        kernel = glb["kernel"]
-        kernel.__defaults__ = None
-        ClosedFormDynamics._last_source = src
-        return kernel
+        return glb["kernel"], src
 
     def terms(self, c1, s1, c2, s2, q3, w1, w2, w3):  # type: ignore[no-untyped-def]
         """(B11, B12, B13, B22, B23, B33, h1, h2, h3) from sines/cosines, q3 and q̇."""
@@ -439,6 +461,48 @@ class ClosedFormDynamics:
         mass = np.stack([np.stack([b11, b12, b13], -1), np.stack([b12, b22, b23], -1),
                          np.stack([b13, b23, b33], -1)], -2)
         return mass, np.stack([h1, h2, h3], -1)
+
+
+def _solve_lines(zero: set[str], damping: tuple[float, ...]) -> list[str]:
+    """Source of t = U - D w - h and the cofactor solve, structural zeros folded out."""
+    Z = None
+    ent = {n: (None if n in zero else n) for n in _CF_OUTPUTS}
+    lines: list[str] = []
+
+    def mul(x: str | None, y: str | None) -> str | None:
+        return None if x is None or y is None else f"{x} * {y}"
+
+    def comb(*terms: tuple[str, str | None]) -> str | None:
+        out = ""
+        for sign, t in terms:
+            if t is None:
+                continue
+            out = (f"-({t})" if sign == "-" else t) if not out else f"{out} {sign} {t}"
+        return out or None
+
+    def let(name: str, expr: str | None) -> str | None:
+        if expr is None:
+            return Z
+        lines.append(f"    {name} = {expr}")
+        return name
+
+    t = []
+    for j in range(3):
+        dj = damping[j]
+        dw = None if dj == 0.0 else f"{dj!r} * w{j + 1}"
+        t.append(let(f"t{j + 1}", comb(("+", f"U{j + 1}"), ("-", dw), ("-", ent[f"h{j + 1}"]))))
+    a, b, c, d, e, f = (ent[n] for n in ("B11", "B12", "B13", "B22", "B23", "B33"))
+    A11 = let("A11", comb(("+", mul(d, f)), ("-", mul(e, e))))
+    A12 = let("A12", comb(("+", mul(c, e)), ("-", mul(b, f))))
+    A13 = let("A13", comb(("+", mul(b, e)), ("-", mul(c, d))))
+    A22 = let("A22", comb(("+", mul(a, f)), ("-", mul(c, c))))
+    A23 = let("A23", comb(("+", mul(b, c)), ("-", mul(a, e))))
+    A33 = let("A33", comb(("+", mul(a, d)), ("-", mul(b, b))))
+    let("inv", "1.0 / (" + comb(("+", mul(a, A11)), ("+", mul(b, A12)), ("+", mul(c, A13))) + ")")
+    for j, row in enumerate(((A11, A12, A13), (A12, A22, A23), (A13, A23, A33))):
+        num = comb(*(("+", mul(r, tt)) for r, tt in zip(row, t)))
+        lines.append(f"    x{j + 1} = " + ("0.0 * inv" if num is None else f"({num}) * inv"))
+    return lines
 
 
 def closed_form_dynamics(arm: SerialArm, extra_diag: ArrayLike | None = None) -> ClosedFormDynamics | None:
