@@ -30,6 +30,9 @@ ijc_err_t ijc_pi_validate(const ijc_pi_cfg_t *cfg)
     if (cfg->limit && !(ijc_finite(cfg->u_min) && ijc_finite(cfg->u_max) &&
                         cfg->u_min < cfg->u_max))
         return IJC_E_PI_LIMITS;
+    /* derived gains must be representable */
+    if (!ijc_finite(cfg->K * cfg->T)) return IJC_E_PI_K;
+    if (!ijc_finite(cfg->K * cfg->Ti)) return IJC_E_PI_TI;
     return IJC_OK;
 }
 

@@ -123,7 +123,9 @@ typedef enum {
     IJC_E_AD_LEARN_AMP = 93, /* learn_amp: must be finite and >= 0 */
     IJC_E_AD_LEARN_TIME = 94,/* learn_time: must be finite and >= 0 */
     IJC_E_AD_LEARN_HOLD = 95,/* learn_hold: must be >= 1 sample */
-    IJC_E_AD_STORAGE = 96    /* scheme ADAPTIVE: no ijc_adapt_t attached (ijc_servo_attach_adaptive) */
+    IJC_E_AD_STORAGE = 96,   /* scheme ADAPTIVE: no ijc_adapt_t attached (ijc_servo_attach_adaptive) */
+    IJC_E_COEFF = 97         /* a product or ratio of the gains (K Ti, K T, K_V K_P k_tp, 1/(k_m K_V),
+                                ...) is not finite: the gains are out of the representable range */
 } ijc_err_t;
 
 /* ------------------------------------------------------------------------ */

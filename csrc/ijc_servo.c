@@ -58,6 +58,65 @@ void ijc_servo_cfg_default(ijc_servo_cfg_t *c)
     ijc_adapt_cfg_default(&c->adaptive);
 }
 
+/* Derived coefficients of a (validated-field) config: the integrator's K, Ti
+ * and the servo's polynomial / feedforward gains.  Every one must be finite
+ * (products and ratios of finite gains can overflow). */
+typedef struct {
+    real_t K, Ti, pg_e, pg_de, pg_dde, sp_d, ff_p, ff_v, ff_a, ff_uv, ff_ua;
+} servo_coeffs_t;
+
+static ijc_err_t derive(const ijc_servo_cfg_t *c, servo_coeffs_t *k)
+{
+    bool ff = (c->ff_mode == IJC_FF_DECENTRALIZED);
+    const real_t *v[11];
+    int i;
+    k->pg_e = k->pg_de = k->pg_dde = R(0.0);
+    k->ff_p = k->ff_v = k->ff_a = k->ff_uv = k->ff_ua = R(0.0);
+    k->sp_d = ff ? R(1.0) : R(0.0);
+    switch (c->scheme) {
+    case IJC_SCHEME_1:
+    case IJC_REG_PI:
+        k->K = c->K_P; k->Ti = c->T_P;
+        k->pg_e = c->k_tp;
+        if (ff) { k->ff_uv = R(1.0) / c->ff_k_m; k->ff_ua = c->ff_T_m / c->ff_k_m; }
+        break;
+    case IJC_SCHEME_2:
+        k->K = c->K_V; k->Ti = c->T_V;
+        if (ff) { k->ff_p = c->k_tv; k->ff_v = R(1.0) / (c->ff_k_m * c->K_V); }
+        break;
+    case IJC_REG_PID:
+        k->K = c->K_V; k->Ti = c->T_V;
+        k->pg_e = c->K_P * c->k_tp;
+        k->pg_de = c->k_tv;
+        if (ff) { k->ff_uv = R(1.0) / c->ff_k_m; k->ff_ua = c->T_V / c->ff_k_m; }
+        break;
+    case IJC_SCHEME_3:
+        k->K = c->K_A; k->Ti = c->T_A;
+        if (ff) { k->ff_p = c->k_tv; k->ff_a = c->k_ta + R(1.0) / (c->ff_k_m * c->K_A); }
+        break;
+    case IJC_SCHEME_ADAPTIVE:
+        k->K = R(1.0); k->Ti = R(0.0);   /* integrator unused */
+        break;
+    case IJC_REG_PIDD2:
+    default:
+        k->K = c->K_A; k->Ti = c->T_A;
+        k->pg_e = c->K_V * c->K_P * c->k_tp;
+        k->pg_de = c->K_V * c->k_tv;
+        k->pg_dde = c->k_ta;
+        if (ff) { k->ff_uv = R(1.0) / c->ff_k_m; k->ff_ua = c->T_A / c->ff_k_m; }
+        break;
+    }
+    v[0] = &k->pg_e; v[1] = &k->pg_de; v[2] = &k->pg_dde; v[3] = &k->ff_p; v[4] = &k->ff_v;
+    v[5] = &k->ff_a; v[6] = &k->ff_uv; v[7] = &k->ff_ua; v[8] = &k->K; v[9] = &k->Ti; v[10] = &k->sp_d;
+    for (i = 0; i < 11; ++i)
+        if (!ijc_finite(*v[i])) return IJC_E_COEFF;
+    /* the integrator's own products: K Ti (proportional) and K T (integral) */
+    if (!ijc_finite(k->K * k->Ti) || !ijc_finite(k->K * c->T)) return IJC_E_COEFF;
+    /* position-loop gains the nested schemes multiply at run time */
+    if (!ijc_finite(c->K_P * c->k_tp) || !ijc_finite(c->K_V * c->K_P * c->k_tp)) return IJC_E_COEFF;
+    return IJC_OK;
+}
+
 ijc_err_t ijc_servo_validate(const ijc_servo_cfg_t *c)
 {
     ijc_err_t e;
@@ -103,6 +162,10 @@ ijc_err_t ijc_servo_validate(const ijc_servo_cfg_t *c)
          (c->sat_u.enabled && (c->safe_value < c->sat_u.lo || c->safe_value > c->sat_u.hi))))
         return IJC_E_SAFE_VALUE;
     if (!ijc_pos_finite(c->input_max)) return IJC_E_INPUT_MAX;
+    {
+        servo_coeffs_t k;
+        if ((e = derive(c, &k)) != IJC_OK) return e;
+    }
     if (c->scheme == IJC_SCHEME_ADAPTIVE) return ijc_adapt_validate(&c->adaptive, c->T);
     return IJC_OK;
 }
@@ -112,16 +175,16 @@ ijc_err_t ijc_servo_init(ijc_servo_t *s, const ijc_servo_cfg_t *c)
     ijc_err_t e;
     ijc_pi_cfg_t pc;
     ijc_svf_cfg_t svf;
-    bool ff;
+    servo_coeffs_t k;
     if (!s) return IJC_E_NULL;
     s->ok = false;
     s->st.fault = IJC_ST_FAULT_CONFIG;
     if (!c) return IJC_E_NULL;
     e = ijc_servo_validate(c);
     if (e != IJC_OK) return e;
+    (void)derive(c, &k);                      /* validate checked it */
     s->cfg = *c;
     s->cfg.svf.T = c->T;
-    ff = (c->ff_mode == IJC_FF_DECENTRALIZED);
 
     ijc_pi_cfg_default(&pc);
     pc.T = c->T;
@@ -131,42 +194,10 @@ ijc_err_t ijc_servo_init(ijc_servo_t *s, const ijc_servo_cfg_t *c)
     pc.limit = c->sat_u.enabled;
     pc.u_min = c->sat_u.lo;
     pc.u_max = c->sat_u.hi;
-    s->pg_e = s->pg_de = s->pg_dde = R(0.0);
-    s->ff_p = s->ff_v = s->ff_a = s->ff_uv = s->ff_ua = R(0.0);
-    s->sp_d = ff ? R(1.0) : R(0.0);
-    switch (c->scheme) {
-    case IJC_SCHEME_1:
-    case IJC_REG_PI:
-        pc.K = c->K_P; pc.Ti = c->T_P;
-        s->pg_e = c->k_tp;
-        if (ff) { s->ff_uv = R(1.0) / c->ff_k_m; s->ff_ua = c->ff_T_m / c->ff_k_m; }
-        break;
-    case IJC_SCHEME_2:
-        pc.K = c->K_V; pc.Ti = c->T_V;
-        if (ff) { s->ff_p = c->k_tv; s->ff_v = R(1.0) / (c->ff_k_m * c->K_V); }
-        break;
-    case IJC_REG_PID:
-        pc.K = c->K_V; pc.Ti = c->T_V;
-        s->pg_e = c->K_P * c->k_tp;
-        s->pg_de = c->k_tv;
-        if (ff) { s->ff_uv = R(1.0) / c->ff_k_m; s->ff_ua = c->T_V / c->ff_k_m; }
-        break;
-    case IJC_SCHEME_3:
-        pc.K = c->K_A; pc.Ti = c->T_A;
-        if (ff) { s->ff_p = c->k_tv; s->ff_a = c->k_ta + R(1.0) / (c->ff_k_m * c->K_A); }
-        break;
-    case IJC_SCHEME_ADAPTIVE:
-        pc.K = R(1.0); pc.Ti = R(0.0);   /* integrator unused */
-        break;
-    case IJC_REG_PIDD2:
-    default:
-        pc.K = c->K_A; pc.Ti = c->T_A;
-        s->pg_e = c->K_V * c->K_P * c->k_tp;
-        s->pg_de = c->K_V * c->k_tv;
-        s->pg_dde = c->k_ta;
-        if (ff) { s->ff_uv = R(1.0) / c->ff_k_m; s->ff_ua = c->T_A / c->ff_k_m; }
-        break;
-    }
+    pc.K = k.K;
+    pc.Ti = k.Ti;
+    s->pg_e = k.pg_e; s->pg_de = k.pg_de; s->pg_dde = k.pg_dde; s->sp_d = k.sp_d;
+    s->ff_p = k.ff_p; s->ff_v = k.ff_v; s->ff_a = k.ff_a; s->ff_uv = k.ff_uv; s->ff_ua = k.ff_ua;
     if ((e = ijc_pi_init(&s->pi, &pc)) != IJC_OK) return e;
     if (ijc_sat_init(&s->sat_v, &c->sat_v, c->T) != IJC_OK) return IJC_E_SAT_V;
     if (ijc_sat_init(&s->sat_a, &c->sat_a, c->T) != IJC_OK) return IJC_E_SAT_A;

@@ -15,7 +15,10 @@ ijc_err_t ijc_svf_validate(const ijc_svf_cfg_t *cfg)
 {
     if (!cfg) return IJC_E_NULL;
     if (!ijc_pos_finite(cfg->T)) return IJC_E_T;
-    if (!ijc_pos_finite(cfg->wn) || !(cfg->wn * cfg->T < IJC_PI)) return IJC_E_SVF_WN;
+    /* wn^2 must not underflow (a filter that never moves) nor overflow */
+    if (!ijc_pos_finite(cfg->wn) || !(cfg->wn * cfg->T < IJC_PI) ||
+        !ijc_pos_finite(cfg->wn * cfg->wn) || !ijc_pos_finite(cfg->wn * cfg->wn * cfg->T * cfg->T))
+        return IJC_E_SVF_WN;
     if (!ijc_pos_finite(cfg->zeta)) return IJC_E_SVF_ZETA;
     if (cfg->disc != IJC_SVF_TUSTIN && cfg->disc != IJC_SVF_ZOH) return IJC_E_SVF_DISC;
     if (cfg->input != IJC_SVF_POSITION && cfg->input != IJC_SVF_VELOCITY) return IJC_E_SVF_INPUT;
@@ -102,13 +105,12 @@ ijc_err_t ijc_svf_init(ijc_svf_t *f, const ijc_svf_cfg_t *cfg)
         f->Cd[2][0] = -k0;    f->Cd[2][1] = -k1;
         f->Dd[0] = R(0.0); f->Dd[1] = R(0.0); f->Dd[2] = k0;
     }
-    {   /* steady state for a unit constant input: (I - Ad) x = Bd */
-        real_t a = R(1.0) - f->Ad[0][0], b = -f->Ad[0][1];
-        real_t c = -f->Ad[1][0], d = R(1.0) - f->Ad[1][1];
-        real_t det = a * d - b * c;
-        f->xss[0] = (d * f->Bd[0] - b * f->Bd[1]) / det;
-        f->xss[1] = (a * f->Bd[1] - c * f->Bd[0]) / det;
-    }
+    /* steady state for a unit constant input, (I - Ad) x = Bd, in closed form:
+     * -A^-1 B = (1, 0) for both discretizations (Tustin: I - Ad = -M^-1 A T,
+     * Bd = M^-1 B T; ZOH: Bd = A^-1 (Ad - I) B).  Solving it numerically
+     * cancels catastrophically for small wn T. */
+    f->xss[0] = R(1.0);
+    f->xss[1] = R(0.0);
     ijc_svf_reset(f, R(0.0));
     return IJC_OK;
 }

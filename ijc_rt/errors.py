@@ -69,6 +69,8 @@ ERRORS: dict[int, tuple[str, str]] = {
     94: ("learn_time", "learning-signal duration must be finite and >= 0"),
     95: ("learn_hold", "samples per PRBS bit must be >= 1"),
     96: ("adaptive", "scheme 'adaptive' needs an ijc_adapt_t attached (ijc_servo_attach_adaptive)"),
+    97: ("K_P/T_P/K_V/T_V/K_A/T_A/ff_k_m", "a product or ratio of these gains (K Ti, K T, K_V K_P k_tp, "
+         "1/(k_m K_V), ...) is not finite: gains out of the representable range"),
 }
 
 
@@ -97,6 +99,6 @@ def raise_for_code(code: int, values: dict[str, Any], where: str = "") -> None:
         return
     field, req = ERRORS.get(code, ("?", "unknown error"))
     value: Any = values.get(field, "?")
-    if "/" in field and value == "?":
+    if "/" in field and (value == "?" or value is None):
         value = tuple(values.get(f, "?") for f in field.split("/"))
     raise IjcConfigError(code, field, value, req, where)
