@@ -6,17 +6,20 @@
 (the unchanged csrc/ sources cross-compiled with ``make cross``).  The plant,
 the quantisation and the logging stay in Python; only the servo moves.
 
-Wire protocol (version 1; the C side is ``firmware_sim/mcu/proto.h`` and
-``main.c``; all multi-byte fields little-endian, floats IEEE-754 binary32)::
+Wire protocol (version 2; the C side is ``firmware_sim/mcu/proto.h``, ``main.c``
+and ``adapt.[ch]``; all multi-byte fields little-endian, floats IEEE-754 binary32)::
 
     frame   = COBS(raw) 0x00
     raw     = u8 type | u8 version | u16 seq | u16 len | payload[len] | u32 crc32(type..payload)
 
     BOOT   0x87  (target -> host, once after reset: receiver ready; the host waits for it)
-    HELLO  0x01  ()                                  -> 0x81 target info (16 bytes, see _hello)
-    CONFIG 0x02  u8 n | u8 j | u16 0 | cfg(124) | model params   -> 0x82 u8 j | u8 0 | u16 ijc_err_t
+    HELLO  0x01  ()                                  -> 0x81 target info (28 bytes, see _hello)
+    CONFIG 0x02  u8 n | u8 j | u16 0 | cfg(124) | ext block      -> 0x82 u8 j | u8 0 | u16 ijc_err_t
     RESET  0x03  f32 pos0[n]                         -> 0x83 ()
-    STEP   0x04  u8 n | 3x u8 0 | n x 7 f32 (IN_FIELDS)          -> 0x84 u8 n | 3x0 | n x (7 f32 OUT_FIELDS, u32 status)
+    STEP   0x04  u8 n | 3x u8 0 | n x IN_N f32 (IN_FIELDS)       -> 0x84 u8 n | 3x0 | n x (OUT_N f32 OUT_FIELDS, u32 status)
+                 IN_N = IJC_SERVO_IN_N (19: 7 + bus_pos[6] + bus_vel[6]),
+                 OUT_N = IJC_SERVO_OUT_N (10: 7 + b0_est, eps, trace_f), from the
+                 target's header (HELLO), checked against the host float build
     STATS  0x05  ()                                  -> 0x85 u32 ok, err, stack_used, steps, cfg_mask
     EXIT   0x06  ()                                  -> 0x86 () and the emulator stops
     ERROR  0x7F  (target -> host) u8 code | u8 rx_type | u16 expected_seq | u16 rx_seq | u16 detail
@@ -30,7 +33,17 @@ Wire protocol (version 1; the C side is ``firmware_sim/mcu/proto.h`` and
                    sat_v.lo sat_v.hi sat_v.rate sat_a.lo sat_a.hi sat_a.rate
                    sat_u.lo sat_u.hi sat_u.rate svf.wn svf.zeta svf.T
                    ff_k_m ff_T_m safe_value input_max
-      120 u8 model (adaptive-model hook, 0 = none)   121 u8 0   122 u16 model-param bytes
+      120 u8 ext (0 = none, 1 = adaptive block)   121 u8 0   122 u16 ext block bytes
+
+    adaptive block (ext 1, format version 1, 84 bytes; ijc_servo_cfg_t.adaptive,
+    sent for scheme 'adaptive' and required by the target for it):
+      0 u8 version(1)  1 u8 model  2 u8 n_joints  3 u8 joint  4 u8 rls.form
+      5 u8 rls.bound  6 u8 init  7 u8 joint_side  8 u8 learn_closed  9..11 u8 0
+      12 u32 learn_hold  16 u32 learn_seed
+      20 f32 x 16: c_R1 rls.lambda rls.sigma rls.trace_max rls.reset_sigma
+                   rls.dead_zone b0_min b0_max J B_v K_t K_B R_m n_gear
+                   learn_amp learn_time
+    (rls.n / b0_index / rls.b0_min/max are derived from the model by the core.)
 
 Every request must carry the sequence number the target expects (HELLO
 re-synchronises it); a frame with a bad COBS encoding, CRC, length, version,
@@ -80,7 +93,7 @@ PLUGIN = os.path.join(BUILD, "insn_window.so")
 QEMU = "qemu-system-arm"
 NM = "arm-none-eabi-nm"
 
-PROTO_VERSION = 1
+PROTO_VERSION = 2
 HELLO, CONFIG, RESET, STEP, STATS, EXIT, ERROR, REPLY = 0x01, 0x02, 0x03, 0x04, 0x05, 0x06, 0x7F, 0x80
 BOOT = 0x87
 PERR = {1: "framing", 2: "crc", 3: "length", 4: "seq", 5: "type", 6: "version", 7: "payload",
@@ -92,8 +105,15 @@ CFG_F32 = ("T", "k_tp", "k_tv", "k_ta", "K_P", "T_P", "K_V", "T_V", "K_A", "T_A"
            "sat_v.lo", "sat_v.hi", "sat_v.rate", "sat_a.lo", "sat_a.hi", "sat_a.rate",
            "sat_u.lo", "sat_u.hi", "sat_u.rate", "svf.wn", "svf.zeta", "svf.T",
            "ff_k_m", "ff_T_m", "safe_value", "input_max")
+EXT_NONE, EXT_ADAPTIVE = 0, 1
+ADAPT_BLOCK_VERSION = 1
+ADAPT_BLOCK_BYTES = 84
+ADAPT_U8 = ("model", "n_joints", "joint", "rls.form", "rls.bound", "init", "joint_side", "learn_closed")
+ADAPT_U32 = ("learn_hold", "learn_seed")
+ADAPT_F32 = ("c_R1", "rls.lambda", "rls.sigma", "rls.trace_max", "rls.reset_sigma", "rls.dead_zone",
+             "b0_min", "b0_max", "J", "B_v", "K_t", "K_B", "R_m", "n_gear", "learn_amp", "learn_time")
+SCHEME_ADAPTIVE = 20
 WINDOWS = ("step", "frame", "init")
-MODEL_NONE = 0
 
 _live: dict[int, subprocess.Popen] = {}
 
@@ -178,19 +198,36 @@ def _get(c: Any, dotted: str) -> Any:
     return c
 
 
-def pack_config(cfg: ServoConfig, model: int = MODEL_NONE, model_params: bytes = b"") -> bytes:
-    """The 124-byte wire record (+ model parameters) of one servo config.
+def pack_adaptive(a: Any) -> bytes:
+    """The 84-byte adaptive block (format version 1) of an ``ijc_adapt_cfg_t`` cdata."""
+    u8 = [int(_get(a, f)) for f in ADAPT_U8]
+    if any(not 0 <= v <= 255 for v in u8):
+        raise ValueError(f"adaptive enum/count out of wire range: {dict(zip(ADAPT_U8, u8))}")
+    blk = struct.pack("<B8B3x", ADAPT_BLOCK_VERSION, *u8)
+    blk += struct.pack("<2I", *(int(_get(a, f)) for f in ADAPT_U32))
+    blk += struct.pack("<16f", *(float(_get(a, f)) for f in ADAPT_F32))
+    assert len(blk) == ADAPT_BLOCK_BYTES
+    return blk
+
+
+def pack_config(cfg: ServoConfig, ext: int | None = None) -> bytes:
+    """The 124-byte wire record of one servo config (+ its extension block).
 
     Built from the host *float* build's ``ijc_servo_cfg_t`` (``cfg.to_c``), so the
-    target receives exactly the float values the host float build uses."""
+    target receives exactly the float values the host float build uses.  ``ext``:
+    None = the adaptive block for scheme 'adaptive', none otherwise; or force
+    EXT_NONE / EXT_ADAPTIVE (protocol tests)."""
     c = cfg.to_c(backend("float"))
     u8 = [int(_get(c, f)) for f in CFG_U8]
     if any(not 0 <= v <= 255 for v in u8):
         raise ValueError(f"enum value out of wire range: {u8}")
+    if ext is None:
+        ext = EXT_ADAPTIVE if int(c.scheme) == SCHEME_ADAPTIVE else EXT_NONE
+    blk = pack_adaptive(c.adaptive) if ext == EXT_ADAPTIVE else b""
     rec = bytes(u8) + b"\x00" + struct.pack("<27f", *(float(_get(c, f)) for f in CFG_F32))
-    rec += struct.pack("<BBH", model, 0, len(model_params))
+    rec += struct.pack("<BBH", ext, 0, len(blk))
     assert len(rec) == CFG_WIRE_BYTES
-    return rec + model_params
+    return rec + blk
 
 
 # --------------------------------------------------------------------------- tools
@@ -284,7 +321,10 @@ class PilServoBank:
     """``n`` joint servos executed on the emulated Cortex-M4F, stepped by one frame per call.
 
     Same interface as :class:`ijc_rt.servo.ServoBank` (float32 buffers
-    ``inputs`` (n, 7), ``outputs`` (n, 7), ``status`` (n,)).  Extra keywords:
+    ``inputs`` (n, IJC_SERVO_IN_N = 19, columns :attr:`in_fields`), ``outputs``
+    (n, IJC_SERVO_OUT_N = 10, columns :attr:`out_fields`), ``status`` (n,)).
+    Adaptive servos (scheme 'adaptive') get their ``adaptive`` sub-config in the
+    CONFIG frame's adaptive block; the target attaches an ``ijc_adapt_t`` to them.  Extra keywords:
     ``transport`` ("semihost" | "uart"), ``count_instructions`` (QEMU plugin;
     results in :attr:`icounts` after :meth:`close`), ``timeout`` [s] per
     reply, ``pin_cpu`` (pin the emulator to a CPU; None = no pinning).
@@ -293,11 +333,12 @@ class PilServoBank:
     """
 
     precision = "float"
+    in_fields = IN_FIELDS
+    out_fields = OUT_FIELDS
 
     def __init__(self, configs: ServoConfig | Sequence[ServoConfig], n: int | None = None, *,
                  transport: str = "semihost", count_instructions: bool = False,
-                 timeout: float = 10.0, pin_cpu: int | None = None,
-                 models: Sequence[int] | None = None) -> None:
+                 timeout: float = 10.0, pin_cpu: int | None = None) -> None:
         if isinstance(configs, ServoConfig):
             cfg_list = [configs] * int(1 if n is None else n)
         else:
@@ -312,8 +353,7 @@ class PilServoBank:
         self.configs = cfg_list
         self.transport = transport
         self.timeout = float(timeout)
-        models = list(models) if models is not None else [MODEL_NONE] * self.n
-        wire = [pack_config(c, m) for c, m in zip(cfg_list, models)]   # Python-side errors first
+        wire = [pack_config(c) for c in cfg_list]   # Python-side errors first
         self.icounts: dict[str, np.ndarray] | None = None
         self.stats_at_close: dict[str, int] | None = None
         self._rx = bytearray()
@@ -330,10 +370,13 @@ class PilServoBank:
                 raise ValueError(f"n={self.n} > the firmware's {info['max_joints']} joints")
             # buffer widths = the firmware's IJC_SERVO_IN_N / IJC_SERVO_OUT_N (its header)
             self.n_in, self.n_out = info["in_n"], info["out_n"]
-            host_in = int(backend("float").lib.IJC_SERVO_IN_N)
-            if host_in != self.n_in:
-                raise PilError(f"firmware IJC_SERVO_IN_N={self.n_in}, host float build {host_in}: "
-                               "rebuild both (make install cross-fw)")
+            lib = backend("float").lib
+            host = (int(lib.IJC_SERVO_IN_N), int(lib.IJC_SERVO_OUT_N), int(lib.IJC_RLS_MAX),
+                    int(lib.IJC_MAX_JOINTS))
+            tgt = (self.n_in, self.n_out, info["rls_max"], info["max_bus"])
+            if host != tgt or len(IN_FIELDS) != self.n_in or len(OUT_FIELDS) != self.n_out:
+                raise PilError(f"firmware (IN_N, OUT_N, RLS_MAX, MAX_JOINTS) = {tgt}, host float build "
+                               f"{host}: rebuild both (make install cross-fw)")
             self.inputs = np.zeros((self.n, self.n_in), dtype=np.float32)
             self.outputs = np.zeros((self.n, self.n_out), dtype=np.float32)
             self.status = np.zeros(self.n, dtype=np.uint32)
@@ -457,14 +500,21 @@ class PilServoBank:
         if rtype != HELLO | REPLY:
             self._fail(f"bad HELLO reply type 0x{rtype:02x}")
         self._link.seq = 1
-        (ver, real, maxj, tr, sz_servo, sz_state, sz_cfg, vmaj, vmin, nmod, sz_model,
-         cfgb, in_n, out_n, raw_max) = struct.unpack("<BBBBHHHBBBBHBBH", pl)
+        if len(pl) != 28:
+            self._fail(f"HELLO reply of {len(pl)} bytes (protocol {PROTO_VERSION} has 28)")
+        (ver, real, maxj, tr, sz_servo, sz_state, sz_cfg, vmaj, vmin, n_ext, ad_ver,
+         cfgb, in_n, out_n, raw_max, sz_adapt, rls_max, max_bus, ad_bytes, _) = \
+            struct.unpack("<BBBBHHHBBBBHBBHHBBHH", pl)
         if real != 4 or cfgb != CFG_WIRE_BYTES:
             self._fail(f"firmware has real_t of {real} bytes / config record {cfgb}")
+        if n_ext <= EXT_ADAPTIVE or ad_ver != ADAPT_BLOCK_VERSION or ad_bytes != ADAPT_BLOCK_BYTES:
+            self._fail(f"firmware adaptive block v{ad_ver} of {ad_bytes} bytes, host v{ADAPT_BLOCK_VERSION} "
+                       f"of {ADAPT_BLOCK_BYTES}")
         return dict(version=ver, real_size=real, max_joints=maxj, transport=tr,
                     sizeof_servo=sz_servo, sizeof_state=sz_state, sizeof_cfg=sz_cfg,
-                    ijc_version=(vmaj, vmin), n_models=nmod, sizeof_model=sz_model,
-                    in_n=in_n, out_n=out_n, raw_max=raw_max)
+                    ijc_version=(vmaj, vmin), n_ext=n_ext, adapt_block_version=ad_ver,
+                    in_n=in_n, out_n=out_n, raw_max=raw_max, sizeof_adapt=sz_adapt,
+                    rls_max=rls_max, max_bus=max_bus)
 
     # ---- ServoBank interface -----------------------------------------------------------
     def __len__(self) -> int:
@@ -566,6 +616,48 @@ def smoke_configs(variant: str = "base") -> list[ServoConfig]:
     return out
 
 
+ADAPTIVE_MODELS = (1, 2, 3)
+
+
+def adaptive_configs(model: int, n_joints: int = 3, T: float = 0.001, learn: bool = True) -> list[ServoConfig]:
+    """``n_joints`` adaptive servos (joints 0..N-1 of one arm, all on one bus) of
+    subsystem model 1, 2 or 3 for the motor of :func:`_motor` (k_m = 10, T_m = 0.05),
+    crude model 30 % off in inertia, closed-loop PRBS learning signal for 50 ms."""
+    from .adaptive import AdaptiveConfig, adaptive_servo
+    from .config import Limit
+    out = []
+    for j in range(n_joints):
+        ad = AdaptiveConfig.from_linear_drive(10.0, 0.065, model=model, n_joints=n_joints, joint=j,
+                                              lam=0.99, learn_amp=0.5 if learn else 0.0,
+                                              learn_time=0.05 if learn else 0.0, learn_hold=2,
+                                              learn_closed=True, learn_seed=0xACE1 + 7 * j)
+        out.append(adaptive_servo(ad, c=30.0, T=T, sat_u=Limit(-10.0, 10.0), sat_v=Limit(-40.0, 40.0)))
+    return out
+
+
+def _label(c: ServoConfig) -> str:
+    if str(c.scheme) == "adaptive" or c.scheme == SCHEME_ADAPTIVE:
+        m = c.adaptive.model if c.adaptive is not None else 2
+        return f"adapt-m{m if isinstance(m, int) else str(m)[-1]}"
+    return str(c.scheme)
+
+
+def _bus_groups(configs: Sequence[ServoConfig]) -> list[tuple[int, int]]:
+    """(first servo, N) of the bus each servo is on: adaptive servo i with own index
+    joint and n_joints N shares the bus of servos i - joint .. i - joint + N - 1."""
+    out = []
+    for i, c in enumerate(configs):
+        a = c.adaptive if (str(c.scheme) == "adaptive" or c.scheme == SCHEME_ADAPTIVE) else None
+        if a is None:
+            out.append((i, 0))
+            continue
+        first, N = i - int(a.joint), int(a.n_joints)
+        if first < 0 or first + N > len(configs):
+            raise ValueError(f"servo {i}: bus of joints {first}..{first + N - 1} outside the bank")
+        out.append((first, N))
+    return out
+
+
 def _motor(n: int, T: float, k_m: float = 10.0, T_m: float = 0.05):
     """Exact ZOH discretization of theta'' = (k_m u - theta') / T_m per joint (float64)."""
     a = np.exp(-T / T_m)
@@ -622,11 +714,13 @@ def run_compare(configs: Sequence[ServoConfig], steps: int = 500, transport: str
     host.reset(0.0)
     motor = _motor(n, T)
     t = np.arange(steps) * T
-    amp = 1.0
-    pos_d = amp * (1 - np.cos(2 * np.pi * 2.0 * t))[:, None] * np.ones(n)
-    vel_d = amp * 2 * np.pi * 2.0 * np.sin(2 * np.pi * 2.0 * t)[:, None] * np.ones(n)
-    acc_d = amp * (2 * np.pi * 2.0) ** 2 * np.cos(2 * np.pi * 2.0 * t)[:, None] * np.ones(n)
+    amp = 1.0 - 0.25 * (np.arange(n) % 3)      # joints on one bus move differently
+    pos_d = (1 - np.cos(2 * np.pi * 2.0 * t))[:, None] * amp
+    vel_d = 2 * np.pi * 2.0 * np.sin(2 * np.pi * 2.0 * t)[:, None] * amp
+    acc_d = (2 * np.pi * 2.0) ** 2 * np.cos(2 * np.pi * 2.0 * t)[:, None] * amp
     n_out = host.outputs.shape[1]
+    groups = _bus_groups(configs)
+    bus_max = (host.inputs.shape[1] - 7) // 2
     u_pil = np.zeros((steps, n, n_out), np.float32)
     u_host = np.zeros((steps, n, n_out), np.float32)
     st_pil = np.zeros((steps, n), np.uint32)
@@ -641,7 +735,11 @@ def run_compare(configs: Sequence[ServoConfig], steps: int = 500, transport: str
             x[:, 0] = np.round(state[:, 0] / quant) * quant       # quantised encoder
             x[:, 1] = np.round(state[:, 1] / 0.01) * 0.01          # quantised tachometer
             x[:, 2], x[:, 3], x[:, 4] = pos_d[k], vel_d[k], acc_d[k]
-            x[:, 5:] = 0.0                                        # jerk_d, v_ff (, bus)
+            x[:, 5:] = 0.0                                        # jerk_d, v_ff, bus
+            for i, (first, N) in enumerate(groups):               # the arm's measured joints
+                if N:
+                    x[i, 7:7 + N] = x[first:first + N, 0]
+                    x[i, 7 + bus_max:7 + bus_max + N] = x[first:first + N, 1]
             out, st = pil.step()
             u_pil[k], st_pil[k] = out, st
             ho, hs = host.step(x)
@@ -660,6 +758,24 @@ def run_compare(configs: Sequence[ServoConfig], steps: int = 500, transport: str
                 faults=int(np.count_nonzero(st_pil & 0xF0000)))
 
 
+def count_table(r: dict[str, Any], configs: Sequence[ServoConfig]) -> dict[str, dict[str, Any]]:
+    """Instructions per ijc_servo_step by servo kind (scheme or adaptive model; the
+    joints of one kind pooled): min / mean / max over the run, and the bit-identity."""
+    ic = r["icounts"] or {}
+    out: dict[str, dict[str, Any]] = {}
+    if "step" not in ic:
+        return out
+    labels = [_label(c) for c in configs]
+    for lab in dict.fromkeys(labels):
+        cols = [j for j, l_ in enumerate(labels) if l_ == lab]
+        v = ic["step"][:, cols]
+        out[lab] = dict(min=int(v.min()), mean=round(float(v.mean()), 1), max=int(v.max()),
+                        steps=int(v.shape[0]), servos=len(cols),
+                        max_ulp=int(max(int(r["max_ulp"][j]) for j in cols)), identical=bool(r["identical"]),
+                        init=int(max(int(ic["init"][j]) for j in cols)) if "init" in ic else None)
+    return out
+
+
 def _summary(name: str, r: dict[str, Any], configs: Sequence[ServoConfig]) -> None:
     ic = r["icounts"] or {}
     print(f"\n[{name}] {len(r['pil'])} steps x {len(configs)} servos, "
@@ -672,7 +788,7 @@ def _summary(name: str, r: dict[str, Any], configs: Sequence[ServoConfig]) -> No
         for j, c in enumerate(configs):
             col = s[:, j]
             load = col.mean() * 6 * 100 / 168e6 * 100
-            print(f"  {str(c.scheme):8s} {col.min():6d} {col.mean():8.1f} {col.max():6d}"
+            print(f"  {_label(c):8s} {col.min():6d} {col.mean():8.1f} {col.max():6d}"
                   f"{'':60s}{load:7.4f} %   {int(r['max_ulp'][j])}")
     if "frame" in ic:
         f = ic["frame"]
@@ -690,17 +806,37 @@ def main(argv: Sequence[str] | None = None) -> int:
     ap.add_argument("--steps", type=int, default=1000)
     ap.add_argument("--transport", choices=sorted(ELF), default="semihost")
     ap.add_argument("--pin", type=int, default=None, help="pin the emulator to this CPU")
+    ap.add_argument("--counts-only", action="store_true",
+                    help="with --smoke: only the counted semihost runs (no UART run); writes build/cross/icounts.json")
     a = ap.parse_args(argv)
     if not toolchain_available():
         print("PIL: qemu-system-arm / arm-none-eabi not installed (run `make cross`)", file=sys.stderr)
         return 2
     ok = True
+    counts: dict[str, Any] = {"steps": a.steps}
     for variant in ("base", "zoh"):
         cfgs = smoke_configs(variant)
         r = run_compare(cfgs, steps=a.steps, transport=a.transport, pin_cpu=a.pin)
         _summary(f"{variant}, {a.transport}", r, cfgs)
+        counts[variant] = count_table(r, cfgs)
+        counts[variant + "_stack"] = (r["stats"] or {}).get("stack_used")
         if variant == "base" and not r["identical"]:
             ok = False
+    # adaptive loop: models 1, 2, 3, three joints on the bus each (9 servos, one bank)
+    cfgs = [c for m in ADAPTIVE_MODELS for c in adaptive_configs(m)]
+    r = run_compare(cfgs, steps=a.steps, transport=a.transport, pin_cpu=a.pin)
+    _summary(f"adaptive models 1/2/3, N = 3, {a.transport}", r, cfgs)
+    counts["adaptive"] = count_table(r, cfgs)
+    counts["adaptive_stack"] = (r["stats"] or {}).get("stack_used")
+    ok = ok and r["identical"] and r["faults"] == 0
+    try:   # read by the cross report (make cross-report)
+        import json
+        with open(os.path.join(BUILD, "icounts.json"), "w", encoding="ascii") as fh:
+            json.dump(counts, fh, indent=1)
+    except OSError:
+        pass
+    if a.counts_only:
+        return 0 if ok else 1
     r = run_compare(smoke_configs("base")[:3], steps=min(a.steps, 100), transport="uart", count=False,
                     pin_cpu=a.pin)
     print(f"\n[uart transport] 3 servos: {r['steps_per_s']:.0f} frames/s, bit-identical: {r['identical']}")

@@ -58,19 +58,32 @@ $(XDIR)/sizes.o: $(MCU)/sizes.c $(CHDR) $(FW_HDR) | cross-toolchain
 	@mkdir -p $(@D)
 	$(ARM_CC) $(XCOMMON) -c $< -o $@
 
+# the same sizes with the RLS storage sized to one model (N = 3): model 2 -> 3,
+# model 3 -> 2N+1 = 7, model 1 -> 2+3N = 11 parameters (never linked)
+XSIZES_RLS := $(XDIR)/sizes_rls3.o $(XDIR)/sizes_rls7.o $(XDIR)/sizes_rls11.o
+$(XDIR)/sizes_rls%.o: $(MCU)/sizes.c $(CHDR) $(FW_HDR) | cross-toolchain
+	@mkdir -p $(@D)
+	$(ARM_CC) $(XCOMMON) -DIJC_RLS_MAX=$* -c $< -o $@
+
 $(PLUGIN): $(MCU)/plugin/insn_window.c | cross-toolchain
 	@mkdir -p $(@D)
 	$(CC) -std=c99 -O2 -Wall -Wextra -Werror -shared -fPIC -o $@ $<
 
-cross-fw: $(FW_ELFS) $(XDIR)/sizes.o $(PLUGIN)  ## (internal) build the firmware images and the instruction-count plugin only
+cross-fw: $(FW_ELFS) $(XDIR)/sizes.o $(XSIZES_RLS) $(PLUGIN)  ## (internal) build the firmware images and the instruction-count plugin only
 
-cross: cross-fw  ## Cortex-M4F build of csrc/ + firmware (warning-free) and the size/stack/state report
+# instruction counts per servo step (schemes + adaptive models 1/2/3) for the report:
+# one counted PIL smoke run (~2 s), redone when the firmware or the host build changes
+ICOUNTS := $(XDIR)/icounts.json
+$(ICOUNTS): $(FW_ELFS) $(PLUGIN) ijc_rt/pil.py $(STAMP)
+	@$(PY) -m ijc_rt.pil --smoke --counts-only --steps 600 >/dev/null
+
+cross: cross-fw $(ICOUNTS)  ## Cortex-M4F build of csrc/ + firmware (warning-free) and the size/stack/state/instruction report
 	@$(HOSTPY) $(MCU)/report.py $(XDIR)
 
-cross-report: cross-fw  ## print the flash/RAM/stack/state-per-servo report (checks the budgets)
+cross-report: cross-fw $(ICOUNTS)  ## print the flash/RAM/stack/state-per-servo/instructions report (checks the budgets)
 	@$(HOSTPY) $(MCU)/report.py $(XDIR)
 
-pil: $(STAMP) cross-fw  ## PIL: smoke run of each scheme vs host float (instruction counts), then the thesis scenarios on the emulated MCU
+pil: $(STAMP) cross-fw  ## PIL: smoke run of each scheme and adaptive model vs host float (instruction counts), then the thesis scenarios on the emulated MCU
 	$(PY) -m ijc_rt.pil --smoke
 	@for f in firmware_sim/scenarios/thesis_*.toml; do $(PY) -m ijc_rt run $$f --target pil --quiet || exit 1; done
 

@@ -162,6 +162,111 @@ def test_config_wire_record_is_field_by_field():
     assert d["K_A"] == np.float32(0.5) and (d["sat_u.lo"], d["sat_u.hi"], d["sat_u.rate"]) == (-5, 6, 7)
 
 
+# --------------------------------------------------------------------------- adaptive loop
+def test_adaptive_models_bit_identical_to_host_float_and_counted():
+    """Models 1, 2, 3 with N = 3 joints on the bus (9 servos, one bank): every output
+    column (u ... b0_est, eps, trace_f) and status word bit-identical to the host
+    float build.  RLS uses +-*/ and sqrtf (VSQRT) only; expf is called once per
+    adaptive servo in ijc_servo_init (crude model) -- equal here (see porting.md)."""
+    cfgs = [c for m in pil.ADAPTIVE_MODELS for c in pil.adaptive_configs(m)]
+    r = pil.run_compare(cfgs, steps=250, count=True)
+    assert r["faults"] == 0
+    assert r["identical"], f"max ulp per servo {r['max_ulp']}"
+    out = r["pil"]
+    assert out.shape[2] == 10 and np.all(np.isfinite(out))
+    b0 = out[:, :, 7]
+    assert np.all(b0 > 0) and np.all(np.ptp(b0[30:], axis=0) > 0)        # it adapts
+    assert np.all(np.any(r["status_pil"] & 0x100, axis=0))                # learning signal was on
+    steps = r["icounts"]["step"]
+    assert steps.shape == (250, 9)
+    m1, m2, m3 = (steps[:, 3 * k:3 * k + 3].mean() for k in range(3))
+    assert m2 < m3 < m1 < 20000 and steps.min() > 1000
+    assert r["stats"]["stack_used"] < 4096
+
+
+def test_adaptive_config_block_on_the_wire():
+    c = pil.adaptive_configs(3)[1]
+    rec = pil.pack_config(c)
+    assert len(rec) == pil.CFG_WIRE_BYTES + pil.ADAPT_BLOCK_BYTES
+    assert rec[0] == 20 and struct.unpack_from("<BBH", rec, 120) == (1, 0, pil.ADAPT_BLOCK_BYTES)
+    blk = rec[pil.CFG_WIRE_BYTES:]
+    assert blk[0] == pil.ADAPT_BLOCK_VERSION and tuple(blk[1:4]) == (3, 3, 1)
+    f = dict(zip(pil.ADAPT_F32, struct.unpack_from("<16f", blk, 20)))
+    assert f["rls.lambda"] == np.float32(0.99) and f["learn_amp"] == np.float32(0.5)
+    assert struct.unpack_from("<2I", blk, 12) == (2, 0xACE1 + 7)
+    assert len(pil.pack_config(ServoConfig(T=0.001))) == pil.CFG_WIRE_BYTES     # fixed gain: no block
+
+
+def test_adaptive_config_validated_on_target():
+    from ijc_rt.adaptive import AdaptiveConfig, adaptive_servo
+    ok = adaptive_servo(AdaptiveConfig(model=2), T=0.01)
+    bad_cr = adaptive_servo(AdaptiveConfig(model=2, c_R1=1.5), T=0.01)
+    m1_n6 = adaptive_servo(AdaptiveConfig(model=1, n_joints=6, joint=0), T=0.01)   # 20 > IJC_RLS_MAX
+    for cfg, code, field in ((bad_cr, 84, "c_R1"), (m1_n6, 83, None)):
+        with pytest.raises(IjcConfigError) as ei:
+            pil.PilServoBank([ok, cfg])
+        assert ei.value.code == code and "on target" in str(ei.value)
+        if field:
+            assert ei.value.field == field
+    # framing of the block: checked before ijc_servo_init, FIELD errors, nothing changes
+    with pil.PilServoBank(ok) as b:
+        def cfg_frame(rec: bytes) -> bytes:
+            return pil.encode_frame(pil.CONFIG, b.seq, struct.pack("<BBH", 1, 0, 0) + rec)
+        rec = bytearray(pil.pack_config(ok))
+        no_block = bytes(rec[:120]) + struct.pack("<BBH", 0, 0, 0)
+        _expect_error(b, cfg_frame(no_block), 9)                           # adaptive without block
+        for off, val in ((0, 2), (7, 3), (9, 1)):                          # version, bool, padding
+            r2 = bytearray(rec); r2[pil.CFG_WIRE_BYTES + off] = val
+            _expect_error(b, cfg_frame(bytes(r2)), 9)
+        short = bytes(rec[:122]) + struct.pack("<H", 80) + bytes(rec[124:204])
+        _expect_error(b, cfg_frame(short), 9)
+        assert b.stats()["frames_err"] == 5
+        b.inputs[:, 2] = 0.1
+        out, st = b.step()
+        host = pil.HostFloat([ok]); host.reset(0.0); host.inputs[:, 2] = 0.1
+        ho, hs = host.step()
+        assert np.array_equal(out.view(np.uint32), ho.view(np.uint32)) and np.array_equal(st, hs)
+
+
+def _scenario_logs(fname: str, target: str, model: int | None, duration: float | None = None):
+    from firmware_sim import scenario as S
+    s = S.load(os.path.join(ROOT, "firmware_sim", "scenarios", fname))
+    s.controller["precision"] = "float"
+    if duration is not None:
+        s.duration = duration
+    if model is not None:
+        from ijc_rt.adaptive_report import ADAPT_DEFAULTS
+        s.controller["scheme"] = ["adaptive"] * 3
+        s.controller["adaptive"] = dict(ADAPT_DEFAULTS, model=model, learn_amp=np.array([0.5, 0.5, 0.5]),
+                                        learn_time=0.2)
+    return S.run(s, progress=False, servo_factory=pil.servo_factory if target == "pil" else None)
+
+
+@pytest.mark.parametrize("model", [None, 1, 2, 3])
+def test_scenario_on_pil_equals_host_float(model):
+    """thesis 5.4.1 (1 s, 100 steps; 3 servos with the (n, 19) bus inputs and (n, 10)
+    outputs): fixed scheme 3 and adaptive models 1/2/3 -- identical commands, status
+    words and metrics on the emulated MCU and the host float build."""
+    h = _scenario_logs("thesis_5_4_1.toml", "host", model)
+    p = _scenario_logs("thesis_5_4_1.toml", "pil", model)
+    assert np.array_equal(h.log.u_cmd, p.log.u_cmd) and np.array_equal(h.log.status, p.log.status)
+    assert np.array_equal(h.log.pos, p.log.pos)
+    assert h.metrics == p.metrics and h.cartesian_max_err == p.cartesian_max_err
+    assert np.ptp(p.log.u_cmd) > 1.0
+
+
+def test_cli_run_target_pil_equals_precision_float():
+    def run(*extra: str) -> dict:
+        r = subprocess.run([os.path.join(ROOT, ".venv", "bin", "python"), "-m", "ijc_rt", "run",
+                            os.path.join("firmware_sim", "scenarios", "thesis_5_2.toml"), "--json", *extra],
+                           cwd=ROOT, capture_output=True, text=True, timeout=120)
+        assert r.returncode == 0, r.stderr
+        return json.loads(r.stdout)
+    a, b = run("--target", "pil"), run("--precision", "float")   # thesis 5.2, 200 steps
+    assert a["target"] == "pil" and a["joints"] == b["joints"]
+    assert a["gripper_max_err_m"] == b["gripper_max_err_m"]
+
+
 # --------------------------------------------------------------------------- protocol robustness
 def _bank():
     cfgs = pil.smoke_configs("base")[:3]
@@ -217,7 +322,7 @@ def test_bad_frames_are_rejected_and_change_nothing():
         _expect_error(b, pil.encode_frame(0x33, b.seq), 5)
         _expect_error(b, pil.encode_frame(pil.STEP, b.seq, payload[:-4]), 7)
         _expect_error(b, pil.encode_frame(pil.RESET, b.seq, b"\0" * 4 * (b.n + 1)), 7)
-        v2 = pil.raw_frame(pil.STEP, b.seq, payload, version=2)
+        v2 = pil.raw_frame(pil.STEP, b.seq, payload, version=pil.PROTO_VERSION + 1)
         _expect_error(b, pil.cobs_encode(v2) + b"\0", 6)
         # 6. a frame longer than the receive buffer
         _expect_error(b, b"\x01" * (b.info["raw_max"] * 2) + b"\0", 10)
@@ -259,6 +364,12 @@ def test_emulator_never_outlives_the_bank():
     b = pil.PilServoBank(ServoConfig(T=0.001), timeout=0.5)
     pid = b.pid
     os.kill(pid, 19)   # SIGSTOP: the emulator stops answering
+    deadline = time.monotonic() + 5      # signal delivery is asynchronous: wait until stopped
+    while time.monotonic() < deadline:
+        with open(f"/proc/{pid}/stat", encoding="ascii") as fh:
+            if fh.read().rsplit(")", 1)[1].split()[0] in ("T", "t"):
+                break
+        time.sleep(0.01)
     with pytest.raises(pil.PilError):
         b.step()
     assert _gone(pid)

@@ -1,7 +1,7 @@
 /*
  * main.c -- reference firmware main loop (the shape of a real port).
  *
- *   boot -> HELLO -> CONFIG x n (validated on target by ijc_servo_init)
+ *   boot -> HELLO -> CONFIG x n (+ adaptive block; validated on target by ijc_servo_init)
  *        -> RESET -> { STEP } ... -> EXIT
  *
  * Every request is framed, length-, CRC- and sequence-checked before any
@@ -26,12 +26,15 @@
 #define REC_MAX   (IN_BYTES > OUT_BYTES ? IN_BYTES : OUT_BYTES)
 #define RAW_MAX   (PROTO_HDR + 4u + FW_MAX_JOINTS * REC_MAX + PROTO_CRC)
 #define ENC_MAX   (RAW_MAX + RAW_MAX / 254u + 2u)
-typedef char fw_check_cfg_fits[(RAW_MAX >= PROTO_HDR + 4u + CFG_WIRE_BYTES + FW_MODEL_PARAM_MAX + PROTO_CRC) ? 1 : -1];
+typedef char fw_check_cfg_fits[(RAW_MAX >= PROTO_HDR + 4u + CFG_WIRE_BYTES + FW_EXT_MAX + PROTO_CRC) ? 1 : -1];
 typedef char fw_check_real[(sizeof(real_t) == 4u) ? 1 : -1];
 
 static ijc_servo_t     servo[FW_MAX_JOINTS];
-static ijc_adapt_t     adapt_block[FW_MAX_JOINTS];   /* RLS storage, used by adaptive servos only */
-static fw_model_t      model[FW_MAX_JOINTS];
+/* RLS storage of the adaptive loop, attached (ijc_servo_attach_adaptive) to
+ * adaptive servos only; a fixed-gain servo gets NULL.  This firmware accepts
+ * any mix of schemes, so it holds one block per joint slot; a port allocates
+ * exactly one ijc_adapt_t per adaptive joint. */
+static ijc_adapt_t     adapt_block[FW_MAX_JOINTS];
 static ijc_servo_in_t  in_buf[FW_MAX_JOINTS];
 static ijc_servo_out_t out_buf[FW_MAX_JOINTS];
 static uint32_t        st_buf[FW_MAX_JOINTS];
@@ -115,13 +118,18 @@ static void on_hello(uint16_t seq)
     wr_u16(p + 8, (uint16_t)sizeof(ijc_servo_cfg_t));
     p[10] = (uint8_t)IJC_VERSION_MAJOR;
     p[11] = (uint8_t)IJC_VERSION_MINOR;
-    p[12] = (uint8_t)FW_N_MODELS;
-    p[13] = (uint8_t)sizeof(fw_model_t);
+    p[12] = (uint8_t)FW_N_EXT;
+    p[13] = (uint8_t)FW_ADAPT_BLOCK_VERSION;
     wr_u16(p + 14, (uint16_t)CFG_WIRE_BYTES);
     p[16] = (uint8_t)IJC_SERVO_IN_N;
     p[17] = (uint8_t)IJC_SERVO_OUT_N;
     wr_u16(p + 18, (uint16_t)RAW_MAX);
-    send(MSG_HELLO | MSG_REPLY, seq, 20u);
+    wr_u16(p + 20, (uint16_t)sizeof(ijc_adapt_t));
+    p[22] = (uint8_t)IJC_RLS_MAX;
+    p[23] = (uint8_t)IJC_MAX_JOINTS;
+    wr_u16(p + 24, (uint16_t)FW_ADAPT_BLOCK_BYTES);
+    wr_u16(p + 26, 0u);
+    send(MSG_HELLO | MSG_REPLY, seq, 28u);
 }
 
 static void on_config(uint16_t seq, const uint8_t *p, uint16_t len)
@@ -140,12 +148,12 @@ static void on_config(uint16_t seq, const uint8_t *p, uint16_t len)
         return;
     }
     bad = decode_cfg(p + 4, &c);
-    if (bad == 0u)
-        bad = fw_model_config(&model[j], &c, p[4 + 120], p + 4 + CFG_WIRE_BYTES, plen) ? 0x200u : 0u;
+    if (bad == 0u && p[4 + 121] != 0u) bad = 0x179u;
+    if (bad == 0u) bad = fw_ext_decode(&c, p[4 + 120], p + 4 + CFG_WIRE_BYTES, plen);
     if (bad) { send_error(PERR_FIELD, MSG_CONFIG, seq, bad); return; }
     if (j == 0u) { n_joints = n; cfg_ok_mask = 0u; }
     pil_probe_init_begin();
-    ijc_servo_attach_adaptive(&servo[j], &adapt_block[j]);
+    ijc_servo_attach_adaptive(&servo[j], c.scheme == IJC_SCHEME_ADAPTIVE ? &adapt_block[j] : NULL);
     e = ijc_servo_init(&servo[j], &c);            /* validated on the target */
     pil_probe_init_end();
     if (e == IJC_OK) cfg_ok_mask |= 1u << j;
@@ -173,7 +181,6 @@ static void on_reset(uint16_t seq, const uint8_t *p, uint16_t len)
     for (j = 0; j < n_joints; ++j) {
         real_t pos0 = rd_f32(p + 4u * j);
         ijc_servo_reset(&servo[j], pos0);
-        fw_model_reset(&model[j], pos0);
     }
     ++expect_seq;
     send(MSG_RESET | MSG_REPLY, seq, 0u);
@@ -197,11 +204,9 @@ static void on_step(uint16_t seq, const uint8_t *p, uint16_t len)
         for (k = 0; k < IJC_SERVO_IN_N; ++k) x[k] = rd_f32(r + 4u * k);
     }
     for (j = 0; j < n; ++j) {       /* what the control-timer ISR of a port does */
-        fw_model_pre_step(&model[j], &in_buf[j]);
         pil_probe_step_begin();
         st_buf[j] = ijc_servo_step(&servo[j], &in_buf[j], &out_buf[j]);
         pil_probe_step_end();
-        fw_model_post_step(&model[j], &in_buf[j], &out_buf[j], st_buf[j]);
     }
     n_steps += n;
     ++expect_seq;

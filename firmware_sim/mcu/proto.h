@@ -1,5 +1,5 @@
 /*
- * proto.h -- the PIL / port wire protocol (host <-> target), version 1.
+ * proto.h -- the PIL / port wire protocol (host <-> target), version 2.
  *
  * Framing: every frame is  COBS(raw) 0x00 ; raw is, little-endian,
  *     u8  type      request types 0x01..0x06, reply = request | 0x80,
@@ -21,7 +21,7 @@
 #include <stddef.h>
 #include <stdint.h>
 
-#define PROTO_VERSION 1u
+#define PROTO_VERSION 2u   /* 2: CONFIG extension block 1 = adaptive loop, 28-byte HELLO reply */
 #define PROTO_HDR     6u
 #define PROTO_CRC     4u
 
@@ -40,7 +40,7 @@ enum {  /* error frame codes */
     PERR_VERSION = 6,   /* protocol version mismatch */
     PERR_PAYLOAD = 7,   /* payload size wrong for this type / joint count */
     PERR_STATE = 8,     /* not allowed now (e.g. STEP before every joint is configured) */
-    PERR_FIELD = 9,     /* a config field outside its wire range (bool, model id) */
+    PERR_FIELD = 9,     /* a config field outside its wire range (bool, padding, extension block) */
     PERR_OVERFLOW = 10  /* frame longer than the receive buffer */
 };
 

@@ -17,17 +17,28 @@ import re
 import subprocess
 import sys
 
-# Budgets (docs/porting.md).  Measured values are well inside; the margins
-# leave room for the adaptive models of issue 5.
+# Budgets (docs/porting.md), with about 10-25 % margin over what was measured
+# when they were set (issue 6: RLS block out of ijc_servo_t, adaptive loop in).
 BUDGET = {
     "core_flash": 16 * 1024,          # .text+.rodata of all csrc/ objects [bytes]
     "fw_flash": 32 * 1024,            # whole firmware image [bytes]
     "fw_ram_static": 64 * 1024,       # .data + .bss without the stack region [bytes]
-    "servo_ram_scheme": 768,          # a scheme 1/2/3 servo: ijc_servo_t without the adaptive block [bytes]
-    "servo_ram": 4096,                # sizeof(ijc_servo_t) as compiled (adaptive block included) [bytes]
+    "servo_ram_scheme": 640,          # a fixed-gain servo: sizeof(ijc_servo_t) (no RLS memory) [bytes]
+    "adapt_ram": 2048,                # sizeof(ijc_adapt_t), IJC_RLS_MAX = 12 [bytes]
+    "servo_ram_adaptive": 2560,       # an adaptive servo: ijc_servo_t + its attached ijc_adapt_t [bytes]
     "scheme3_live_state": 128,        # evolving state of a scheme-3 servo [bytes]
-    "stack_servo_step": 3072,         # worst-case stack of ijc_servo_step, adaptive path included [bytes]
+    "stack_servo_step": 2816,         # worst-case stack of ijc_servo_step (the adaptive path) [bytes]
     "stack_servo_init": 512,          # worst-case stack of ijc_servo_init [bytes]
+}
+# Instruction budgets per ijc_servo_step (max over the counted smoke run of
+# `python -m ijc_rt.pil --smoke`, build/cross/icounts.json; checked when present)
+# and the CPU load of the heaviest servo kind at 168 MHz, 6 joints, 100 Hz.
+INSN_BUDGET = {
+    "insn_scheme_max": 800,           # any fixed-gain scheme, ZOH / limits / feedforward included
+    "insn_adapt_m1_max": 12000,       # adaptive model 1, N = 3 (11 parameters)
+    "insn_adapt_m2_max": 4000,        # adaptive model 2 (3 parameters)
+    "insn_adapt_m3_max": 7000,        # adaptive model 3, N = 3 (7 parameters)
+    "load_pct_x100": 500,             # heaviest kind, 6 joints at 100 Hz, 168 MHz [0.01 %] (5 %)
 }
 P = os.environ.get("ARM_PREFIX", "arm-none-eabi-")
 
@@ -98,7 +109,7 @@ def main() -> int:
     fw = sorted(glob.glob(os.path.join(xdir, "fw", "*.o")))
     elfs = [os.path.join(xdir, f"fw_{t}.elf") for t in ("semihost", "uart")]
     ok = True
-    rep: dict = {"budget": BUDGET}
+    rep: dict = {"budget": dict(BUDGET)}
 
     print("== flash / RAM per object (arm-none-eabi-size; text = code + rodata) ==")
     print(f"  {'object':34s} {'text':>7s} {'data':>6s} {'bss':>6s}")
@@ -127,7 +138,7 @@ def main() -> int:
     for k, (n, kind) in core_funcs:
         print(f"  {k:28s} {n:5d}  {kind}")
     rep["stack"] = {k: v[0] for k, v in su.items()}
-    for entry in ("ijc_servo_step", "ijc_servo_init", "main"):
+    for entry in ("ijc_servo_step", "ijc_adapt_output", "ijc_rls_apply", "ijc_servo_init", "main"):
         s, path = worst_stack(entry, g, su)
         print(f"  worst chain from {entry}: {s} bytes  ({' > '.join(path)})")
         rep[f"stack_chain_{entry}"] = s
@@ -145,12 +156,75 @@ def main() -> int:
     print(f"    sub-blocks: ijc_pi_t {szs['ijc_pi_t']}, ijc_sat_t {szs['ijc_sat_t']} (x3), "
           f"ijc_svf_t {szs['ijc_svf_t']}; enum {szs['enum_ijc_scheme_t']} B, bool {szs['bool_t']} B")
     print(f"  per-joint I/O in the firmware: in {szs['ijc_servo_in_t']} + out {szs['ijc_servo_out_t']}"
-          f" + status 4 + model hook {szs['fw_model_t']}")
-    print(f"  {'scheme':10s} {'RAM/servo':>9s} {'evolving state':>15s}")
+          f" + status 4 (IJC_SERVO_IN_N / IJC_SERVO_OUT_N real_t)")
+    print(f"  ijc_adapt_t (IJC_RLS_MAX = {szs['rls_max']}): {szs['ijc_adapt_t']}  = config {szs['ijc_adapt_cfg_t']}"
+          f" + ijc_rls_t {szs['ijc_rls_t']} (its state {szs['ijc_rls_state_t']}) + ijc_adapt_state_t "
+          f"{szs['ijc_adapt_state_t']} (holds a second ijc_rls_state_t) + scalars")
+    # the same structs compiled with the RLS storage sized to one model (sizes_rls<n>.o)
+    rls = {}
+    for n in (3, 7, 11):
+        path = os.path.join(xdir, f"sizes_rls{n}.o")
+        if os.path.exists(path):
+            d = {}
+            for line in run(P + "nm", "-S", path).splitlines():
+                f = line.split()
+                if len(f) == 4 and f[3].startswith("sz_"):
+                    d[f[3][3:]] = int(f[1], 16)
+            rls[n] = d
+    rep["sizeof_rls"] = {str(k): v for k, v in rls.items()}
+    sv = szs["ijc_servo_t"]
+    print(f"  {'servo kind':26s} {'RAM/servo':>9s} {'evolving state':>15s}   "
+          f"{'sized build (-DIJC_RLS_MAX = n params)':s}")
+    rows = []
     for sc, live in (("scheme1/pi", "live_scheme1"), ("scheme2/pid", "live_scheme2"),
                      ("scheme3/pidd2", "live_scheme3")):
-        print(f"  {sc:14s} {szs['ijc_servo_t']:5d} {szs[live]:15d}")
-    print("  adaptive models: not in this report yet (issue 5; the CONFIG model hook is id 0 = none)")
+        print(f"  {sc:26s} {sv:9d} {szs[live]:15d}")
+        rows.append((sc, sv, szs[live]))
+    for m, npar, lab in ((1, 11, "adaptive model 1 (N = 3)"), (2, 3, "adaptive model 2"),
+                         (3, 7, "adaptive model 3 (N = 3)")):
+        tot = sv + szs["ijc_adapt_t"]
+        extra = ""
+        if npar in rls:
+            extra = (f"   {sv + rls[npar]['ijc_adapt_t']} (servo {sv} + ijc_adapt_t {rls[npar]['ijc_adapt_t']}; "
+                     f"state {rls[npar]['live_adaptive']}) with -DIJC_RLS_MAX={npar}")
+        print(f"  {lab:26s} {tot:9d} {szs['live_adaptive']:15d}{extra}")
+        rows.append((lab, tot, szs["live_adaptive"]))
+    rep["servo_bytes"] = rows
+    print(f"  (adaptive = ijc_servo_t {sv} + the attached ijc_adapt_t {szs['ijc_adapt_t']}; every model "
+          f"takes the same IJC_RLS_MAX = {szs['rls_max']} storage, F is RLS_MAX^2 reals.  A model-2-only "
+          f"build with -DIJC_RLS_MAX=3: {sv + rls.get(3, {}).get('ijc_adapt_t', 0)} B per adaptive servo.  "
+          f"IJC_RLS_MAX must be the same for every unit and the host build.)")
+
+    counts_path = os.path.join(xdir, "icounts.json")
+    ic = json.load(open(counts_path, encoding="ascii")) if os.path.exists(counts_path) else None
+    insn_measured: dict[str, int] = {}
+    print("\n== instructions per ijc_servo_step (QEMU plugin, python -m ijc_rt.pil --smoke) ==")
+    if ic is None:
+        print("  not measured yet: run `make pil` (or python -m ijc_rt.pil --smoke --counts-only)")
+    else:
+        print(f"  {'run':9s} {'servo kind':10s} {'min':>6s} {'mean':>8s} {'max':>6s} {'init':>6s}  "
+              f"{'load 6 j @100 Hz, 168 MHz (mean / max)':38s} bit-identical to host float")
+        heavy = ("", 0.0, 0)
+        for run_name in ("base", "zoh", "adaptive"):
+            for lab, v in (ic.get(run_name) or {}).items():
+                lm, lx = (v[k] * 6 * 100 / 168e6 * 100 for k in ("mean", "max"))
+                print(f"  {run_name:9s} {lab:10s} {v['min']:6d} {v['mean']:8.1f} {v['max']:6d} "
+                      f"{v['init'] or 0:6d}  {lm:6.3f} % / {lx:6.3f} %{'':22s}"
+                      f"{'yes' if v['identical'] and v['max_ulp'] == 0 else 'NO, max ulp %d' % v['max_ulp']}")
+                if lab.startswith("adapt"):
+                    key = f"insn_adapt_m{lab[-1]}_max"
+                else:
+                    key = "insn_scheme_max"
+                insn_measured[key] = max(insn_measured.get(key, 0), v["max"])
+                if v["max"] > heavy[2]:
+                    heavy = (lab, v["mean"], v["max"])
+        insn_measured["load_pct_x100"] = int(round(heavy[2] * 6 * 100 / 168e6 * 1e4))
+        print(f"  over {ic.get('steps')} steps per run; stack high-water of the firmware: schemes "
+              f"{ic.get('base_stack')} B, adaptive {ic.get('adaptive_stack')} B")
+        print(f"  heaviest: {heavy[0]} -- 6 joints at 100 Hz on a 168 MHz M4: "
+              f"{heavy[1] * 600 / 168e6 * 100:.2f} % mean, {heavy[2] * 600 / 168e6 * 100:.2f} % worst step "
+              f"(instructions, not cycles: x1.3-2 from flash; at 1 kHz x10)")
+    rep["icounts"] = ic
 
     print("\n== checks ==")
     for e in elfs:
@@ -159,16 +233,23 @@ def main() -> int:
         ok &= not bad
     measured = {
         "core_flash": core_text, "fw_flash": img["flash"], "fw_ram_static": img["ram_static"],
-        "servo_ram_scheme": szs["servo_without_adapt"],
-        "servo_ram": szs["ijc_servo_t"], "scheme3_live_state": szs["live_scheme3"],
+        "servo_ram_scheme": szs["servo_without_adapt"], "adapt_ram": szs["ijc_adapt_t"],
+        "servo_ram_adaptive": szs["ijc_servo_t"] + szs["ijc_adapt_t"],
+        "scheme3_live_state": szs["live_scheme3"],
         "stack_servo_step": rep["stack_chain_ijc_servo_step"],
         "stack_servo_init": rep["stack_chain_ijc_servo_init"],
     }
+    measured.update(insn_measured)
+    budget = dict(BUDGET, **{k: v for k, v in INSN_BUDGET.items() if k in insn_measured})
+    rep["budget"] = budget
     rep["measured"] = measured
-    for k, lim in BUDGET.items():
+    for k, lim in budget.items():
         good = measured[k] <= lim
         ok &= good
         print(f"  {k:20s} {measured[k]:7d} <= {lim:7d}  {'ok' if good else 'OVER BUDGET'}")
+    for k in INSN_BUDGET:
+        if k not in insn_measured:
+            print(f"  {k:20s} not measured (no build/cross/icounts.json: run make pil)")
     rep["ok"] = bool(ok)
     with open(os.path.join(xdir, "report.json"), "w", encoding="utf-8") as fh:
         json.dump(rep, fh, indent=1)

@@ -14,7 +14,6 @@ SZ(ijc_sat_t, sizeof(ijc_sat_t));
 SZ(ijc_svf_t, sizeof(ijc_svf_t));
 SZ(ijc_servo_in_t, sizeof(ijc_servo_in_t));
 SZ(ijc_servo_out_t, sizeof(ijc_servo_out_t));
-SZ(fw_model_t, sizeof(fw_model_t));
 SZ(enum_ijc_scheme_t, sizeof(ijc_scheme_t));
 SZ(bool_t, sizeof(bool));
 /* live (evolving) state per scheme: integrator, filter, the limiters the scheme
@@ -27,4 +26,12 @@ SZ(live_scheme3, LIVE(3));
 /* the adaptive block of issue 5: caller-owned storage attached to adaptive
  * servos only (ijc_servo_attach_adaptive); a fixed-gain servo is ijc_servo_t alone */
 SZ(ijc_adapt_t, sizeof(ijc_adapt_t));
+SZ(ijc_adapt_state_t, sizeof(ijc_adapt_state_t));
+SZ(ijc_adapt_cfg_t, sizeof(ijc_adapt_cfg_t));
+SZ(ijc_rls_t, sizeof(ijc_rls_t));
+SZ(ijc_rls_state_t, sizeof(ijc_rls_state_t));
 SZ(servo_without_adapt, sizeof(ijc_servo_t));
+SZ(rls_max, IJC_RLS_MAX);
+/* evolving state of an adaptive servo: the servo's own (SVF, limiters, last
+ * command, fault word) + the adaptive loop's (RLS theta, F, regressor, bus history) */
+SZ(live_adaptive, sizeof(ijc_servo_state_t) + sizeof(ijc_adapt_state_t));
