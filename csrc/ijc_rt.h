@@ -627,6 +627,7 @@ typedef struct {
     ijc_sat_state_t sat_v, sat_a, sat_u;
     ijc_svf_state_t svf;
     real_t          u_last;  /* last good command [V] */
+    real_t          pos_last;/* last good position estimate [rad] (reported while faulted) */
     uint32_t        fault;   /* latched fault bits (IJC_ST_FAULT_*) */
 } ijc_servo_state_t;
 

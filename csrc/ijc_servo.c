@@ -230,6 +230,7 @@ void ijc_servo_reset(ijc_servo_t *s, real_t pos0)
     s->st.sat_u = s->sat_u.st;
     s->st.svf = s->svf.st;
     s->st.u_last = R(0.0);
+    s->st.pos_last = pos0;
     s->st.fault = 0u;
     if (s->cfg.scheme == IJC_SCHEME_ADAPTIVE && s->ad) ijc_adapt_reset(s->ad);
 }
@@ -260,6 +261,7 @@ static bool input_ok(const ijc_servo_in_t *in, real_t lim)
 static bool state_finite(const ijc_servo_state_t *st)
 {
     return ijc_finite(st->pi.I) && ijc_finite(st->pi.e_prev) && ijc_finite(st->pi.u_prev) &&
+           ijc_finite(st->pos_last) &&
            ijc_finite(st->sat_v.y_prev) && ijc_finite(st->sat_a.y_prev) &&
            ijc_finite(st->sat_u.y_prev) && ijc_finite(st->svf.x[0]) &&
            ijc_finite(st->svf.x[1]) && ijc_finite(st->svf.w_prev);
@@ -269,7 +271,7 @@ static void out_safe(const ijc_servo_t *s, ijc_servo_out_t *out, real_t u)
 {
     if (!out) return;
     out->u = u;
-    out->pos_est = s ? s->st.svf.w_prev : R(0.0);
+    out->pos_est = s ? s->st.pos_last : R(0.0);
     out->vel_est = R(0.0);
     out->acc_est = R(0.0);
     out->ref_v = R(0.0);
@@ -393,6 +395,7 @@ uint32_t ijc_servo_step(ijc_servo_t *s, const ijc_servo_in_t *in, ijc_servo_out_
         return s->st.fault | IJC_ST_FAULT | status;
     }
     nx.u_last = u;
+    nx.pos_last = pos_e;
     s->st = nx;
     if (adaptive) s->ad->st = ast;
     if (out) {

@@ -60,11 +60,13 @@ class _Table:
         self.data, self.name, self.src = data, name, src
         for k in data:
             if k not in allowed:
-                raise ScenarioError(f"{name}.{k}", data[k],
-                                    f"unknown key (allowed: {', '.join(sorted(allowed))})", src)
+                v = data[k]
+                raise ScenarioError(self.key(k), "{...}" if isinstance(v, dict) else v,
+                                    f"unknown {'table' if isinstance(v, dict) else 'key'} "
+                                    f"(allowed: {', '.join(sorted(allowed))})", src)
 
     def key(self, k: str) -> str:
-        return f"{self.name}.{k}"
+        return f"{self.name}.{k}" if self.name else k
 
     def err(self, k: str, why: str) -> ScenarioError:
         return ScenarioError(self.key(k), self.data.get(k), why, self.src)
@@ -267,6 +269,8 @@ def from_dict(raw: dict[str, Any], source: str = "<dict>") -> Scenario:
         dt = _Table(d, f"disturbance[{i}]", src, {"joint", "time", "torque", "until"})
         dists.append({"joint": dt.int_("joint", lo=1, hi=N_JOINTS) - 1, "time": dt.num("time", lo=0),
                       "torque": dt.num("torque"), "until": dt.num("until", math.inf, lo=0)})
+        if dists[-1]["until"] <= dists[-1]["time"]:
+            raise dt.err("until", f"must be after time = {dists[-1]['time']} s")
     _ = top
     return Scenario(name=sc.str_("name", Path(source).stem), description=sc.str_("description", ""),
                     source=src, duration=duration, T=T, substep=substep, plant=plant, drives=drives,
@@ -398,6 +402,16 @@ def _controller(raw: Any, src: str) -> dict[str, Any]:
     if ct.has("gains"):
         g = ct.sub("gains", {"K_P", "T_P", "K_V", "T_V", "K_A", "T_A"})
         c["gains"] = {k_: g.per_joint(k_, lo=0) for k_ in g.data}
+    if ct.has("adaptive") and "adaptive" not in schemes:
+        raise ct.err("adaptive", "an [controller.adaptive] table, but no joint has scheme = 'adaptive'")
+    for j, sch_j in enumerate(schemes):
+        if ct.has("sat_v") and sch_j not in ("scheme2", "scheme3", "adaptive"):
+            raise ct.err("sat_v", f"joint {j + 1} ({sch_j}) has no velocity reference to limit "
+                                  f"(schemes 2, 3 and adaptive do)")
+        if ct.has("sat_a") and sch_j != "scheme3":
+            raise ct.err("sat_a", f"joint {j + 1} ({sch_j}) has no acceleration reference to limit (scheme 3 has)")
+    if "adaptive" in schemes and ct.has("vel_source") and c["vel_source"] != "tach":
+        raise ct.err("vel_source", "the adaptive loop feeds back the measured velocity: use 'tach'")
     if "adaptive" in schemes or ct.has("adaptive"):
         a = ct.sub("adaptive", ADAPT_KEYS)
         c["adaptive"] = {

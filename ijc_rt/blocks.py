@@ -11,7 +11,7 @@ import numpy as np
 
 from ._lib import backend
 from .config import AW, DISC, SVF_DISC, SVF_INPUT, _enum
-from .errors import raise_for_code
+from .errors import IjcConfigError, raise_for_code
 
 SAT_HI, SAT_LO, SAT_RATE, SAT_FAULT = 0x1, 0x2, 0x4, 0x8
 
@@ -63,8 +63,12 @@ class PI:
         cfg.disc = _enum(DISC, disc, "disc")
         cfg.aw = _enum(AW, aw, "aw")
         if limits is not None:
+            try:
+                lo, hi = (float(v) for v in limits)
+            except (TypeError, ValueError) as exc:
+                raise IjcConfigError(0, "limits", limits, "must be a pair (u_min, u_max)") from exc
             cfg.limit = True
-            cfg.u_min, cfg.u_max = limits
+            cfg.u_min, cfg.u_max = lo, hi
         code = int(be.lib.ijc_pi_init(self._c, cfg))
         raise_for_code(code, {"K": K, "Ti": Ti, "T": T, "Tt": Tt, "disc": disc, "aw": aw,
                               "u_min/u_max": limits}, "PI")

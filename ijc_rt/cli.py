@@ -15,7 +15,7 @@ def _cmd_demo(a: argparse.Namespace) -> int:
     s = DemoSetup(delay=a.delay, precision=a.precision)
     rows, log, names = run_demo(s)
     if a.json:
-        print(json.dumps(rows, indent=2))
+        print(json.dumps(_jsonable(rows), indent=2, allow_nan=False))
     else:
         print(f"single-joint demo (T = {s.T} s, encoder {s.encoder_cpr} cpr, 12-bit DAC +-10 V, "
               f"delay {'on' if s.delay else 'off'}, {s.precision})")
@@ -24,6 +24,28 @@ def _cmd_demo(a: argparse.Namespace) -> int:
         plot_demo(log, names, s, a.plot)
         print(f"plot written to {a.plot}", file=sys.stderr)
     return 0
+
+
+def _jsonable(x: object) -> object:
+    """numpy arrays/scalars to lists/floats, non-finite floats to None (valid JSON)."""
+    import dataclasses
+    import math
+
+    if isinstance(x, dict):
+        return {str(k): _jsonable(v) for k, v in x.items() if not callable(v)}
+    if isinstance(x, (list, tuple)):
+        return [_jsonable(v) for v in x]
+    if isinstance(x, np.ndarray):
+        return _jsonable(x.tolist())
+    if isinstance(x, np.generic):
+        return _jsonable(x.item())
+    if isinstance(x, float):
+        return x if math.isfinite(x) else None
+    if dataclasses.is_dataclass(x) and not isinstance(x, type):
+        return _jsonable(dataclasses.asdict(x))
+    if isinstance(x, (str, int, bool)) or x is None:
+        return x
+    return str(x)
 
 
 def _cmd_run(a: argparse.Namespace) -> int:
@@ -41,10 +63,11 @@ def _cmd_run(a: argparse.Namespace) -> int:
     res = S.run(sc, progress=not a.json and not a.quiet, servo_factory=factory)
     if a.json:
         out = {"scenario": sc.name, "source": sc.source, "duration_s": sc.duration, "T_s": sc.T,
-               "target": target, "controller": {k: v for k, v in sc.controller.items()
-                                                if isinstance(v, (str, list))},
+               "target": target, "controller": _jsonable(sc.controller),
+               "gains": [g.as_dict() if g is not None else None for g in res.built.gains],
+               "servo_configs": [_jsonable(c.values()) for c in res.built.configs],
                "joints": res.metrics, "gripper_max_err_m": res.cartesian_max_err}
-        print(json.dumps(out, indent=2))
+        print(json.dumps(_jsonable(out), indent=2, allow_nan=False))
     else:
         print(S.format_metrics(res))
     if a.plot:
@@ -93,7 +116,7 @@ def _cmd_design(a: argparse.Namespace) -> int:
     out = {"gains": g.as_dict(), "poles": [[z.real, z.imag] for z in p.poles], "bandwidth": p.bandwidth,
            "ref_to_pos": [p.ref_to_pos[0].tolist(), p.ref_to_pos[1].tolist()],
            "dist_to_pos": [p.dist_to_pos[0].tolist(), p.dist_to_pos[1].tolist()],
-           "sampled": {"T": a.T, "ok": v.stable, "spectral_radius": v.spectral_radius,
+           "sampled": {"T": a.T, "ok": v.ok, "stable": v.stable, "spectral_radius": v.spectral_radius,
                        "least_damping": v.min_damping, "message": v.message},
            "max_omega_n_stable": max_omega_n(mk, drv.k_m, drv.T_m, a.delay),
            "max_omega_n_damped": max_omega_n(mk, drv.k_m, drv.T_m, a.delay, min_damping=a.min_damping)}
@@ -108,7 +131,7 @@ def _cmd_design(a: argparse.Namespace) -> int:
         print(f"   sampled: {v.message}")
         print(f"   largest omega_n at T = {a.T} s: {out['max_omega_n_stable']:.4g} rad/s stable, "
               f"{out['max_omega_n_damped']:.4g} rad/s with damping >= {a.min_damping}")
-    return 0 if v.stable else 1
+    return 0 if v.ok else 1
 
 
 def build_parser() -> argparse.ArgumentParser:

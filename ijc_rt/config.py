@@ -158,8 +158,8 @@ class ServoConfig:
         c.vel_source = _enum(VEL_SOURCE, self.vel_source, "vel_source")
         c.ff_mode = _enum(FF, self.ff, "ff")
         c.safe_mode = _enum(SAFE, self.safe, "safe")
-        if self.adaptive is not None:
-            self.adaptive.fill(c.adaptive)
+        if self.adaptive is not None and scheme_code(self.scheme) == SCHEMES["adaptive"]:
+            self.adaptive.fill(c.adaptive)      # fields a scheme does not use are not validated
 
     def to_c(self, be: Backend | None = None) -> Any:
         be = be or backend()

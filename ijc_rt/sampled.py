@@ -115,9 +115,14 @@ def sampled_loop(cfg: ServoConfig, k_m: float, T_m: float, delay: bool = False) 
     zero = np.zeros(m)
     svf = StateVariableFilter(cfg.svf.wn, cfg.svf.zeta, T, cfg.svf.disc, "position")
     Ad, Bd, Cd, Dd = svf.matrices
-    y = [Cd[i, 0] * f1 + Cd[i, 1] * f2 + Dd[i, 0] * th for i in range(3)]
-    vel_e = om if cfg.vel_source == "tach" else y[1]
-    acc_e = y[2]
+    # the filter is fed the position, or (input 'velocity') the measured velocity
+    w_in = om if cfg.svf.input == "velocity" else th
+    y = [Cd[i, 0] * f1 + Cd[i, 1] * f2 + Dd[i, 0] * w_in for i in range(3)]
+    if cfg.svf.input == "velocity":
+        vel_e, acc_e = om, y[1]
+    else:
+        vel_e = om if cfg.vel_source == "tach" else y[1]
+        acc_e = y[2]
     e = r - th
     v_add = vff.copy()
     nested = name.startswith("scheme")
@@ -157,8 +162,8 @@ def sampled_loop(cfg: ServoConfig, k_m: float, T_m: float, delay: bool = False) 
     nxt = [
         Ap[0, 0] * th + Ap[0, 1] * om + Bp[0] * (applied - vd),
         Ap[1, 1] * om + Bp[1] * (applied - vd),
-        Ad[0, 0] * f1 + Ad[0, 1] * f2 + Bd[0, 0] * th,
-        Ad[1, 0] * f1 + Ad[1, 1] * f2 + Bd[1, 0] * th,
+        Ad[0, 0] * f1 + Ad[0, 1] * f2 + Bd[0, 0] * w_in,
+        Ad[1, 0] * f1 + Ad[1, 1] * f2 + Bd[1, 0] * w_in,
         I + inc,
         x,
     ] + ([u] if delay else [])
@@ -169,7 +174,8 @@ def sampled_loop(cfg: ServoConfig, k_m: float, T_m: float, delay: bool = False) 
 
 @dataclass(frozen=True)
 class Verdict:
-    stable: bool
+    ok: bool                 # stable AND every relevant mode damped >= min_damping
+    stable: bool             # spectral radius < 1
     spectral_radius: float
     min_damping: float
     poles: np.ndarray
@@ -193,8 +199,9 @@ def check(cfg: ServoConfig, k_m: float, T_m: float, delay: bool = False,
     ok = loop.stable and zmin >= min_damping
     msg = (f"{scheme_name(cfg.scheme)} at T = {cfg.T} s{' with delay' if delay else ''}: "
            f"spectral radius {rho:.4f} ({'stable' if loop.stable else 'UNSTABLE'}), "
-           f"least damping {zmin:.3f} (required {min_damping})")
-    v = Verdict(ok, rho, zmin, loop.poles, msg)
+           f"least damping {zmin:.3f} (required {min_damping}"
+           f"{'' if ok or not loop.stable else ': FAILS the damping requirement'})")
+    v = Verdict(ok, loop.stable, rho, zmin, loop.poles, msg)
     if not ok:
         if on_fail == "raise":
             raise UnstableDesignError(v)
