@@ -163,7 +163,6 @@ void ijc_adapt_reset(ijc_adapt_t *a)
     uint32_t i;
     if (!a) return;
     ijc_rls_reset(&a->rls, NULL);
-    a->st.rls = a->rls.st;
     for (i = 0; i < (uint32_t)IJC_RLS_MAX; ++i) a->st.phi[i] = R(0.0);
     for (i = 0; i < (uint32_t)IJC_MAX_JOINTS; ++i) {
         a->st.yh[i][0] = a->st.yh[i][1] = R(0.0);
@@ -178,7 +177,7 @@ void ijc_adapt_reset(ijc_adapt_t *a)
     a->st.primed = false;
 }
 
-real_t ijc_adapt_output(const ijc_adapt_t *a, ijc_adapt_state_t *st, real_t y, real_t w,
+real_t ijc_adapt_output(ijc_adapt_t *a, ijc_adapt_state_t *st, real_t y, real_t w,
                         const real_t *bus_pos, const real_t *bus_vel, real_t wd_next,
                         uint32_t *flags)
 {
@@ -203,7 +202,9 @@ real_t ijc_adapt_output(const ijc_adapt_t *a, ijc_adapt_state_t *st, real_t y, r
         st->wd_prev = w;
     } else {
         /* 1. adaptation with the regressor holding the applied input */
-        f = ijc_rls_apply(&a->rls, &st->rls, st->phi, w + c->c_R1 * st->w_prev);
+        /* in place: the RLS update rejects non-finite data itself, so its state
+         * stays finite whatever happens later in this sample */
+        f = ijc_rls_apply(&a->rls, &a->rls.st, st->phi, w + c->c_R1 * st->w_prev);
     }
     /* regressor phi(k); phi[0] = u(k) is filled in by ijc_adapt_commit */
     for (i = 0; i < (uint32_t)IJC_RLS_MAX; ++i) phi[i] = R(0.0);
@@ -232,8 +233,8 @@ real_t ijc_adapt_output(const ijc_adapt_t *a, ijc_adapt_state_t *st, real_t y, r
     }
     /* 3. control law T4.3.10: theta^T phi(k) = C_R wd(k+1) solved for u(k) */
     num = wd_next + c->c_R1 * st->wd_prev;
-    for (i = 1u; i < a->np; ++i) num -= st->rls.theta[i] * phi[i];
-    u = num / st->rls.theta[0];          /* theta[0] in [b0_min, b0_max] > 0 */
+    for (i = 1u; i < a->np; ++i) num -= a->rls.st.theta[i] * phi[i];
+    u = num / a->rls.st.theta[0];        /* theta[0] in [b0_min, b0_max] > 0 */
     /* learning signal */
     if (st->k < a->learn_n) {
         if (st->k % c->learn_hold == 0u) {
@@ -279,10 +280,10 @@ bool ijc_adapt_state_finite(const ijc_adapt_t *a, const ijc_adapt_state_t *st)
 {
     uint32_t i;
     if (!a || !st) return false;
-    for (i = 0; i < a->np; ++i) if (!ijc_finite(st->rls.theta[i]) || !ijc_finite(st->phi[i])) return false;
-    for (i = 0; i < a->np * a->np; ++i) if (!ijc_finite(st->rls.F[i])) return false;
+    for (i = 0; i < a->np; ++i) if (!ijc_finite(a->rls.st.theta[i]) || !ijc_finite(st->phi[i])) return false;
+    for (i = 0; i < a->np * a->np; ++i) if (!ijc_finite(a->rls.st.F[i])) return false;
     for (i = 0; i < a->cfg.n_joints; ++i)
         if (!ijc_finite(st->yh[i][0]) || !ijc_finite(st->yh[i][1]) || !ijc_finite(st->wh[i]))
             return false;
-    return ijc_finite(st->w_prev) && ijc_finite(st->wd_prev) && ijc_finite(st->rls.eps);
+    return ijc_finite(st->w_prev) && ijc_finite(st->wd_prev) && ijc_finite(a->rls.st.eps);
 }

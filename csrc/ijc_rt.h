@@ -461,7 +461,6 @@ typedef struct {
 } ijc_adapt_cfg_t;
 
 typedef struct {
-    ijc_rls_state_t rls;      /* estimator state */
     real_t   phi[IJC_RLS_MAX];/* phi(k-1), with the applied input */
     real_t   w_prev;          /* own velocity at k-1 [coordinate unit/s] */
     real_t   wd_prev;         /* velocity demand wd(k) issued at k-1 [coordinate unit/s] */
@@ -480,8 +479,9 @@ typedef struct {
     uint32_t          np;          /* number of parameters */
     uint32_t          learn_n;     /* learning samples = round(learn_time / T) */
     real_t            a1, b0;      /* crude drive model (0 for init = ZERO) */
-    ijc_rls_t         rls;         /* estimator config + theta0 */
-    ijc_adapt_state_t st;
+    ijc_rls_t         rls;         /* the estimator: config, theta0 and its live state rls.st
+                                      (updated in place by ijc_adapt_output) */
+    ijc_adapt_state_t st;          /* the loop's own signal histories */
 } ijc_adapt_t;
 
 void      ijc_adapt_cfg_default(ijc_adapt_cfg_t *cfg);
@@ -500,7 +500,7 @@ void      ijc_adapt_crude(const ijc_adapt_cfg_t *cfg, real_t T, real_t *a1, real
  * n_joints entries of the bus; the own entries are ignored) and return the
  * adaptive control u_a(k) [V] for the velocity demand wd_next = wd(k+1).
  * Works on a copy st of the state so that the caller can discard a sample. */
-real_t    ijc_adapt_output(const ijc_adapt_t *a, ijc_adapt_state_t *st, real_t y, real_t w,
+real_t    ijc_adapt_output(ijc_adapt_t *a, ijc_adapt_state_t *st, real_t y, real_t w,
                            const real_t *bus_pos, const real_t *bus_vel, real_t wd_next,
                            uint32_t *flags);
 /* Phase 2: the adaptive loop's share of the input actually applied (after

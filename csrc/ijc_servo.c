@@ -412,9 +412,9 @@ uint32_t ijc_servo_step(ijc_servo_t *s, const ijc_servo_in_t *in, ijc_servo_out_
         if (adaptive) {
             uint32_t i, np = s->ad->np;
             real_t tr = R(0.0);
-            for (i = 0; i < np; ++i) tr += ast.rls.F[i * np + i];
-            out->b0_est = ast.rls.theta[0];
-            out->eps = ast.rls.eps;
+            for (i = 0; i < np; ++i) tr += s->ad->rls.st.F[i * np + i];
+            out->b0_est = s->ad->rls.st.theta[0];
+            out->eps = s->ad->rls.st.eps;
             out->trace_f = tr;
         }
     }

@@ -161,7 +161,7 @@ class ServoBank:
         if int(s.cfg.scheme) != 20 or s.ad == self._be.ffi.NULL or int(s.ad.np) == 0:
             raise ValueError(f"servo {i} is not adaptive")
         n = int(s.ad.np)
-        st = s.ad.st.rls
+        st = s.ad.rls.st
         theta = np.array([float(st.theta[k]) for k in range(n)])
         F = np.array([float(st.F[k]) for k in range(n * n)]).reshape(n, n)
         return {"theta": theta, "F": F, "eps": float(st.eps), "n_updates": int(st.n_updates),

@@ -24,10 +24,10 @@ BUDGET = {
     "fw_flash": 32 * 1024,            # whole firmware image [bytes]
     "fw_ram_static": 64 * 1024,       # .data + .bss without the stack region [bytes]
     "servo_ram_scheme": 640,          # a fixed-gain servo: sizeof(ijc_servo_t) (no RLS memory) [bytes]
-    "adapt_ram": 2048,                # sizeof(ijc_adapt_t), IJC_RLS_MAX = 12 [bytes]
-    "servo_ram_adaptive": 2560,       # an adaptive servo: ijc_servo_t + its attached ijc_adapt_t [bytes]
+    "adapt_ram": 1280,                # sizeof(ijc_adapt_t), IJC_RLS_MAX = 12 [bytes]
+    "servo_ram_adaptive": 1920,       # an adaptive servo: ijc_servo_t + its attached ijc_adapt_t [bytes]
     "scheme3_live_state": 128,        # evolving state of a scheme-3 servo [bytes]
-    "stack_servo_step": 2816,         # worst-case stack of ijc_servo_step (the adaptive path) [bytes]
+    "stack_servo_step": 2304,         # worst-case stack of ijc_servo_step (the adaptive path) [bytes]
     "stack_servo_init": 512,          # worst-case stack of ijc_servo_init [bytes]
 }
 # Instruction budgets per ijc_servo_step (max over the counted smoke run of
