@@ -8,7 +8,7 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass, field, fields, replace
-from typing import Any, Mapping
+from typing import Any, Mapping, Sequence
 
 from ._lib import Backend, backend
 from .adaptive import AdaptiveConfig
@@ -182,6 +182,19 @@ class ServoConfig:
         if name not in EQUIVALENT:
             raise IjcConfigError(0, "scheme", self.scheme, "only scheme1/2/3 have an equivalent regulator")
         return replace(self, scheme=EQUIVALENT[name], sat_v=None, sat_a=None)
+
+
+def config_list(configs: "ServoConfig | Sequence[ServoConfig]", n: int | None, who: str) -> list["ServoConfig"]:
+    """One config replicated n times (default 1), or a sequence whose length must match n."""
+    if isinstance(configs, ServoConfig):
+        out = [configs] * int(1 if n is None else n)
+    else:
+        out = list(configs)
+        if n is not None and n != len(out):
+            raise ValueError(f"n={n} does not match {len(out)} configs")
+    if not out:
+        raise ValueError(f"{who} needs at least one config")
+    return out
 
 
 def finite(x: float) -> bool:

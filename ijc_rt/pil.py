@@ -82,7 +82,7 @@ from typing import Any, Sequence
 import numpy as np
 
 from ._lib import backend
-from .config import ServoConfig
+from .config import ServoConfig, config_list
 from .errors import raise_for_code
 from .servo import IN_FIELDS, OUT_FIELDS  # noqa: F401  (column names)
 
@@ -339,14 +339,7 @@ class PilServoBank:
     def __init__(self, configs: ServoConfig | Sequence[ServoConfig], n: int | None = None, *,
                  transport: str = "semihost", count_instructions: bool = False,
                  timeout: float = 10.0, pin_cpu: int | None = None) -> None:
-        if isinstance(configs, ServoConfig):
-            cfg_list = [configs] * int(1 if n is None else n)
-        else:
-            cfg_list = list(configs)
-            if n is not None and n != len(cfg_list):
-                raise ValueError(f"n={n} does not match {len(cfg_list)} configs")
-        if not cfg_list:
-            raise ValueError("PilServoBank needs at least one config")
+        cfg_list = config_list(configs, n, "PilServoBank")
         if transport not in ELF:
             raise ValueError(f"transport must be one of {sorted(ELF)}, got {transport!r}")
         self.n = len(cfg_list)

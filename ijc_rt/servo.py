@@ -9,7 +9,7 @@ from typing import Any, Sequence
 import numpy as np
 
 from ._lib import backend
-from .config import ServoConfig, scheme_code
+from .config import ServoConfig, config_list, scheme_code
 from .errors import raise_for_code
 
 MAX_JOINTS = 6  # IJC_MAX_JOINTS of csrc/ijc_rt.h (checked against the build)
@@ -61,16 +61,7 @@ class ServoBank:
 
     def __init__(self, configs: ServoConfig | Sequence[ServoConfig], n: int | None = None,
                  precision: str = "double", bus: int | None = None) -> None:
-        if isinstance(configs, ServoConfig):
-            if n is None:
-                n = 1
-            cfg_list = [configs] * int(n)
-        else:
-            cfg_list = list(configs)
-            if n is not None and n != len(cfg_list):
-                raise ValueError(f"n={n} does not match {len(cfg_list)} configs")
-        if not cfg_list:
-            raise ValueError("ServoBank needs at least one config")
+        cfg_list = config_list(configs, n, "ServoBank")
         self._be = be = backend(precision)
         if int(be.lib.IJC_MAX_JOINTS) != MAX_JOINTS or int(be.lib.IJC_SERVO_IN_N) != len(IN_FIELDS) \
                 or int(be.lib.IJC_SERVO_OUT_N) != len(OUT_FIELDS):
