@@ -232,6 +232,22 @@ def effects(s: Setup) -> dict[str, str]:
             ripple = float(np.std(r["log"].u_cmd[tail, b, 0]))
             rows.append([c[0], m["rms_track_err"], dr[b]["X_R_meas"], ripple])
     out["quantisation"] = _tab(rows, ["case", "rms track err [rad]", "X_R meas", "voltage ripple std [V]"])
+    # the largest omega_n each sample period allows (sampled-data check)
+    from .sampled import max_omega_n
+
+    rows = []
+    drv = Drive(s.drive.k_m, s.drive.T_m)
+    for T in (0.01, 0.001):
+        for sch in ("scheme1", "scheme2", "scheme3"):
+            def mk(w: float, sch: str = sch, T: float = T) -> ServoConfig:
+                X_R = w * w * (1 + s.accel_gain) / drv.k_m if sch == "scheme3" else None
+                zf = s.svf_zeta3 if sch == "scheme3" else s.svf_zeta
+                return design(sch, drv, w, s.zeta, X_R=X_R).servo_config(
+                    T=T, sat_u=None, svf=SVFConfig(wn=min(7.5 * w, 0.9 * math.pi / T), zeta=zf))
+            rows.append([f"{sch}, T = {T * 1e3:g} ms", max_omega_n(mk, drv.k_m, drv.T_m),
+                         max_omega_n(mk, drv.k_m, drv.T_m, min_damping=0.3)])
+    out["max_omega"] = _tab(rows, ["scheme, period", "largest stable ω_n [rad/s]",
+                                   "largest ω_n with every mode damped ≥ 0.3 [rad/s]"])
     return out
 
 
@@ -445,6 +461,11 @@ def run_compare(outdir: str = "out/compare", plots: bool = True, progress: bool 
         "### Effect of encoder quantisation",
         "",
         eff["quantisation"],
+        "",
+        "### The largest ω_n a sample period allows (ζ = 0.7, SVF ω_f = min(7.5 ω_n, 0.9 π/T), scheme-3 "
+        "gain fixed; scheme 1 is bounded by its design limit 1/(2ζT_m) first)",
+        "",
+        eff["max_omega"],
         "",
         f"## Stanford arm (thesis 5.2 path, then a 10 N m step torque on joint 2 at {T_DIST_ARM} s)",
         "",

@@ -80,6 +80,22 @@ class Gains:
         d.pop("drive", None)
         return d
 
+    def equivalent_coefficients(self) -> dict[str, float]:
+        """The equivalent position-only regulator (THEORY section 5) in standard form
+        R(s) = Ki/s + Kp + Kd s + Kdd s^2 on e = theta_d - theta:
+        scheme 1 -> PI, scheme 2 -> PID, scheme 3 -> PIDD2 (expanded products)."""
+        if self.scheme == "scheme1":
+            X = self.K_P * self.k_tp
+            return {"Ki": X, "Kp": X * self.T_P, "Kd": 0.0, "Kdd": 0.0}
+        if self.scheme == "scheme2":
+            a, b = self.K_P * self.k_tp, self.k_tv           # K_V (1 + s T_V)(a + b s)/s
+            return {"Ki": self.K_V * a, "Kp": self.K_V * (a * self.T_V + b),
+                    "Kd": self.K_V * b * self.T_V, "Kdd": 0.0}
+        a = self.K_V * self.K_P * self.k_tp                   # K_A (1 + s T_A)(a + b s + c s^2)/s
+        b, c = self.K_V * self.k_tv, self.k_ta
+        return {"Ki": self.K_A * a, "Kp": self.K_A * (a * self.T_A + b),
+                "Kd": self.K_A * (b * self.T_A + c), "Kdd": self.K_A * c * self.T_A}
+
     def servo_config(self, **overrides: Any) -> ServoConfig:
         """A ServoConfig carrying these gains (and the drive model for feedforward)."""
         kw: dict[str, Any] = dict(
@@ -96,8 +112,13 @@ class Gains:
 
 def design(scheme: str | int, drive: Drive, omega_n: float, zeta: float,
            X_R: float | None = None, k_tp: float = 1.0, k_tv: float = 1.0,
-           k_ta: float = 1.0) -> Gains:
-    """Design ``scheme`` ('scheme1'|'scheme2'|'scheme3') for the asked (omega_n, zeta[, X_R])."""
+           k_ta: float = 1.0, cancel: str = "pole") -> Gains:
+    """Design ``scheme`` ('scheme1'|'scheme2'|'scheme3') for the asked (omega_n, zeta[, X_R]).
+
+    ``cancel`` (scheme 3): 'pole' puts the PI zero on the motor pole, T_A = T_m
+    (P24-26 exact); 'high_gain' is the alternative of THEORY section 2: T_A chosen
+    so that k_m K_A k_TA T_A = 10 T_m, needing k_m K_A k_TA >> 1 -- then P20/P25
+    hold only approximately, and ``predict`` gives the exact poles."""
     name = scheme_name(scheme)
     wn, z = _pos("omega_n", omega_n), _pos("zeta", zeta)
     k_tp, k_tv, k_ta = _pos("k_tp", k_tp), _pos("k_tv", k_tv), _pos("k_ta", k_ta)
@@ -132,8 +153,18 @@ def design(scheme: str | int, drive: Drive, omega_n: float, zeta: float,
         K_P = wn * k_tv / (2.0 * z * k_tp)
         K_A = (km * X / (wn * wn) - 1.0) / (km * k_ta)
         K_V = X / (K_P * k_tp * K_A)
-        return Gains("scheme3", wn, z, X, max(Tm, 1.0 / (z * wn)), k_tp, k_tv, k_ta,
-                     K_P=K_P, K_V=K_V, K_A=K_A, T_A=Tm, drive=drive)
+        if cancel == "pole":
+            T_A = Tm
+        elif cancel == "high_gain":
+            g = km * K_A * k_ta
+            if g < 10.0:
+                raise DesignError("k_m K_A k_TA >> 1 for the high-gain alternative (here >= 10)",
+                                  f"k_m K_A k_TA = {g:.4g}; raise X_R above {11 * wn * wn / km:.4g}")
+            T_A = 10.0 * Tm / g
+        else:
+            raise DesignError("cancel in {'pole', 'high_gain'}", f"got {cancel!r}")
+        return Gains("scheme3", wn, z, X, max(T_A, 1.0 / (z * wn)), k_tp, k_tv, k_ta,
+                     K_P=K_P, K_V=K_V, K_A=K_A, T_A=T_A, drive=drive)
     raise DesignError("scheme in {scheme1, scheme2, scheme3}", f"got {scheme!r}")
 
 

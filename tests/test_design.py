@@ -194,3 +194,29 @@ def test_joint_drive_models_of_the_stanford_arm():
     np.testing.assert_allclose(ws, d.mean(axis=0), rtol=0.05)
     with pytest.raises(ValueError, match="exactly one"):
         effective_inertia(arm)
+
+
+def test_high_gain_alternative_places_poles_approximately():
+    g = design("scheme3", DRV, 20.0, 0.7, X_R=20 * 400 / 9.9, cancel="high_gain")
+    assert DRV.k_m * g.K_A * g.k_ta * g.T_A == pytest.approx(10 * DRV.T_m)
+    p = predict(g).poles
+    dom = p[np.argsort(np.abs(p.real))][:2]          # the slow pair
+    assert np.abs(dom).mean() == pytest.approx(20.0, rel=0.15)
+    with pytest.raises(DesignError, match="k_m K_A k_TA >> 1"):
+        design("scheme3", DRV, 20.0, 0.7, X_R=60.0, cancel="high_gain")
+
+
+@pytest.mark.parametrize("scheme,X_R", [("scheme1", None), ("scheme2", None), ("scheme3", 70.0)])
+def test_equivalent_coefficients_expand_the_factored_regulator(scheme, X_R):
+    wn = 4.0 if scheme == "scheme1" else 20.0
+    g = design(scheme, DRV, wn, 0.7, X_R=X_R)
+    c = g.equivalent_coefficients()
+    s = 2.7j                                              # compare R(s) at a test point
+    R_std = c["Ki"] / s + c["Kp"] + c["Kd"] * s + c["Kdd"] * s * s
+    if scheme == "scheme1":
+        R = g.K_P * g.k_tp * (1 + s * g.T_P) / s
+    elif scheme == "scheme2":
+        R = g.K_V * (1 + s * g.T_V) * (g.K_P * g.k_tp + g.k_tv * s) / s
+    else:
+        R = g.K_A * (1 + s * g.T_A) * (g.K_V * g.K_P * g.k_tp + g.K_V * g.k_tv * s + g.k_ta * s * s) / s
+    assert R_std == pytest.approx(R, rel=1e-12)
