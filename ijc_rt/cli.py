@@ -102,7 +102,7 @@ def _cmd_design(a: argparse.Namespace) -> int:
     from .sampled import check, max_omega_n
 
     drv = Drive(a.k_m, a.T_m)
-    g = design(a.scheme, drv, a.omega_n, a.zeta, X_R=a.X_R)
+    g = design(a.scheme, drv, a.omega_n, a.zeta, X_R=a.X_R, cancel=a.cancel)
     p = predict(g)
     cfg = g.servo_config(T=a.T, sat_u=None, svf=SVFConfig(wn=a.svf_wn, zeta=a.svf_zeta),
                          vel_source="tach" if a.tach else "svf")
@@ -110,10 +110,10 @@ def _cmd_design(a: argparse.Namespace) -> int:
 
     def mk(w: float):
         xr = (w * w * g.X_R / (a.omega_n ** 2)) if g.scheme == "scheme3" else None
-        return design(a.scheme, drv, w, a.zeta, X_R=xr).servo_config(
+        return design(a.scheme, drv, w, a.zeta, X_R=xr, cancel=a.cancel).servo_config(
             T=a.T, sat_u=None, svf=cfg.svf, vel_source=cfg.vel_source)
 
-    out = {"gains": g.as_dict(), "poles": [[z.real, z.imag] for z in p.poles], "bandwidth": p.bandwidth,
+    out = {"gains": g.as_dict(), "equivalent": g.equivalent_coefficients(), "poles": [[z.real, z.imag] for z in p.poles], "bandwidth": p.bandwidth,
            "ref_to_pos": [p.ref_to_pos[0].tolist(), p.ref_to_pos[1].tolist()],
            "dist_to_pos": [p.dist_to_pos[0].tolist(), p.dist_to_pos[1].tolist()],
            "sampled": {"T": a.T, "ok": v.ok, "stable": v.stable, "spectral_radius": v.spectral_radius,
@@ -127,6 +127,9 @@ def _cmd_design(a: argparse.Namespace) -> int:
             if val:
                 print(f"{k:>10} = {val}")
         print(f"{'poles':>10} = {np.round(p.poles, 4).tolist()}")
+        eq = g.equivalent_coefficients()
+        print(f"{'equivalent':>10} = Ki/s + Kp + Kd s + Kdd s^2 with "
+              + ", ".join(f"{k} = {v:.6g}" for k, v in eq.items()))
         print(f"{'bandwidth':>10} = {p.bandwidth:.4g} rad/s")
         print(f"   sampled: {v.message}")
         print(f"   largest omega_n at T = {a.T} s: {out['max_omega_n_stable']:.4g} rad/s stable, "
@@ -175,6 +178,8 @@ def build_parser() -> argparse.ArgumentParser:
     g.add_argument("--tach", action="store_true", help="velocity from a tachometer")
     g.add_argument("--delay", action="store_true", help="one-sample computation delay")
     g.add_argument("--min-damping", type=float, default=0.3)
+    g.add_argument("--cancel", choices=("pole", "high_gain"), default="pole",
+                   help="scheme 3: T_A = T_m (pole) or the high-gain alternative")
     g.add_argument("--json", action="store_true")
     g.set_defaults(func=_cmd_design)
     return p
