@@ -631,12 +631,24 @@ typedef struct {
     uint32_t        fault;   /* latched fault bits (IJC_ST_FAULT_*) */
 } ijc_servo_state_t;
 
+/* The parts of the configuration a servo reads after init (the instance keeps
+ * coefficients, not the whole ijc_servo_cfg_t: batch stepping of thousands of
+ * servos is memory-bound). */
 typedef struct {
-    ijc_servo_cfg_t   cfg;
-    bool              ok;        /* init succeeded */
-    ijc_pi_t          pi;        /* coefficients of the integrator stage */
-    ijc_sat_t         sat_v, sat_a, sat_u;
-    ijc_svf_t         svf;
+    ijc_scheme_t      scheme;
+    ijc_vel_source_t  vel_source;
+    ijc_svf_input_t   svf_input;
+    ijc_safe_mode_t   safe_mode;
+    real_t            T;          /* [s] */
+    real_t            k_tp, k_tv, k_ta;
+    real_t            K_P, K_V;
+    real_t            safe_value; /* [V] */
+    real_t            input_max;  /* [input unit] */
+} ijc_servo_params_t;
+
+typedef struct {
+    ijc_servo_state_t st;        /* live state, first: what every step touches */
+    ijc_servo_params_t p;        /* configuration kept after init */
     real_t            pg_e, pg_de, pg_dde; /* equivalent regulators: PI input = pg_e e + pg_de e' + pg_dde e'' */
     real_t            sp_d;      /* 1 when set-point derivatives enter e', e'' (feedforward on), else 0 */
     real_t            ff_p;      /* vel_d  -> velocity reference u_P  [-]            */
@@ -644,7 +656,10 @@ typedef struct {
     real_t            ff_a;      /* acc_d  -> acceleration reference u_V [-]          */
     real_t            ff_uv;     /* vel_d  -> voltage [V s/rad]                       */
     real_t            ff_ua;     /* acc_d  -> voltage [V s^2/rad]                     */
-    ijc_servo_state_t st;
+    ijc_pi_t          pi;        /* coefficients of the integrator stage */
+    ijc_sat_t         sat_u, sat_v, sat_a;
+    ijc_svf_t         svf;
+    bool              ok;        /* init succeeded */
     ijc_adapt_t      *ad;        /* caller-owned adaptive block (scheme ADAPTIVE only, attached with
                                     ijc_servo_attach_adaptive before init; NULL otherwise).  Kept out
                                     of the servo so a fixed-gain servo costs no RLS memory. */

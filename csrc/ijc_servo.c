@@ -183,8 +183,18 @@ ijc_err_t ijc_servo_init(ijc_servo_t *s, const ijc_servo_cfg_t *c)
     e = ijc_servo_validate(c);
     if (e != IJC_OK) return e;
     (void)derive(c, &k);                      /* validate checked it */
-    s->cfg = *c;
-    s->cfg.svf.T = c->T;
+    s->p.scheme = c->scheme;
+    s->p.vel_source = c->vel_source;
+    s->p.svf_input = c->svf.input;
+    s->p.safe_mode = c->safe_mode;
+    s->p.T = c->T;
+    s->p.k_tp = c->k_tp;
+    s->p.k_tv = c->k_tv;
+    s->p.k_ta = c->k_ta;
+    s->p.K_P = c->K_P;
+    s->p.K_V = c->K_V;
+    s->p.safe_value = c->safe_value;
+    s->p.input_max = c->input_max;
 
     ijc_pi_cfg_default(&pc);
     pc.T = c->T;
@@ -218,12 +228,12 @@ void ijc_servo_reset(ijc_servo_t *s, real_t pos0)
 {
     if (!s || !s->ok) return;
     /* a reset position the step would reject as an input is not a valid start */
-    if (!ijc_finite(pos0) || !(IJC_FABS(pos0) <= s->cfg.input_max)) pos0 = R(0.0);
+    if (!ijc_finite(pos0) || !(IJC_FABS(pos0) <= s->p.input_max)) pos0 = R(0.0);
     ijc_pi_reset(&s->pi, R(0.0));
     ijc_sat_reset(&s->sat_v, R(0.0));
     ijc_sat_reset(&s->sat_a, R(0.0));
     ijc_sat_reset(&s->sat_u, R(0.0));
-    ijc_svf_reset(&s->svf, s->cfg.svf.input == IJC_SVF_POSITION ? pos0 : R(0.0));
+    ijc_svf_reset(&s->svf, s->p.svf_input == IJC_SVF_POSITION ? pos0 : R(0.0));
     s->st.pi = s->pi.st;
     s->st.sat_v = s->sat_v.st;
     s->st.sat_a = s->sat_a.st;
@@ -232,14 +242,14 @@ void ijc_servo_reset(ijc_servo_t *s, real_t pos0)
     s->st.u_last = R(0.0);
     s->st.pos_last = pos0;
     s->st.fault = 0u;
-    if (s->cfg.scheme == IJC_SCHEME_ADAPTIVE && s->ad) ijc_adapt_reset(s->ad);
+    if (s->p.scheme == IJC_SCHEME_ADAPTIVE && s->ad) ijc_adapt_reset(s->ad);
 }
 
 static real_t safe_output(const ijc_servo_t *s)
 {
-    switch (s->cfg.safe_mode) {
+    switch (s->p.safe_mode) {
     case IJC_SAFE_HOLD: return s->st.u_last;
-    case IJC_SAFE_VALUE: return s->cfg.safe_value;
+    case IJC_SAFE_VALUE: return s->p.safe_value;
     case IJC_SAFE_ZERO:
     default: return R(0.0);
     }
@@ -290,13 +300,13 @@ uint32_t ijc_servo_step(ijc_servo_t *s, const ijc_servo_in_t *in, ijc_servo_out_
     real_t vff_used = R(0.0);
     uint32_t fv = 0u, fa = 0u, fu = 0u, af = 0u, status = 0u;
     bool adaptive;
-    const ijc_servo_cfg_t *c;
+    const ijc_servo_params_t *c;
 
     if (!s || !s->ok || !in) {
         out_safe(NULL, out, R(0.0));
         return IJC_ST_FAULT_CONFIG | IJC_ST_FAULT;
     }
-    c = &s->cfg;
+    c = &s->p;
     out_safe(s, out, safe_output(s));      /* outputs first: nothing stale */
     if (s->st.fault) return s->st.fault | IJC_ST_FAULT;
     if (!input_ok(in, c->input_max)) {
@@ -309,7 +319,7 @@ uint32_t ijc_servo_step(ijc_servo_t *s, const ijc_servo_in_t *in, ijc_servo_out_
     adaptive = (c->scheme == IJC_SCHEME_ADAPTIVE);
     if (adaptive) ast = s->ad->st;
     /* --- estimates ------------------------------------------------------ */
-    if (c->svf.input == IJC_SVF_POSITION) {
+    if (c->svf_input == IJC_SVF_POSITION) {
         (void)ijc_svf_apply(&s->svf, &nx.svf, in->pos, y);
         pos_e = y[0];
         vel_e = (c->vel_source == IJC_VEL_TACH) ? in->vel : y[1];

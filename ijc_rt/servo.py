@@ -149,7 +149,7 @@ class ServoBank:
         """Estimator state of servo ``i`` (scheme 'adaptive'): theta (np,), F (np, np),
         eps, counters, and the crude model (a1, b0) it started from."""
         s = self._servos[i]
-        if int(s.cfg.scheme) != 20 or s.ad == self._be.ffi.NULL or int(s.ad.np) == 0:
+        if int(s.p.scheme) != 20 or s.ad == self._be.ffi.NULL or int(s.ad.np) == 0:
             raise ValueError(f"servo {i} is not adaptive")
         n = int(s.ad.np)
         st = s.ad.rls.st

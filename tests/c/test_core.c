@@ -886,7 +886,7 @@ static void test_batch(void)
     ijc_servo_reset_batch(b, N, pos0);
     for (i = 0; i < N; ++i) ijc_servo_reset(&a[i], pos0[i]);
     for (k = 0; k < STEPS; ++k) {
-        for (i = 0; i < N; ++i) random_input(&in[i], a[i].cfg.input_max, irand(100) == 0);
+        for (i = 0; i < N; ++i) random_input(&in[i], a[i].p.input_max, irand(100) == 0);
         if (k % 97 == 96) {           /* periodic reset clears latched faults */
             ijc_servo_reset_batch(b, N, NULL);
             for (i = 0; i < N; ++i) ijc_servo_reset(&a[i], 0);
