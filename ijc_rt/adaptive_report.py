@@ -28,7 +28,7 @@ ADAPT_DEFAULTS = dict(lam=0.98, sigma=100.0, c=np.array([10.0, 10.0, 10.0]), c_R
 # after the learning period, against 0.5 mrad closed loop) -- see docs/decisions.md.
 
 
-def run_experiment(name: str, control: int | None, learn: bool = True) -> Any:
+def run_experiment(name: str, control: int | None, learn: bool = True, **overrides: Any) -> Any:
     """control None: the scenario's fixed-gain baseline; 1/2/3: adaptive model."""
     from firmware_sim import scenario as S
 
@@ -39,7 +39,7 @@ def run_experiment(name: str, control: int | None, learn: bool = True) -> Any:
     if control is not None:
         s.controller["scheme"] = ["adaptive"] * 3
         s.controller["adaptive"] = dict(ADAPT_DEFAULTS, model=control, learn_amp=np.array(amp, float),
-                                        learn_time=t_learn)
+                                        learn_time=t_learn, **overrides)
     return S.run(s, progress=False, record_theta=control is not None)
 
 
@@ -136,11 +136,39 @@ def run_report(outdir: str = "out/adaptive", plots: bool = True) -> str:
         lines += [f"## Experiment {name}", "", _tab(rows, head), "", f"![{name}](exp_{name}.png)", ""]
         if plots:
             _plot(name, res, os.path.join(outdir, f"exp_{name}.png"))
+    lines += ["## Sensitivity to the forgetting factor λ", "",
+              "Gripper max error [mm] of controls 1/2/3 (5.2, 5.3) and joint-3 max error on 0.2-1 s [mm] "
+              "(5.4.1, with the learning signal); the best control in bold.", "",
+              lambda_table(), ""]
     lines += ["## The thesis's conclusions, checked", ""] + verdicts(allres)
     text = "\n".join(lines) + "\n"
     with open(os.path.join(outdir, "report.md"), "w", encoding="utf-8") as fh:
         fh.write(text)
     return text
+
+
+LAMBDAS = (0.8, 0.9, 0.95, 0.98, 1.0)
+
+
+def lambda_table() -> str:
+    rows = []
+    best_of: dict[str, list[int]] = {"5.2": [], "5.3": [], "5.4.1": []}
+    for lam in LAMBDAS:
+        row: list[Any] = [f"{lam:g}"]
+        for name in ("5.2", "5.3", "5.4.1"):
+            vals = []
+            for m in (1, 2, 3):
+                r = run_experiment(name, m, lam=lam)
+                vals.append(1e3 * (r.cartesian_max_err if name != "5.4.1"
+                                   else float(window_metrics(r, 0.2)["max"][2])))
+            best = int(np.argmin(vals))
+            best_of[name].append(best + 1)
+            row.append(" / ".join(f"**{v:.2f}**" if i == best else f"{v:.2f}" for i, v in enumerate(vals)))
+        rows.append(row)
+    summary = "; ".join(f"{n}: " + ", ".join(f"λ {lam:g} -> control {b}" for lam, b in zip(LAMBDAS, bs))
+                        for n, bs in best_of.items())
+    return _tab(rows, ["λ", "5.2 gripper", "5.3 gripper", "5.4.1 joint 3"]) + \
+        f"\n\nBest control per λ -- {summary}."
 
 
 def verdicts(allres: dict[str, dict[str, Any]]) -> list[str]:
