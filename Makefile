@@ -24,7 +24,7 @@ help:  ## list the targets
 	@grep -hE '^[a-zA-Z_-]+:.*## ' $(MAKEFILE_LIST) | sort -u | \
 	  awk 'BEGIN{FS=":.*## "}{printf "  make %-12s %s\n", $$1, $$2}'
 
-$(STAMP): pyproject.toml setup.py ijc_rt/_build.py $(CSRC) $(CHDR)
+$(STAMP): pyproject.toml setup.py ijc_rt/core/_build.py $(CSRC) $(CHDR)
 	@command -v $(PYTHON) >/dev/null || { echo "python3 not found"; exit 1; }
 	@$(PYTHON) -c 'import venv, ensurepip' 2>/dev/null || { \
 	  echo "installing python3-venv"; (apt-get update -qq && apt-get install -y -qq python3-venv) >/dev/null; }
@@ -80,7 +80,7 @@ test-py: $(STAMP)  ## pytest only
 test: $(STAMP) test-c test-py fuzz  ## everything CI runs (fuzzing: FUZZ_SECONDS per target, default 40)
 
 clean:  ## remove build products (keeps the venv)
-	rm -rf build $(OUT) .pytest_cache .hypothesis ijc_rt/_core_*.so ijc_rt/_core_*.c ijc_rt/_core_*.o *.egg-info
+	rm -rf build $(OUT) .pytest_cache .hypothesis ijc_rt/core/_core_*.so ijc_rt/core/_core_*.c ijc_rt/core/_core_*.o *.egg-info
 	find . -name __pycache__ -prune -exec rm -rf {} +
 	@rm -f $(STAMP)
 

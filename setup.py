@@ -21,6 +21,6 @@ class BuildPyWithFirmwareSources(build_py):
                 shutil.copy2(f, os.path.join(dst, sub))
 
 
-setup(cffi_modules=["ijc_rt/_build.py:ffi_double", "ijc_rt/_build.py:ffi_float",
+setup(cffi_modules=["ijc_rt/core/_build.py:ffi_double", "ijc_rt/core/_build.py:ffi_float",
                      "firmware_sim/_build_kernel.py:ffi"],
       cmdclass={"build_py": BuildPyWithFirmwareSources})

@@ -50,8 +50,8 @@ sys.path.insert(0, str(ROOT))
 from ijc_rt import scenario as sc  # noqa: E402
 from firmware_sim.linear_joint import LinearDrive, LinearJointPlant  # noqa: E402
 from firmware_sim.rig import Reference, run_loop  # noqa: E402
-from ijc_rt.config import Limit, ServoConfig, SVFConfig  # noqa: E402
-from ijc_rt.servo import ServoBank  # noqa: E402
+from ijc_rt.core.config import Limit, ServoConfig, SVFConfig  # noqa: E402
+from ijc_rt.core.servo import ServoBank  # noqa: E402
 
 SCEN_52 = ROOT / "firmware_sim" / "scenarios" / "thesis_5_2.toml"
 
@@ -149,7 +149,7 @@ def cfg_s3() -> ServoConfig:
 
 
 def cfgs_adaptive(model: str, joints: int = 1) -> list[ServoConfig]:
-    from ijc_rt.adaptive import AdaptiveConfig, adaptive_servo
+    from ijc_rt.core.adaptive import AdaptiveConfig, adaptive_servo
     return [adaptive_servo(AdaptiveConfig(model=model, n_joints=joints, joint=j), c=10.0, T=T,
                            sat_u=Limit.symmetric(10.0)) for j in range(joints)]
 

@@ -211,7 +211,7 @@ class Progress:
 
 #: The servo interface the rig drives: the first input columns it writes and the output columns it
 #: reads, by name (the layout of ``ijc_servo_in_t`` / ``ijc_servo_out_t`` in csrc/ijc_rt.h; the rig
-#: imports no controller, so ``tests/test_constants.py`` proves these equal ``ijc_rt.servo.IN/OUT``).
+#: imports no controller, so ``tests/test_constants.py`` proves these equal ``ijc_rt.core.servo.IN/OUT``).
 #: Input columns beyond these are the shared bus: ``bus_pos0..`` then ``bus_vel0..``.
 RIG_IN = ("pos", "vel", "pos_d", "vel_d", "acc_d", "jerk_d", "v_ff")
 RIG_OUT = ("u", "pos_est", "vel_est", "acc_est", "ref_v", "ref_a", "u_unsat")

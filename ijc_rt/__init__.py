@@ -5,11 +5,11 @@ The servo core is portable C (csrc/), bound here through cffi in two builds:
 """
 from __future__ import annotations
 
-from ._lib import backend
-from .blocks import PI, Saturation, StateVariableFilter
-from .config import Limit, SVFConfig, ServoConfig
-from .errors import IjcConfigError
-from .servo import IN_FIELDS, OUT_FIELDS, ServoBank, decode_status
+from .core._lib import backend
+from .core.blocks import PI, Saturation, StateVariableFilter
+from .core.config import Limit, SVFConfig, ServoConfig
+from .core.errors import IjcConfigError
+from .core.servo import IN_FIELDS, OUT_FIELDS, ServoBank, decode_status
 
 __all__ = [
     "backend", "PI", "Saturation", "StateVariableFilter", "Limit", "SVFConfig",

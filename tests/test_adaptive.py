@@ -21,9 +21,9 @@ from hypothesis import given, settings, strategies as st
 import ijc_rt as ij
 from firmware_sim.linear_joint import LinearDrive
 from ijc_rt import IjcConfigError, Limit, ServoBank, ServoConfig
-from ijc_rt.adaptive import AdaptiveConfig, adaptive_servo
-from ijc_rt.constants import St
-from ijc_rt.servo import BUS_POS, BUS_VEL, IN_FIELDS, OUT_FIELDS
+from ijc_rt.core.adaptive import AdaptiveConfig, adaptive_servo
+from ijc_rt.core.constants import St
+from ijc_rt.core.servo import BUS_POS, BUS_VEL, IN_FIELDS, OUT_FIELDS
 
 from helpers import closed_loop
 
@@ -345,7 +345,7 @@ def test_adaptive_validation_codes(kw, code, field):
 
 
 def test_c_only_codes_and_sat_rules():
-    from ijc_rt._lib import backend
+    from ijc_rt.core._lib import backend
     be = backend()
     c = be.ffi.new("ijc_servo_cfg_t *")
     s = be.ffi.new("ijc_servo_t *")
@@ -379,8 +379,8 @@ def test_saturation_status_reported():
 def test_adaptive_servo_needs_attached_storage():
     """A fixed-gain servo carries no RLS memory; an adaptive one refuses to init
     without its caller-owned ijc_adapt_t (IJC_E_AD_STORAGE)."""
-    from ijc_rt._lib import backend
-    from ijc_rt.adaptive import AdaptiveConfig, adaptive_servo
+    from ijc_rt.core._lib import backend
+    from ijc_rt.core.adaptive import AdaptiveConfig, adaptive_servo
 
     be = backend("double")
     s = be.ffi.new("ijc_servo_t *")

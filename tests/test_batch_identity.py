@@ -12,7 +12,7 @@ from firmware_sim.rig import Reference, SensorSuite, run_loop
 from firmware_sim.sensors import Quantizer
 from firmware_sim.stanford import (ClosedFormDynamics, closed_form_dynamics, stanford_arm,
                                    stanford_cube_payload, stanford_drives)
-from ijc_rt.servo import ServoBank
+from ijc_rt.core.servo import ServoBank
 
 SCEN = "firmware_sim/scenarios/thesis_5_2.toml"
 

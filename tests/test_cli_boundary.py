@@ -15,7 +15,7 @@ from firmware_sim.rig import RECORDED_SIGNALS
 from ijc_rt import scenario as S
 from ijc_rt.cli import _user
 from ijc_rt.scenario import resources
-from ijc_rt.servo import ServoBank
+from ijc_rt.core.servo import ServoBank
 
 SHIPPED = Path(__file__).resolve().parents[1] / "firmware_sim" / "scenarios"
 

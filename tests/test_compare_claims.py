@@ -47,7 +47,7 @@ def test_velocity_limit_loss_is_the_velocity_area_it_cuts_off(lim):
     """Independent of the study's bookkeeping: with sat_V the joint falls behind by the area the limit
     cuts off the reference velocity, int (θ̇_d - lim)+ dt, and the limited reference equals the limit."""
     import dataclasses
-    from ijc_rt.config import Limit
+    from ijc_rt.core.config import Limit
     from ijc_rt.studies.compare_ideal import ideal_config, ideal_setup
     s = ideal_setup(0.01, duration=3.0)
     cfg = dataclasses.replace(ideal_config(s, 2, True), sat_v=Limit.symmetric(lim))

@@ -10,10 +10,11 @@ from pathlib import Path
 
 import pytest
 
-from ijc_rt import IjcConfigError, backend, constants as K
-from ijc_rt._lib import backend
-from ijc_rt.errors import ERRORS, IjcConfigError, REQUIREMENTS
-from ijc_rt.servo import IN, IN_FIELDS, OUT, OUT_FIELDS
+from ijc_rt import IjcConfigError, backend
+from ijc_rt.core import constants as K
+from ijc_rt.core._lib import backend
+from ijc_rt.core.errors import ERRORS, IjcConfigError, REQUIREMENTS
+from ijc_rt.core.servo import IN, IN_FIELDS, OUT, OUT_FIELDS
 
 HEADER = Path(__file__).resolve().parents[1] / "csrc" / "ijc_rt.h"
 

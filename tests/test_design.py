@@ -10,8 +10,8 @@ from firmware_sim.linear_joint import LinearDrive
 from firmware_sim.rig import SensorSuite
 from ijc_rt import SVFConfig
 from ijc_rt.cli import main
-from ijc_rt.design import DesignError, Drive, design, drive_from_motor, predict
-from ijc_rt.sampled import sampled_loop
+from ijc_rt.design.gains import DesignError, Drive, design, drive_from_motor, predict
+from ijc_rt.design.sampled import sampled_loop
 
 from helpers import closed_loop
 

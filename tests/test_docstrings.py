@@ -5,9 +5,9 @@ every class, function, and public method or property defined there (not imported
 modules (``# GENERATED``) are exempt.  A dataclass's auto-generated ``Name(field: type, ...)``
 docstring does not count as documentation.
 
-The API proper -- the names exported by ``ijc_rt/__init__.py``, ``ijc_rt._lib.Backend`` and the
-public functions and classes of ``ijc_rt.design``, ``ijc_rt.sampled``, ``ijc_rt.analysis`` and
-``ijc_rt.constants`` -- is held to numpydoc: a callable that takes parameters has a ``Parameters``
+The API proper -- the names exported by ``ijc_rt/__init__.py``, ``ijc_rt.core._lib.Backend`` and the
+public functions and classes of ``ijc_rt.design``, ``ijc_rt.design.sampled``, ``ijc_rt.design.linear`` and
+``ijc_rt.core.constants`` -- is held to numpydoc: a callable that takes parameters has a ``Parameters``
 section naming every one of them (a class documents its constructor's), and a function or method
 that returns something has a ``Returns`` (or ``Yields``) section.
 """
@@ -28,7 +28,7 @@ import pytest
 
 import firmware_sim
 import ijc_rt
-from ijc_rt._lib import Backend
+from ijc_rt.core._lib import Backend
 
 PACKAGES = (ijc_rt, firmware_sim)
 
@@ -41,7 +41,7 @@ PACKAGES = (ijc_rt, firmware_sim)
 IN_PROGRESS = {
     "firmware_sim.elastic",               # 'soft' branch (merged fcc2d3b): motor_speeds, Reduced*.reset/step
     "firmware_sim.vsa",                   # 'soft' branch: SinhSpring/ExpSpring methods, VsaJointPlant.reset
-    "ijc_rt.vsa",                         # 'soft' branch, being edited: VsaCommand.reset
+    "ijc_rt.core.vsa",                         # 'soft' branch, being edited: VsaCommand.reset
 }
 
 
@@ -204,13 +204,13 @@ def class_problems(qualname: str, cls: type) -> list[str]:
     return problems
 
 
-NUMPYDOC_MODULES = ("ijc_rt.design", "ijc_rt.sampled", "ijc_rt.analysis", "ijc_rt.constants")
+NUMPYDOC_MODULES = ("ijc_rt.design.gains", "ijc_rt.design.sampled", "ijc_rt.design.linear", "ijc_rt.core.constants")
 
 
 def numpydoc_targets() -> list[tuple[str, Any]]:
     """The API held to numpydoc: ``ijc_rt.__all__``, Backend, and the four analysis/design modules."""
     out: list[tuple[str, Any]] = [(f"ijc_rt.{n}", getattr(ijc_rt, n)) for n in ijc_rt.__all__]
-    out.append(("ijc_rt._lib.Backend", Backend))
+    out.append(("ijc_rt.core._lib.Backend", Backend))
     for modname in NUMPYDOC_MODULES:
         mod = importlib.import_module(modname)
         for name, obj in vars(mod).items():

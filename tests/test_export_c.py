@@ -18,8 +18,8 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from ijc_rt import export as E
-from ijc_rt._lib import backend
+from ijc_rt.export import c_header as E
+from ijc_rt.core._lib import backend
 from ijc_rt.cli import main
 
 ROOT = Path(__file__).resolve().parents[1]
@@ -191,7 +191,7 @@ def test_failed_check_refused_unless_forced(tmp_path, capsys):
 
 def test_config_the_core_rejects_names_joint_and_field(monkeypatch):
     from ijc_rt import scenario as S
-    from ijc_rt.errors import IjcConfigError
+    from ijc_rt.core.errors import IjcConfigError
 
     je = E.joints_of(S.load(S.resolve("thesis_5_2")))[1]
     je.config = je.config.replace(safe_mode="value", safe_value=1e3)     # outside sat_u (+-150 V)
@@ -265,7 +265,7 @@ def test_pil_perturbed_header_differs(headers, tmp_path):
 
 def test_pil_preconfigured_refuses_plain_firmware():
     pil = _pil_or_skip()
-    from ijc_rt.config import ServoConfig
+    from ijc_rt.core.config import ServoConfig
 
     with pytest.raises(pil.PilError, match="configured joints 0x0 at boot"):
         pil.PilServoBank([ServoConfig()], preconfigured=True)

@@ -22,7 +22,7 @@ from hypothesis import assume, example, given, settings, strategies as st
 from scipy import signal
 
 from ijc_rt import IjcConfigError, PI
-from ijc_rt.constants import SatFlag
+from ijc_rt.core.constants import SatFlag
 
 from helpers import (DT, PRECISIONS, TOL_EXACT, approx, check_error, finite_inputs, r, rel_err,
                      signal_for)

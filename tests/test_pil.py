@@ -21,12 +21,12 @@ from hypothesis import given, settings
 from hypothesis import strategies as hst
 
 from ijc_rt import pil
-from ijc_rt.config import Limit, ServoConfig
-from ijc_rt.constants import SERVO_OUT_N, Err, Scheme, St
-from ijc_rt.errors import IjcConfigError
+from ijc_rt.core.config import Limit, ServoConfig
+from ijc_rt.core.constants import SERVO_OUT_N, Err, Scheme, St
+from ijc_rt.core.errors import IjcConfigError
 from ijc_rt.pil import wire
 from ijc_rt.pil.wire import ProtoErr
-from ijc_rt.servo import IN, OUT
+from ijc_rt.core.servo import IN, OUT
 
 ROOT = pil.ROOT
 U8 = {f: i for i, f in enumerate(pil.CFG_U8)}
@@ -267,7 +267,7 @@ def test_adaptive_config_block_on_the_wire():
 
 
 def test_adaptive_config_validated_on_target():
-    from ijc_rt.adaptive import AdaptiveConfig, adaptive_servo
+    from ijc_rt.core.adaptive import AdaptiveConfig, adaptive_servo
     ok = adaptive_servo(AdaptiveConfig(model=2), T=0.01)
     bad_cr = adaptive_servo(AdaptiveConfig(model=2, c_R1=1.5), T=0.01)
     m1_n6 = adaptive_servo(AdaptiveConfig(model=1, n_joints=6, joint=0), T=0.01)   # 20 > IJC_RLS_MAX

@@ -20,10 +20,10 @@ from hypothesis import given, settings
 from hypothesis import strategies as hst
 
 from ijc_rt import pil
-from ijc_rt.errors import IjcConfigError
+from ijc_rt.core.errors import IjcConfigError
 from ijc_rt.pil import vsa as pvsa
 from ijc_rt.pil.wire import ProtoErr
-from ijc_rt.vsa import VSA_FAULT, VSA_HI, VSA_LO, VsaCommand, VsaConfig
+from ijc_rt.core.vsa import VSA_FAULT, VSA_HI, VSA_LO, VsaCommand, VsaConfig
 
 ROOT = pil.ROOT
 

@@ -13,7 +13,7 @@ from firmware_sim.rig import Reference, SensorSuite, run_loop
 from firmware_sim.sensors import Encoder, Quantizer
 from firmware_sim.stanford import stanford_arm, stanford_drives
 from ijc_rt import Limit, ServoBank, ServoConfig, SVFConfig
-from ijc_rt.design import Drive, design
+from ijc_rt.design.gains import Drive, design
 
 T = 0.01
 DRIVE = LinearDrive(k_m=9.9, T_m=0.1, Ra_over_kt=20.0)

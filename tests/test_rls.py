@@ -15,8 +15,8 @@ import pytest
 from hypothesis import given, settings, strategies as st
 
 from ijc_rt import IjcConfigError
-from ijc_rt.rls import RLS, RLSConfig
-from ijc_rt.constants import RlsFlag
+from ijc_rt.core.rls import RLS, RLSConfig
+from ijc_rt.core.constants import RlsFlag
 
 PRECS = ("double", "float")
 TOL = {"double": 1e-9, "float": 2e-3}
@@ -309,7 +309,7 @@ def test_validation_codes_name_the_field(kw, code, field):
 
 def test_enum_codes_from_c():
     """Unknown form / bound reach the C validation when forced past the Python enum check."""
-    from ijc_rt._lib import backend
+    from ijc_rt.core._lib import backend
     be = backend()
     c = be.ffi.new("ijc_rls_cfg_t *")
     r = be.ffi.new("ijc_rls_t *")

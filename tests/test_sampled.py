@@ -1,4 +1,4 @@
-"""The sampled-data check (``ijc_rt.sampled``): the discrete model of the C servo on the
+"""The sampled-data check (``ijc_rt.design.sampled``): the discrete model of the C servo on the
 ZOH drive reproduces the simulation, its stability verdict agrees with it, refusals and
 warnings quote the numbers, the largest omega_n is the stability boundary (THEORY section 2).
 """
@@ -14,9 +14,9 @@ import ijc_rt as ij
 from firmware_sim.linear_joint import LinearDrive
 from firmware_sim.rig import SensorSuite
 from ijc_rt import SVFConfig
-from ijc_rt.constants import St
-from ijc_rt.design import Drive, design
-from ijc_rt.sampled import UnstableDesignError, check, max_omega_n, sampled_loop
+from ijc_rt.core.constants import St
+from ijc_rt.design.gains import Drive, design
+from ijc_rt.design.sampled import UnstableDesignError, check, max_omega_n, sampled_loop
 
 from helpers import closed_loop
 

@@ -14,7 +14,7 @@ import pytest
 from hypothesis import assume, given, settings, strategies as st
 
 from ijc_rt import IjcConfigError, Saturation
-from ijc_rt.constants import SatFlag
+from ijc_rt.core.constants import SatFlag
 
 from helpers import DT, PRECISIONS, TOL_EXACT, check_error, finite_inputs, r
 

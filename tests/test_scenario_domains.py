@@ -11,10 +11,10 @@ import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
-from ijc_rt import design_defaults as D
+from ijc_rt.design import defaults as D
 from ijc_rt import scenario as S
 from ijc_rt.cli import main
-from ijc_rt.design import DesignError, Drive, design
+from ijc_rt.design.gains import DesignError, Drive, design
 from ijc_rt.scenario import schema
 
 ROOT = Path(__file__).resolve().parents[1]
@@ -302,7 +302,7 @@ def test_drives_too_weak_to_hold_the_arm_are_refused(tmp_path, line, key):
 
 def least_damping_of_minimal(tmp_path: Path, omega_n: float, svf_zeta: float) -> float:
     """Least discrete damping over the three joints of MINIMAL at (omega_n, svf_zeta) (check off)."""
-    from ijc_rt.sampled import check
+    from ijc_rt.design.sampled import check
     from ijc_rt.scenario.build import _fixed_config, drive_model, effective_inertia
 
     s = _load(tmp_path, MINIMAL.replace("omega_n = 20.0", f"omega_n = {omega_n}\nsvf_zeta = {svf_zeta}\n"

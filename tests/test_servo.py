@@ -23,9 +23,9 @@ from scipy import signal
 import ijc_rt as ij
 from firmware_sim.linear_joint import LinearDrive
 from ijc_rt import Limit, SVFConfig, ServoBank, ServoConfig
-from ijc_rt.constants import St
-from ijc_rt.design import Drive, design
-from ijc_rt.servo import IN, IN_BASE, IN_FIELDS
+from ijc_rt.core.constants import St
+from ijc_rt.design.gains import Drive, design
+from ijc_rt.core.servo import IN, IN_BASE, IN_FIELDS
 
 from helpers import DT, PRECISIONS, TOL_EXACT, approx, closed_loop, r
 
@@ -262,7 +262,7 @@ def test_servo_reads_and_checks_only_its_columns(precision):
     """A fixed-gain scheme does not read the bus: garbage there changes nothing
     (outputs bit-identical to a clean bus).  The adaptive scheme with model 1
     (bus_pos) / 3 (bus_vel) checks the first n_joints bus entries it reads."""
-    from ijc_rt.adaptive import AdaptiveConfig
+    from ijc_rt.core.adaptive import AdaptiveConfig
     rng = np.random.default_rng(3)
     x = rng.standard_normal((6, len(IN_FIELDS))) * 0.1
     dirty = x.copy()

@@ -18,7 +18,7 @@ import pytest
 import ijc_rt as ij
 from ijc_rt import (IjcConfigError, Limit, PI, SVFConfig, Saturation, ServoBank, ServoConfig,
                     StateVariableFilter, backend)
-from ijc_rt.errors import ERRORS, raise_for_code
+from ijc_rt.core.errors import ERRORS, raise_for_code
 
 from helpers import PRECISIONS, check_error
 

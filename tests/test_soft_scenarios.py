@@ -125,14 +125,14 @@ def test_cli_runs_shipped_names_with_json():
 
 # ---------------------------------------------------------------------- sampled check with the spring
 def _cfg(T: float = 0.002):
-    from ijc_rt.design import Drive, design
+    from ijc_rt.design.gains import Drive, design
 
     return design("scheme2", Drive(2.0, 0.05), 20.0, 0.8).servo_config(T=T, vel_source="tach")
 
 
 def test_elastic_loop_tends_to_the_rigid_loop_for_a_stiff_spring():
-    from ijc_rt.sampled import sampled_loop
-    from ijc_rt.sampled_elastic import elastic_loop
+    from ijc_rt.design.sampled import sampled_loop
+    from ijc_rt.design.sampled_elastic import elastic_loop
 
     rigid = sampled_loop(_cfg(), 2.0, 0.05)
     stiff = elastic_loop(_cfg(), 2.0, 0.05, omega_a=3e4, ratio=3.0, zeta_s=0.7)
@@ -145,7 +145,7 @@ def test_elastic_loop_tends_to_the_rigid_loop_for_a_stiff_spring():
 
 
 def test_elastic_plant_has_the_closed_form_resonance():
-    from ijc_rt.sampled_elastic import elastic_plant
+    from ijc_rt.design.sampled_elastic import elastic_plant
 
     T, wa, r = 1e-3, 50.0, 2.0
     Ap, _, _ = elastic_plant(1.0, 1e6, wa, r, T)      # T_m huge: negligible motor damping
@@ -155,7 +155,7 @@ def test_elastic_plant_has_the_closed_form_resonance():
 
 
 def test_check_warns_when_the_bandwidth_approaches_the_link_resonance():
-    from ijc_rt.sampled_elastic import LinkModeWarning, check_elastic
+    from ijc_rt.design.sampled_elastic import LinkModeWarning, check_elastic
 
     with warnings.catch_warnings():
         warnings.simplefilter("error")

@@ -11,12 +11,12 @@ from hypothesis import given, settings
 from hypothesis import strategies as st
 
 import ijc_rt
-from ijc_rt.adaptive import AdaptiveConfig
-from ijc_rt.config import Limit, ServoConfig, SVFConfig
-from ijc_rt.constants import St
-from ijc_rt.errors import IjcConfigError
-from ijc_rt.rls import RLS
-from ijc_rt.servo import IN_FIELDS, ServoBank
+from ijc_rt.core.adaptive import AdaptiveConfig
+from ijc_rt.core.config import Limit, ServoConfig, SVFConfig
+from ijc_rt.core.constants import St
+from ijc_rt.core.errors import IjcConfigError
+from ijc_rt.core.rls import RLS
+from ijc_rt.core.servo import IN_FIELDS, ServoBank
 
 PRECISIONS = ["double", "float"]
 

@@ -9,8 +9,8 @@ from hypothesis import given, settings, strategies as st
 from scipy.optimize import brentq
 
 from firmware_sim.vsa import bench_summary, ExpSpring, SinhSpring, VsaDeflectionWarning, VsaJointPlant, vsa_bench_drives
-from ijc_rt.errors import IjcConfigError
-from ijc_rt.vsa import VSA_FAULT, VSA_HI, VSA_LO, VsaCommand, VsaConfig
+from ijc_rt.core.errors import IjcConfigError
+from ijc_rt.core.vsa import VSA_FAULT, VSA_HI, VSA_LO, VsaCommand, VsaConfig
 
 K, A, DEFL = 0.0222, 6.7328, 0.8
 EXP = VsaConfig(law="exp", k=K, a=A)      # the bench's exp law: alpha = k, beta = a (decisions.md)
@@ -210,7 +210,7 @@ def test_bench_numbers_in_decisions():
 def test_closed_loop_static_stiffness_matches_closed_form(law):
     """Two scheme-2 servos hold the motors (motor position); ±load -> link position slope
     equals the closed-form stiffness, up to the secant's sinh(a x)/(a x) at x = ±0.005 rad."""
-    from ijc_rt.vsa_bench import static_stiffness
+    from ijc_rt.scenario.vsa_bench import static_stiffness
     spring = SinhSpring() if law == "sinh" else ExpSpring(k=K, a=A)
     # exp law: the pretension alpha (e^{beta p} - 1) exceeds the bench motors' 4.35 N m stall
     # torque above p = 0.78 rad (decisions.md), so its top preset is 0.7 here

@@ -52,7 +52,7 @@ def _error(msg: str) -> None:
 def main(argv: Sequence[str] | None = None) -> int:
     """Run ``ijc-rt`` with ``argv`` (default ``sys.argv[1:]``); return the exit status
     (:data:`EXIT_CODES`).  ``IJC_RT_DEBUG=1`` lets internal errors raise with their traceback."""
-    from ..errors import IjcConfigError
+    from ..core.errors import IjcConfigError
 
     p = build_parser()
     a = p.parse_args(argv)

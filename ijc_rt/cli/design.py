@@ -1,6 +1,6 @@
 """``ijc-rt design``: gains for a drive and the discrete-time check.
 
-Defaults are the scenario files' (:mod:`ijc_rt.design_defaults`): zeta, the SVF damping and
+Defaults are the scenario files' (:mod:`ijc_rt.design.defaults`): zeta, the SVF damping and
 natural frequency ``min(10 omega_n, 0.8 pi / T)``, scheme 3's X_R from ``--accel-gain``, the
 least damping.  Every number is checked by argparse against its domain (exit 2 naming the option).
 """
@@ -14,7 +14,7 @@ from typing import Callable
 
 import numpy as np
 
-from .. import design_defaults as D
+from ..design import defaults as D
 
 
 def number(lo: float | None, hi: float | None, lo_open: bool = True, hi_open: bool = False) -> Callable[[str], float]:
@@ -38,8 +38,8 @@ def number(lo: float | None, hi: float | None, lo_open: bool = True, hi_open: bo
 
 def _maker(a: argparse.Namespace, drv: object, x_r_ratio: float | None) -> Callable[[float, float], object]:
     """``(omega_n, svf_zeta) -> ServoConfig`` of this design with the two changed (X_R / omega_n^2 kept)."""
-    from ..config import SVFConfig
-    from ..design import design
+    from ..core.config import SVFConfig
+    from ..design.gains import design
 
     def make(w: float, z: float) -> object:
         xr = w * w * x_r_ratio if x_r_ratio is not None else None
@@ -51,10 +51,10 @@ def _maker(a: argparse.Namespace, drv: object, x_r_ratio: float | None) -> Calla
 
 def cmd(a: argparse.Namespace) -> int:
     """Run ``ijc-rt design`` with the parsed arguments ``a``; return the exit status."""
-    from ..config import SVFConfig
-    from ..design import Drive, design, predict
-    from ..remedy import suggest
-    from ..sampled import check, max_omega_n
+    from ..core.config import SVFConfig
+    from ..design.gains import Drive, design, predict
+    from ..design.remedy import suggest
+    from ..design.sampled import check, max_omega_n
 
     err = _scheme_option_error(a)
     if err:

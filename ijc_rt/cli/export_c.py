@@ -11,7 +11,7 @@ from ._user import UserError, output_file
 
 def cmd(a: argparse.Namespace) -> int:
     """Run ``ijc-rt export-c`` with the parsed arguments ``a``; return the exit status."""
-    from ..export import CheckFailed, export_c
+    from ..export.c_header import CheckFailed, export_c
 
     out = output_file(a.output, "-o")
     try:

@@ -20,8 +20,8 @@ import numpy as np
 from firmware_sim.arm import SerialArm
 from firmware_sim.drives import DriveParams
 
-from ..constants import St
-from ..servo import IN, IN_BASE, OUT, OUT_FIELDS
+from ..core.constants import St
+from ..core.servo import IN, IN_BASE, OUT, OUT_FIELDS
 
 
 
@@ -69,7 +69,7 @@ class CentralizedController:
         self.status = np.zeros(self.batch * n, dtype=np.uint32)
         self.precision = "double"
 
-    #: names of the output columns (the first ones of ``ijc_rt.servo.OUT_FIELDS``)
+    #: names of the output columns (the first ones of ``ijc_rt.core.servo.OUT_FIELDS``)
     out_fields = OUT_FIELDS[:int(OUT.u_unsat) + 1]
 
     def __len__(self) -> int:

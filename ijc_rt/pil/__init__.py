@@ -1,6 +1,6 @@
 """Processor-in-the-loop (PIL): the csrc/ servo core running as Cortex-M4F machine code.
 
-:class:`PilServoBank` has the interface of :class:`ijc_rt.servo.ServoBank`
+:class:`PilServoBank` has the interface of :class:`ijc_rt.core.servo.ServoBank`
 (float precision implied) but every servo step executes on QEMU's emulated
 ``mps2-an386`` board, inside the reference firmware of ``firmware_sim/mcu/``
 (the unchanged csrc/ sources cross-compiled with ``make cross``).  The plant,
@@ -91,7 +91,7 @@ kill after a timeout, and ``PR_SET_PDEATHSIG`` so that it dies with Python.
 """
 from __future__ import annotations
 
-from ..servo import IN_FIELDS, OUT_FIELDS
+from ..core.servo import IN_FIELDS, OUT_FIELDS
 from .bank import PilServoBank, servo_factory
 from .cli import main
 from .compare import count_table, run_compare, ulp_distance

@@ -11,10 +11,10 @@ from typing import Any, Sequence
 
 import numpy as np
 
-from .._lib import backend
-from ..config import ServoConfig, config_list
-from ..errors import raise_for_code
-from ..servo import IN_FIELDS, OUT_FIELDS
+from ..core._lib import backend
+from ..core.config import ServoConfig, config_list
+from ..core.errors import raise_for_code
+from ..core.servo import IN_FIELDS, OUT_FIELDS
 from . import emulator
 from .errors import PilError, PilProtocolError
 from .icounts import plugin_arg, read_icounts
@@ -27,7 +27,7 @@ from .wire import (BOOT, CONFIG, ERROR, EXIT, HELLO, REPLY, RESET, STATS, STEP, 
 class PilServoBank:
     """``n`` joint servos executed on the emulated Cortex-M4F, stepped by one frame per call.
 
-    Same interface as :class:`ijc_rt.servo.ServoBank` (float precision implied):
+    Same interface as :class:`ijc_rt.core.servo.ServoBank` (float precision implied):
     float32 buffers ``inputs`` (n, IJC_SERVO_IN_N, columns :attr:`in_fields`),
     ``outputs`` (n, IJC_SERVO_OUT_N, columns :attr:`out_fields`), ``status`` (n,).
     Adaptive servos (scheme 'adaptive') get their ``adaptive`` sub-config in the
@@ -65,7 +65,7 @@ class PilServoBank:
 
     Raises
     ------
-    ijc_rt.errors.IjcConfigError
+    ijc_rt.core.errors.IjcConfigError
         A config rejected by the target's ``ijc_servo_init`` (the emulator is stopped first).
     PilError
         The emulator did not boot or answer, or its build differs from the host float build.
@@ -370,11 +370,11 @@ class PilServoBank:
         """``n`` VSA command blocks on this bank's target (:class:`ijc_rt.pil.vsa.PilVsaCommand`).
 
         The hook the VSA scenarios use: the target that servos the motors also runs the
-        command block (a host :class:`~ijc_rt.servo.ServoBank` has no such method).
+        command block (a host :class:`~ijc_rt.core.servo.ServoBank` has no such method).
 
         Parameters
         ----------
-        config : ijc_rt.vsa.VsaConfig or None, optional
+        config : ijc_rt.core.vsa.VsaConfig or None, optional
             The blocks' configuration (None: the default).
         n : int, optional
             Number of blocks (at most the firmware's ``vsa_max``).

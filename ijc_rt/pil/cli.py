@@ -7,7 +7,7 @@ import os
 import sys
 from typing import Any, Sequence
 
-from ..config import ServoConfig
+from ..core.config import ServoConfig
 from .compare import count_table, run_compare
 from .emulator import live_emulators
 from .smoke import ADAPTIVE_MODELS, adaptive_configs, label, smoke_configs

@@ -7,9 +7,9 @@ from typing import Any, Sequence
 import numpy as np
 from firmware_sim.linear_joint import LinearJointPlant
 
-from ..config import ServoConfig
-from ..constants import St
-from ..servo import IN, OUT
+from ..core.config import ServoConfig
+from ..core.constants import St
+from ..core.servo import IN, OUT
 from .bank import PilServoBank
 from .host import HostFloat
 from .smoke import SMOKE_DRIVE, bus_groups, label

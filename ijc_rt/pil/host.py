@@ -5,9 +5,9 @@ from typing import Any, Sequence
 
 import numpy as np
 
-from .._lib import backend
-from ..config import ServoConfig
-from ..errors import raise_for_code
+from ..core._lib import backend
+from ..core.config import ServoConfig
+from ..core.errors import raise_for_code
 
 
 class HostFloat:
@@ -32,7 +32,7 @@ class HostFloat:
 
     Raises
     ------
-    ijc_rt.errors.IjcConfigError
+    ijc_rt.core.errors.IjcConfigError
         A config rejected by ``ijc_servo_init``.
     """
 

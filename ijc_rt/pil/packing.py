@@ -23,9 +23,9 @@ from __future__ import annotations
 import struct
 from typing import Any
 
-from .._lib import backend
-from ..config import ServoConfig
-from ..constants import Scheme
+from ..core._lib import backend
+from ..core.config import ServoConfig
+from ..core.constants import Scheme
 
 CFG_WIRE_BYTES = 124
 """Size of the fixed config record (``CFG_WIRE_BYTES`` of proto.h)."""

@@ -9,8 +9,8 @@ from typing import Any, Sequence
 
 from firmware_sim.linear_joint import LinearDrive
 
-from ..config import Limit, ServoConfig, SVFConfig, scheme_base, scheme_code
-from ..constants import Scheme
+from ..core.config import Limit, ServoConfig, SVFConfig, scheme_base, scheme_code
+from ..core.constants import Scheme
 
 SMOKE_DRIVE = LinearDrive(k_m=10.0, T_m=0.05)
 """Drive of the smoke loop: k_m = 10 rad/(V s), T_m = 0.05 s."""
@@ -26,7 +26,7 @@ _GAINS: dict[int, dict[str, float]] = {1: dict(K_P=20.0, T_P=0.2), 2: dict(K_P=3
 
 
 def is_adaptive(c: ServoConfig) -> bool:
-    """Whether ``c`` is an adaptive servo (:attr:`ijc_rt.constants.Scheme.adaptive`).
+    """Whether ``c`` is an adaptive servo (:attr:`ijc_rt.core.constants.Scheme.adaptive`).
 
     Parameters
     ----------
@@ -94,7 +94,7 @@ def adaptive_configs(model: int, n_joints: int = 3, T: float = 0.001, learn: boo
     list of ServoConfig
         One config per joint.
     """
-    from ..adaptive import AdaptiveConfig, adaptive_servo
+    from ..core.adaptive import AdaptiveConfig, adaptive_servo
 
     out = []
     for j in range(n_joints):

@@ -1,6 +1,6 @@
 """``PilVsaCommand``: the VSA command block ``ijc_vsa_*`` executed on the emulated Cortex-M4F.
 
-Same interface as :class:`ijc_rt.vsa.VsaCommand` (float precision implied): ``step`` and
+Same interface as :class:`ijc_rt.core.vsa.VsaCommand` (float precision implied): ``step`` and
 ``reset`` run on the target, one VSA_STEP frame per call for all ``n`` blocks; the
 configuration is validated on the target (VSA_CONFIG, transactional: a rejected config
 leaves the running blocks as they were).  The closed forms (``stiffness``, ``preset``,
@@ -23,9 +23,9 @@ from typing import Any
 
 import numpy as np
 
-from .._lib import backend
-from ..errors import IjcConfigError, raise_for_code
-from ..vsa import OUT_FIELDS, VsaCommand, VsaConfig, cfg_to_c
+from ..core._lib import backend
+from ..core.errors import IjcConfigError, raise_for_code
+from ..core.vsa import OUT_FIELDS, VsaCommand, VsaConfig, cfg_to_c
 from .bank import PilServoBank
 from .errors import PilError
 from .wire import Msg
@@ -61,7 +61,7 @@ def pack_vsa_config(config: VsaConfig, n: int) -> bytes:
 
     Raises
     ------
-    ijc_rt.errors.IjcConfigError
+    ijc_rt.core.errors.IjcConfigError
         An unknown law / cmd name or a non-real value, naming the field.
     """
     c = cfg_to_c(config, backend("float"))
@@ -90,7 +90,7 @@ class PilVsaCommand:
 
     Raises
     ------
-    ijc_rt.errors.IjcConfigError
+    ijc_rt.core.errors.IjcConfigError
         A config rejected by ``ijc_vsa_validate`` on the target, naming the field and code.
     ValueError
         ``n`` not a positive integer, more than the firmware holds, or a precision other
@@ -146,7 +146,7 @@ class PilVsaCommand:
 
         Raises
         ------
-        ijc_rt.errors.IjcConfigError
+        ijc_rt.core.errors.IjcConfigError
             Rejected (by the Python-side checks or ``ijc_vsa_validate`` on the target).
         """
         self._configure(config, pack_vsa_config(config, self.n))

@@ -10,13 +10,13 @@ from firmware_sim.drives import DriveParams
 from firmware_sim.plant import ManipulatorPlant
 from firmware_sim.rig import Reference
 
-from .. import design_defaults
-from ..config import Limit, ServoConfig, SVFConfig, scheme_base
+from ..design import defaults as design_defaults
+from ..core.config import Limit, ServoConfig, SVFConfig, scheme_base
 from ..control.centralized import CentralizedController
 from ..control.feedforward import computed_torque_voltage
-from ..design import DesignError, Drive, Gains, design
-from ..remedy import suggest
-from ..errors import IjcConfigError
+from ..design.gains import DesignError, Drive, Gains, design
+from ..design.remedy import suggest
+from ..core.errors import IjcConfigError
 from .joint_models import effective_inertia as _inertia
 from .model import Scenario
 from .reader import ScenarioError
@@ -79,7 +79,7 @@ def _pj(x: Any, j: int) -> float:
 def _adaptive_config(s: Scenario, j: int, b_bar: np.ndarray) -> ServoConfig:
     """Adaptive velocity loop (THEORY 7) for joint j: crude initial model from the
     drive data at b_bar (motor side, T4.2.4-7), the other joints on the bus."""
-    from ..adaptive import AdaptiveConfig
+    from ..core.adaptive import AdaptiveConfig
 
     c, d = s.controller, s.drives
     a = c.adaptive
@@ -155,7 +155,7 @@ def _fixed_config(s: Scenario, j: int, k_m: float, T_m: float) -> tuple[ServoCon
     except IjcConfigError as exc:
         raise ScenarioError(f"controller (joint {j + 1})", exc.value, str(exc), s.source) from None
     if c.sampled_check != "off":
-        from ..sampled import UnstableDesignError, check
+        from ..design.sampled import UnstableDesignError, check
         try:
             check(cfg, drv.k_m, drv.T_m, delay=s.sensors.delay if s.sensors else False,
                   min_damping=c.min_damping, on_fail="raise" if c.sampled_check == "error" else "warn")
@@ -213,7 +213,7 @@ def build(s: Scenario, batch: int = 1, servo_factory: Callable[..., Any] | None 
     batch : int
         Copies run side by side.
     servo_factory : callable, optional
-        ``factory(configs) -> bank`` (e.g. the PIL bank); default :class:`ijc_rt.servo.ServoBank`.
+        ``factory(configs) -> bank`` (e.g. the PIL bank); default :class:`ijc_rt.core.servo.ServoBank`.
     """
     assert s.drives is not None and s.trajectory is not None and s.sensors is not None
     N = s.steps
@@ -237,7 +237,7 @@ def build(s: Scenario, batch: int = 1, servo_factory: Callable[..., Any] | None 
         if servo_factory is not None:
             servos = servo_factory(flat)
         else:
-            from ..servo import ServoBank
+            from ..core.servo import ServoBank
             servos = ServoBank(flat, precision=c.precision)
         servos.reset(np.tile(gear * q_d[0], batch))
     else:

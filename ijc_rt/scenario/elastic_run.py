@@ -24,7 +24,7 @@ from firmware_sim.elastic import ElasticJointPlant, ElasticParams
 from firmware_sim.plant import PlantLimitWarning
 from firmware_sim.rig import Reference, run_loop
 
-from ..metrics import tracking_metrics
+from ..design.metrics import tracking_metrics
 from .build import Built, build
 from .model import Scenario
 from .soft_parse import elastic_stiffness
@@ -152,9 +152,9 @@ def _one(s: Scenario, mode: str | None, progress: bool, factory: Callable[..., A
 
 
 def _link_mode(s: Scenario, b: Built, K: np.ndarray) -> list[dict[str, Any]]:
-    """The sampled-data check with the link mode (:func:`ijc_rt.sampled_elastic.check_elastic`)
+    """The sampled-data check with the link mode (:func:`ijc_rt.design.sampled_elastic.check_elastic`)
     of every elastic joint's motor servo, at the design inertia b̄ (warns when near)."""
-    from ..sampled_elastic import check_elastic
+    from ..design.sampled_elastic import check_elastic
     from .build import drive_model
 
     assert s.drives is not None

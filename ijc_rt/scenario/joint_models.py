@@ -15,7 +15,7 @@ from typing import Any
 
 import numpy as np
 
-from ijc_rt.design import Drive, drive_from_motor
+from ijc_rt.design.gains import Drive, drive_from_motor
 
 from firmware_sim.drives import DriveParams, mean_effective_inertia
 

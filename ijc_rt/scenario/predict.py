@@ -1,4 +1,4 @@
-"""Linear sampled-data prediction of a built scenario (via :mod:`ijc_rt.sampled`)."""
+"""Linear sampled-data prediction of a built scenario (via :mod:`ijc_rt.design.sampled`)."""
 from __future__ import annotations
 
 import math
@@ -8,7 +8,7 @@ import numpy as np
 from firmware_sim.plant import motor_side_disturbance
 from firmware_sim.stanford import stanford_cube_payload
 
-from ..sampled import sampled_loop
+from ..design.sampled import sampled_loop
 from .build import Built, drive_model
 from .schema import N_JOINTS
 
@@ -17,7 +17,7 @@ def linear_prediction(b: Built) -> np.ndarray:
     """Tracking error (steps, joints), joint side, predicted by the exact sampled-data
     LINEAR model of each joint.
 
-    The model (:func:`ijc_rt.sampled.sampled_loop`: ZOH drive k_m/(s(1+sT_m)), the
+    The model (:func:`ijc_rt.design.sampled.sampled_loop`: ZOH drive k_m/(s(1+sT_m)), the
     servo's discretization, SVF, feedforward, delay) is driven by the desired
     trajectory, the computed-torque voltage and the disturbance voltage (R_a/k_t) d of
     THEORY section 1 evaluated along the desired path (payload included once grasped).

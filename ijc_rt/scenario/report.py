@@ -3,8 +3,8 @@ from __future__ import annotations
 
 import numpy as np
 
-from ..metrics import FAULT_MASK, SAT_MASK
-from ..servo import decode_status
+from ..design.metrics import FAULT_MASK, SAT_MASK
+from ..core.servo import decode_status
 from .runner import JOINT_UNITS, Result
 from .schema import N_JOINTS
 
@@ -32,7 +32,7 @@ def format_metrics(r: Result) -> str:
 def faults(r: Result) -> list[dict[str, object]]:
     """The servos of batch copy 0 that latched a fault: one entry per joint with ``joint``
     (1-based), ``t`` [s] of the first faulted sample and ``bits`` (its fault bit names,
-    :func:`ijc_rt.servo.decode_status`)."""
+    :func:`ijc_rt.core.servo.decode_status`)."""
     st = r.log.status[:, 0, :]
     out: list[dict[str, object]] = []
     for j in range(st.shape[1]):

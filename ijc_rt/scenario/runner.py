@@ -12,7 +12,7 @@ from firmware_sim.plant import PlantLimitWarning
 from firmware_sim.rig import RunLog, run_loop
 from firmware_sim.stanford import stanford_cube_payload
 
-from ..metrics import tracking_metrics
+from ..design.metrics import tracking_metrics
 from .build import Built, build
 from .model import Scenario
 from .resources import check_memory
@@ -27,7 +27,7 @@ class Result:
     Attributes
     ----------
     scenario, built, log : what ran and its recorded signals
-    metrics : per-joint :func:`ijc_rt.metrics.tracking_metrics` of batch copy 0, joint side
+    metrics : per-joint :func:`ijc_rt.design.metrics.tracking_metrics` of batch copy 0, joint side
     cartesian_max_err : max gripper position error [m] when the path is Cartesian, else None
     """
 

@@ -13,7 +13,7 @@ from typing import Any
 
 from firmware_sim.stanford import CUBE_SIDE, D2_THESIS, STROKE_DEFAULT
 
-from .. import design_defaults as D
+from ..design import defaults as D
 from ..control.feedforward import MODES as CT_MODES
 
 N_JOINTS = 3

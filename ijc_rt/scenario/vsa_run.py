@@ -2,8 +2,8 @@
 position step and an external torque pulse, one batch of scenarios per study.
 
 The VSA joint is two joint servos (scheme 2 on the motor positions,
-:func:`ijc_rt.vsa_bench.motor_servo_config`) plus the command block ``ijc_vsa_*``
-(:class:`ijc_rt.vsa.VsaCommand`), which turns the equilibrium q̄ and the preset p into the
+:func:`ijc_rt.scenario.vsa_bench.motor_servo_config`) plus the command block ``ijc_vsa_*``
+(:class:`ijc_rt.core.vsa.VsaCommand`), which turns the equilibrium q̄ and the preset p into the
 two motor references for every sample of every scenario in one C call.  The plant is
 :class:`firmware_sim.vsa.VsaJointPlant` with the bench motor units of docs/decisions.md.
 
@@ -29,9 +29,9 @@ import numpy as np
 from firmware_sim.rig import Reference, RunLog, run_loop
 from firmware_sim.vsa import ExpSpring, SinhSpring, VsaJointPlant, vsa_bench_drives
 
-from ..servo import ServoBank
-from ..vsa import VsaCommand, VsaConfig
-from ..vsa_bench import motor_servo_config
+from ..core.servo import ServoBank
+from ..core.vsa import VsaCommand, VsaConfig
+from .vsa_bench import motor_servo_config
 from .model import Scenario, VsaSpec
 from .reader import ScenarioError
 

@@ -22,7 +22,7 @@ from typing import Any
 
 import numpy as np
 
-from ..design import predict
+from ..design.gains import predict
 from .compare_arm import T_DIST_ARM, arm_study, model_gap_sensitivity, plot_arm
 from .compare_claims import all_claims, claims_table
 from .compare_ideal import ideal_tracking_study

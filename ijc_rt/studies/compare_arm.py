@@ -12,9 +12,9 @@ from firmware_sim.rig import Reference, run_loop
 from firmware_sim.stanford import stanford_drives
 
 from .. import scenario as S
-from ..metrics import SAT_MASK
-from ..sampled import sampled_loop
-from ..servo import ServoBank
+from ..design.metrics import SAT_MASK
+from ..design.sampled import sampled_loop
+from ..core.servo import ServoBank
 from .compare_linear import CONTROLLERS, base_of
 from .tables import md_table
 

@@ -17,7 +17,7 @@ from typing import Any
 
 import numpy as np
 
-from ..config import ServoConfig
+from ..core.config import ServoConfig
 from .compare_linear import Setup, config_for, run_linear
 from .tables import md_table
 

@@ -13,11 +13,11 @@ from firmware_sim.linear_joint import LinearDrive, LinearJointPlant
 from firmware_sim.rig import Reference, SensorSuite, run_loop
 from firmware_sim.sensors import Quantizer
 
-from ..config import Limit, SVFConfig, ServoConfig, scheme_base
-from ..design import Drive, Gains, design
-from ..metrics import SAT_MASK
-from ..sampled import max_omega_n, sampled_loop
-from ..servo import ServoBank
+from ..core.config import Limit, SVFConfig, ServoConfig, scheme_base
+from ..design.gains import Drive, Gains, design
+from ..design.metrics import SAT_MASK
+from ..design.sampled import max_omega_n, sampled_loop
+from ..core.servo import ServoBank
 from .tables import md_table
 
 # (label, scheme, feedforward, computed torque)
@@ -36,7 +36,7 @@ CONTROLLERS: list[tuple[str, str, bool, bool]] = [
 
 
 def base_of(scheme: str) -> str:
-    """Nested scheme a controller is designed on (``pid`` -> ``scheme2``): :func:`ijc_rt.config.scheme_base`."""
+    """Nested scheme a controller is designed on (``pid`` -> ``scheme2``): :func:`ijc_rt.core.config.scheme_base`."""
     return f"scheme{scheme_base(scheme)}"
 
 

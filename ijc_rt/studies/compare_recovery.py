@@ -20,9 +20,9 @@ import dataclasses
 import math
 from typing import Any
 
-from ..config import Limit, SVFConfig
-from ..design import Drive, predict
-from ..sampled import sampled_loop
+from ..core.config import Limit, SVFConfig
+from ..design.gains import Drive, predict
+from ..design.sampled import sampled_loop
 from .compare_linear import Setup, config_for, disturbance_run, gains_for
 from .tables import md_table
 

@@ -17,8 +17,8 @@ from typing import Any
 
 import numpy as np
 
-from ..config import Limit
-from ..constants import St
+from ..core.config import Limit
+from ..core.constants import St
 from .compare_ideal import ideal_config, ideal_setup
 from .compare_linear import Setup, run_linear
 from .tables import md_table

@@ -12,11 +12,11 @@ from firmware_sim.linear_joint import LinearDrive, LinearJointPlant
 from firmware_sim.rig import Reference, RunLog, SensorSuite, run_loop
 from firmware_sim.sensors import Quantizer
 
-from ..config import Limit, ServoConfig, SVFConfig
-from ..design import Drive, Gains, design
-from ..metrics import FAULT_MASK, SAT_MASK, step_metrics
-from ..sampled import sampled_loop
-from ..servo import ServoBank
+from ..core.config import Limit, ServoConfig, SVFConfig
+from ..design.gains import Drive, Gains, design
+from ..design.metrics import FAULT_MASK, SAT_MASK, step_metrics
+from ..design.sampled import sampled_loop
+from ..core.servo import ServoBank
 
 
 @dataclass

@@ -20,7 +20,7 @@ from firmware_sim.rig import Reference, run_loop
 from firmware_sim.stanford import stanford_cube_payload
 
 from ..control.feedforward import computed_torque_voltage
-from ..metrics import FAULT_MASK, SAT_MASK
+from ..design.metrics import FAULT_MASK, SAT_MASK
 from ..scenario import Scenario, ScenarioError, effective_inertia, from_dict, run, servo_configs
 from ..scenario.model import Payload
 from ..scenario.parse import _controller
@@ -199,7 +199,7 @@ def run_group(task: Task, pts: list[Point]) -> list[dict[str, Any]]:
         ffs.append(cache_ff[kf])
     if not ok:
         return rows
-    from ..servo import ServoBank
+    from ..core.servo import ServoBank
 
     B = len(ok)
     plant = ManipulatorPlant(s0.arm, s0.drives, batch=B, dt_control=s0.T, substep=s0.substep, q0=q_d[0],

@@ -26,11 +26,11 @@ from typing import Any
 
 import numpy as np
 
-from ._lib import Backend, backend
-from .config import ServoConfig
-from .design import Gains
-from .errors import IjcConfigError, raise_for_code
-from .sampled import Verdict, check, sampled_loop
+from ..core._lib import Backend, backend
+from ..core.config import ServoConfig
+from ..design.gains import Gains
+from ..core.errors import IjcConfigError, raise_for_code
+from ..design.sampled import Verdict, check, sampled_loop
 
 #: the C struct exported per joint
 CTYPE = "ijc_servo_cfg_t"
@@ -208,7 +208,7 @@ def joints_of(s: Any) -> list[JointExport]:
     ScenarioError
         When a design is infeasible or a config invalid (from :func:`ijc_rt.scenario.build`).
     """
-    from .scenario.build import drive_model, effective_inertia, servo_configs
+    from ..scenario.build import drive_model, effective_inertia, servo_configs
 
     c = s.controller
     if c.type != "decentralized":
@@ -298,7 +298,7 @@ def _comment(je: JointExport) -> list[str]:
 
 def scenario_file_text(source: str) -> str:
     """How the header names the scenario file: relative to the project for a shipped file."""
-    from .scenario.shipped import SCENARIO_DIR
+    from ..scenario.shipped import SCENARIO_DIR
 
     p = Path(source).resolve()
     try:
@@ -309,7 +309,7 @@ def scenario_file_text(source: str) -> str:
 
 def render(s: Any, joints: list[JointExport], forced: bool = False) -> str:
     """The header text for scenario ``s`` (loaded from a file) and its :func:`joints_of`."""
-    from . import __version__
+    from .. import __version__
 
     fb = backend("float")
     lib = fb.lib
@@ -368,7 +368,7 @@ def export_c(scenario: str, variant: str | None = None, force: bool = False) -> 
     CheckFailed
         A discrete check failed and not ``force`` (exit 1).
     """
-    from . import scenario as S
+    from .. import scenario as S
 
     s = S.load(S.resolve(scenario), variant=variant)
     joints = joints_of(s)

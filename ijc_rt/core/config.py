@@ -11,8 +11,7 @@ from typing import Any, Sequence
 
 from ._lib import Backend, backend
 from .adaptive import AdaptiveConfig
-from .constants import (AntiWindup, Disc, FFMode, SafeMode, Scheme, SvfDisc, SvfInput, VelSource,
-                        enum_value)
+from .constants import AntiWindup, Disc, FFMode, SafeMode, Scheme, SvfDisc, SvfInput, VelSource, enum_value
 from .errors import IjcConfigError, as_real, raise_for_code
 
 #: nested scheme -> its equivalent position-only regulator (THEORY section 5)
@@ -25,7 +24,7 @@ def scheme_code(scheme: str | int) -> int:
     Parameters
     ----------
     scheme : str, int or Scheme
-        ``scheme1`` ... ``pidd2``, ``adaptive``, a :class:`~ijc_rt.constants.Scheme` member or its value.
+        ``scheme1`` ... ``pidd2``, ``adaptive``, a :class:`~ijc_rt.core.constants.Scheme` member or its value.
 
     Returns
     -------
@@ -51,7 +50,7 @@ def scheme_name(scheme: str | int) -> str:
     Returns
     -------
     str
-        The lower-case member name of :class:`~ijc_rt.constants.Scheme`.
+        The lower-case member name of :class:`~ijc_rt.core.constants.Scheme`.
 
     Raises
     ------
@@ -164,9 +163,9 @@ class SVFConfig:
     zeta : float
         Damping [-], > 0.
     disc : {'tustin', 'zoh'}
-        Discretization (:class:`~ijc_rt.constants.SvfDisc`).
+        Discretization (:class:`~ijc_rt.core.constants.SvfDisc`).
     input : {'position', 'velocity'}
-        What the filter is fed (:class:`~ijc_rt.constants.SvfInput`).
+        What the filter is fed (:class:`~ijc_rt.core.constants.SvfInput`).
     """
 
     wn: float = 100.0
@@ -208,7 +207,7 @@ class ServoConfig:
     ----------
     scheme : str or int
         ``scheme1`` | ``scheme2`` | ``scheme3`` (nested), ``pi`` | ``pid`` | ``pidd2`` (their
-        equivalent regulators) or ``adaptive`` (:class:`~ijc_rt.constants.Scheme`).
+        equivalent regulators) or ``adaptive`` (:class:`~ijc_rt.core.constants.Scheme`).
     T : float
         Sample period [s], > 0.
     k_tp, k_tv, k_ta : float

@@ -5,7 +5,7 @@ from typing import Sequence
 
 import numpy as np
 
-from .constants import St
+from ..core.constants import St
 
 #: status bits of any saturation block (``IJC_ST_SAT_ANY``) and of any latched fault (``IJC_ST_FAULT_ANY``)
 SAT_MASK = int(St.SAT_ANY)

@@ -20,9 +20,9 @@ from typing import Any
 
 import numpy as np
 
-from .blocks import StateVariableFilter
-from .config import ServoConfig, scheme_base, scheme_name
-from .constants import Scheme
+from ..core.blocks import StateVariableFilter
+from ..core.config import ServoConfig, scheme_base, scheme_name
+from ..core.constants import Scheme
 
 
 @dataclass(frozen=True)
@@ -165,7 +165,7 @@ def sampled_loop(cfg: ServoConfig, k_m: float, T_m: float, delay: bool = False,
     delay : bool
         Model a one-sample computation delay (the command is applied one period late).
     plant : (Ap, Bp, names), optional
-        A discrete plant in place of the drive (:mod:`ijc_rt.sampled_elastic`): states
+        A discrete plant in place of the drive (:mod:`ijc_rt.design.sampled_elastic`): states
         (theta, omega, *names) with the motor position and speed first, ``Ap`` square,
         ``Bp`` its input column for the applied voltage [V].
 

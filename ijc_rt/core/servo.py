@@ -32,7 +32,7 @@ OUT.__doc__ = ("Output column index by name (``OUT.u`` = 0 ...), the columns of 
 BUS_POS = int(IN.bus_pos0)    # first bus_pos column
 BUS_VEL = int(IN.bus_vel0)    # first bus_vel column
 if len(IN_FIELDS) != SERVO_IN_N or len(OUT_FIELDS) != SERVO_OUT_N:  # pragma: no cover - build mismatch
-    raise ImportError(f"ijc_rt.servo columns ({len(IN_FIELDS)} in, {len(OUT_FIELDS)} out) do not match the "
+    raise ImportError(f"ijc_rt.core.servo columns ({len(IN_FIELDS)} in, {len(OUT_FIELDS)} out) do not match the "
                       f"compiled core (IJC_SERVO_IN_N = {SERVO_IN_N}, IJC_SERVO_OUT_N = {SERVO_OUT_N})")
 
 #: status-bit names reported by :func:`decode_status` (single bits of :class:`St`, masks excluded)
@@ -176,7 +176,7 @@ class ServoBank:
         outputs : numpy.ndarray
             (n, 10) outputs, columns :data:`OUT_FIELDS` (see :class:`OUT` for units).
         status : numpy.ndarray of uint32
-            (n,) status words (:class:`ijc_rt.constants.St` bits; :func:`decode_status` names them).
+            (n,) status words (:class:`ijc_rt.core.constants.St` bits; :func:`decode_status` names them).
 
         Notes
         -----

@@ -87,7 +87,7 @@ class Saturation:
         y : numpy.ndarray
             Output samples, same length, in the build's real dtype.
         flags : numpy.ndarray of uint32
-            Per sample the bit-or of :class:`ijc_rt.constants.SatFlag` bits.
+            Per sample the bit-or of :class:`ijc_rt.core.constants.SatFlag` bits.
         """
         be = self._be
         xa = be.as_real_array(x).ravel()
@@ -109,9 +109,9 @@ class PI:
     T : float
         Sample period [s], > 0.
     disc : {'tustin', 'backward_euler'}
-        Integrator discretization (:class:`ijc_rt.constants.Disc`).
+        Integrator discretization (:class:`ijc_rt.core.constants.Disc`).
     aw : {'clamp', 'backcalc', 'none'}
-        Anti-windup method (:class:`ijc_rt.constants.AntiWindup`); it acts only with ``limits``.
+        Anti-windup method (:class:`ijc_rt.core.constants.AntiWindup`); it acts only with ``limits``.
     Tt : float or None
         Back-calculation tracking time constant [s], >= ``T``; None: ``10 T``.
     limits : (float, float) or None
@@ -196,7 +196,7 @@ class PI:
         u : numpy.ndarray
             Outputs [output unit], same length, in the build's real dtype.
         flags : numpy.ndarray of uint32
-            Per sample the bit-or of :class:`ijc_rt.constants.SatFlag` of the output limit.
+            Per sample the bit-or of :class:`ijc_rt.core.constants.SatFlag` of the output limit.
         """
         be = self._be
         ea = be.as_real_array(e).ravel()
@@ -221,9 +221,9 @@ class StateVariableFilter:
     T : float
         Sample period [s], > 0.
     disc : {'tustin', 'zoh'}
-        Discretization (:class:`ijc_rt.constants.SvfDisc`).
+        Discretization (:class:`ijc_rt.core.constants.SvfDisc`).
     input : {'position', 'velocity'}
-        What the filter is fed (:class:`ijc_rt.constants.SvfInput`).
+        What the filter is fed (:class:`ijc_rt.core.constants.SvfInput`).
     precision : {'double', 'float'}
         Which build of the C core runs the block.
 

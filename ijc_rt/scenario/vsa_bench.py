@@ -15,10 +15,10 @@ import numpy as np
 from firmware_sim.rig import Reference, run_loop
 from firmware_sim.vsa import SinhSpring, VsaJointPlant, vsa_bench_drives
 from firmware_sim.drives import DriveParams
-from .config import Limit, ServoConfig
-from .design import Drive, design
-from .servo import ServoBank
-from .vsa import VsaCommand, VsaConfig
+from ..core.config import Limit, ServoConfig
+from ..design.gains import Drive, design
+from ..core.servo import ServoBank
+from ..core.vsa import VsaCommand, VsaConfig
 
 __all__ = ["static_stiffness", "motor_servo_config"]
 

@@ -2,15 +2,15 @@
 
 Two extension modules are built from the same ``csrc/`` sources:
 
-* ``ijc_rt._core_d`` -- ``real_t = double`` (default),
-* ``ijc_rt._core_f`` -- ``real_t = float`` (``-DIJC_REAL_FLOAT``, what a Cortex-M4F runs).
+* ``ijc_rt.core._core_d`` -- ``real_t = double`` (default),
+* ``ijc_rt.core._core_f`` -- ``real_t = float`` (``-DIJC_REAL_FLOAT``, what a Cortex-M4F runs).
 
 Each is a single translation unit that ``#include``\\ s the ``.c`` files, so the two
 precisions never share object files.  The cdef is derived from the public
 header ``csrc/ijc_rt.h`` (comments and preprocessor lines stripped, ``#define``
 integer constants resolved by the compiler), so the header stays the single
 source of truth.  Used by ``setup.py`` (``cffi_modules``); also runnable
-directly (``python ijc_rt/_build.py``) for an in-place build.
+directly (``python ijc_rt/core/_build.py``) for an in-place build.
 """
 from __future__ import annotations
 
@@ -20,7 +20,7 @@ import re
 from cffi import FFI
 
 HERE = os.path.dirname(os.path.abspath(__file__))
-CSRC = os.path.normpath(os.path.join(HERE, os.pardir, "csrc"))
+CSRC = os.path.normpath(os.path.join(HERE, os.pardir, os.pardir, "csrc"))
 SOURCES = ("ijc_sat.c", "ijc_pi.c", "ijc_svf.c", "ijc_rls.c", "ijc_adaptive.c", "ijc_servo.c", "ijc_vsa.c")
 # No fused multiply-add: the host float build must compute what the MCU computes.
 # compile-time sizes used as array dimensions in the public structs
@@ -78,9 +78,9 @@ def make_ffi(module: str, real: str, defines: str) -> FFI:
     return ffi
 
 
-ffi_double = make_ffi("ijc_rt._core_d", "double", "")
-ffi_float = make_ffi("ijc_rt._core_f", "float", "#define IJC_REAL_FLOAT 1\n")
+ffi_double = make_ffi("ijc_rt.core._core_d", "double", "")
+ffi_float = make_ffi("ijc_rt.core._core_f", "float", "#define IJC_REAL_FLOAT 1\n")
 
 if __name__ == "__main__":  # in-place build for development
     for f in (ffi_double, ffi_float):
-        f.compile(tmpdir=os.path.join(HERE, os.pardir), verbose=True)
+        f.compile(tmpdir=os.path.join(HERE, os.pardir, os.pardir), verbose=True)

@@ -110,7 +110,7 @@ class IjcConfigError(ValueError):
     Parameters
     ----------
     code : int
-        ``ijc_err_t`` value (:class:`~ijc_rt.constants.Err`), 0 for Python-side checks.
+        ``ijc_err_t`` value (:class:`~ijc_rt.core.constants.Err`), 0 for Python-side checks.
     field : str
         The offending field name (e.g. ``svf.wn``, ``lo/hi``).
     value : object

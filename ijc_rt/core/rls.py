@@ -18,7 +18,7 @@ from .errors import IjcConfigError, as_real, raise_for_code
 
 def _quoted_values(cfg: Any) -> dict[str, Any]:
     """A config dataclass's field values by name, plus the combined ``b0_min/b0_max`` key that the
-    error table uses (quoted as the pair by :func:`ijc_rt.errors.raise_for_code`)."""
+    error table uses (quoted as the pair by :func:`ijc_rt.core.errors.raise_for_code`)."""
     v = {f.name: getattr(cfg, f.name) for f in fields(cfg)}
     v["b0_min/b0_max"] = None
     return v
@@ -55,9 +55,9 @@ class RLSConfig:
     sigma : float
         Initial covariance F(0) = sigma I [-], > 0.
     form : {'apriori', 'exact'}
-        Update form (:class:`~ijc_rt.constants.RlsForm`).
+        Update form (:class:`~ijc_rt.core.constants.RlsForm`).
     bound : {'reset', 'scale', 'none'}
-        Covariance bound (:class:`~ijc_rt.constants.RlsBound`).
+        Covariance bound (:class:`~ijc_rt.core.constants.RlsBound`).
     trace_max : float
         Covariance trace bound [-], >= n max(sigma, reset_sigma).
     reset_sigma : float
@@ -235,7 +235,7 @@ class RLS:
         eps : float
             A priori error y - theta^T phi [target unit].
         flags : int
-            :class:`~ijc_rt.constants.RlsFlag` bits.
+            :class:`~ijc_rt.core.constants.RlsFlag` bits.
         """
         p = self._vec(phi)
         e = self._be.ffi.new("real_t *")

@@ -1,9 +1,9 @@
 """What to change when a design fails the sampled-data check: a key and a value that passes.
 
-Two knobs are searched on the exact discrete loop (:mod:`ijc_rt.sampled`): a larger state
+Two knobs are searched on the exact discrete loop (:mod:`ijc_rt.design.sampled`): a larger state
 variable filter damping (the first passing value above the current one, by a geometric scan and
 a bisection: the least damping is not monotone in it) and a lower natural frequency (the
-largest passing one, :func:`ijc_rt.sampled.max_omega_n`).  Both ``ijc-rt design`` and the
+largest passing one, :func:`ijc_rt.design.sampled.max_omega_n`).  Both ``ijc-rt design`` and the
 scenario refusal use :func:`suggest`.
 """
 from __future__ import annotations
@@ -11,7 +11,7 @@ from __future__ import annotations
 import math
 from typing import Callable
 
-from .config import ServoConfig
+from ..core.config import ServoConfig
 from .sampled import max_omega_n, sampled_loop
 
 #: ``make(omega_n [rad/s], svf_zeta [-]) -> ServoConfig``; a ValueError counts as failing

@@ -1,9 +1,9 @@
 """Recursive least squares and the adaptive velocity loop (THEORY section 7).
 
-* :mod:`ijc_rt.rls` -- the C estimator ``ijc_rls_*`` (:class:`~ijc_rt.rls.RLS`) with numpy
+* :mod:`ijc_rt.core.rls` -- the C estimator ``ijc_rls_*`` (:class:`~ijc_rt.core.rls.RLS`) with numpy
   in/out (``update`` one sample, ``run`` m samples in one C call).
 * :class:`AdaptiveConfig` -- ``ijc_adapt_cfg_t``, the adaptive sub-config of a
-  :class:`~ijc_rt.config.ServoConfig` with ``scheme='adaptive'``.
+  :class:`~ijc_rt.core.config.ServoConfig` with ``scheme='adaptive'``.
 * :func:`adaptive_servo` -- a ready ServoConfig for the adaptive scheme.
 
 Units: the adaptive loop works on whatever coordinate the servo is fed (the rig
@@ -45,7 +45,7 @@ class AdaptiveConfig:
     Parameters
     ----------
     model : {'model1', 'model2', 'model3'} or int
-        Subsystem model (:class:`~ijc_rt.constants.AdModel`).
+        Subsystem model (:class:`~ijc_rt.core.constants.AdModel`).
     n_joints : int
         Joints on the bus N, 1..6.
     joint : int

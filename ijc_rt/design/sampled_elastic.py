@@ -1,6 +1,6 @@
 """Sampled-data check of a motor servo on an ELASTIC joint (issue 14): the link mode.
 
-The rigid drive of :mod:`ijc_rt.sampled` is ``T_m ω̇ + ω = k_m v`` (motor side, link
+The rigid drive of :mod:`ijc_rt.design.sampled` is ``T_m ω̇ + ω = k_m v`` (motor side, link
 inertia included).  With a spring between the gearbox and the link, split that inertia
 into the motor's own and the link's (ratio ``r = b/(n² J)``, link over reflected motor
 inertia) and join them by the spring (anti-resonance ``ω_a = √(K/b)``, spring damping
@@ -12,7 +12,7 @@ ratio ``ζ_s``); in motor-side coordinates, per unit of the total inertia::
 (q the link position scaled to the motor side).  The motor-position transfer function has
 its anti-resonance at ω_a and its resonance at ``ω_r = ω_a √(1 + r)``; r → ∞ or ω_a → ∞
 gives back the rigid drive.  The plant is discretized exactly (ZOH) and closed with the
-servo's own discrete law (:func:`ijc_rt.sampled.sampled_loop` with ``plant=``).
+servo's own discrete law (:func:`ijc_rt.design.sampled.sampled_loop` with ``plant=``).
 
 :func:`check_elastic` reports resonance, anti-resonance, the rigid motor loop's
 bandwidth, the closed loop's least damping with the link mode, and warns when the
@@ -29,7 +29,7 @@ import numpy as np
 
 from firmware_sim.elastic import REDUCTION_RATIO
 
-from .config import ServoConfig
+from ..core.config import ServoConfig
 from .sampled import SampledLoop, sampled_loop
 
 __all__ = ["APPROACH", "ElasticVerdict", "LinkModeWarning", "elastic_plant", "elastic_loop", "bandwidth",

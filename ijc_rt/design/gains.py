@@ -27,7 +27,7 @@ import numpy as np
 from firmware_sim.drives import drive_constants
 from firmware_sim.linear_joint import LinearDrive
 
-from .config import Limit, ServoConfig, scheme_name
+from ..core.config import Limit, ServoConfig, scheme_name
 
 
 class DesignError(ValueError):
@@ -73,7 +73,7 @@ Drive = LinearDrive
 class Gains:
     """Designed gains and predicted figures for one scheme (returned by :func:`design`).
 
-    Angles motor side; gain units as in :class:`~ijc_rt.config.ServoConfig` for the scheme.
+    Angles motor side; gain units as in :class:`~ijc_rt.core.config.ServoConfig` for the scheme.
 
     Parameters
     ----------
@@ -352,7 +352,7 @@ class Prediction:
         dict
             ``ref_to_pos`` and ``dist_to_pos`` as ``control.TransferFunction``.
         """
-        from .analysis import to_control
+        from .linear import to_control
         return {"ref_to_pos": to_control(*self.ref_to_pos), "dist_to_pos": to_control(*self.dist_to_pos)}
 
 

@@ -4,7 +4,7 @@
 configuration, and steps them all in one C call: equilibrium ``qbar`` [rad] and the
 coactivation input (preset p [rad] or stiffness [N·m/rad]) in, the two motor references
 out.  The closed forms (stiffness of a preset, preset of a stiffness, split, merge, static
-load torque) refuse invalid requests with :class:`~ijc_rt.errors.IjcConfigError`
+load torque) refuse invalid requests with :class:`~ijc_rt.core.errors.IjcConfigError`
 naming the argument and the ``ijc_err_t`` code.
 """
 from __future__ import annotations
@@ -26,7 +26,7 @@ OUT_FIELDS = ("theta1", "theta2", "motor1", "motor2", "qbar", "p", "sigma")
 
 
 def _raise(code: int, values: dict[str, Any], where: str) -> None:
-    """IjcConfigError for a non-zero ``IJC_E_*`` code (the one error table, ijc_rt.errors)."""
+    """IjcConfigError for a non-zero ``IJC_E_*`` code (the one error table, ijc_rt.core.errors)."""
     raise_for_code(code, values, where)
 
 
@@ -50,7 +50,7 @@ class VsaConfig:
 
 def cfg_to_c(cfg: VsaConfig, be: Any) -> Any:
     """A new ``ijc_vsa_cfg_t *`` of backend ``be`` holding ``cfg`` (enum names and value
-    types checked, :class:`~ijc_rt.errors.IjcConfigError` naming the field; ranges are C's)."""
+    types checked, :class:`~ijc_rt.core.errors.IjcConfigError` naming the field; ranges are C's)."""
     c = be.ffi.new("ijc_vsa_cfg_t *")
     c.law, c.cmd = enum_value(VsaLaw, cfg.law, "law"), enum_value(VsaCmd, cfg.cmd, "cmd")
     c.k, c.a = as_real(cfg.k, "k"), as_real(cfg.a, "a")
