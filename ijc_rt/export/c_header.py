@@ -307,8 +307,9 @@ def scenario_file_text(source: str) -> str:
         return str(source)
 
 
-def render(s: Any, joints: list[JointExport], forced: bool = False) -> str:
-    """The header text for scenario ``s`` (loaded from a file) and its :func:`joints_of`."""
+def render(s: Any, joints: list[JointExport], forced: bool = False, notes: tuple[str, ...] = ()) -> str:
+    """The header text for scenario ``s`` (loaded from a file) and its :func:`joints_of`
+    (``notes``: extra lines for the file comment, e.g. where a tuned joint's model came from)."""
     from .. import __version__
 
     fb = backend("float")
@@ -327,6 +328,7 @@ def render(s: Any, joints: list[JointExport], forced: bool = False) -> str:
         f"Every one of the {n_leaf} members of {CTYPE} is set, for every joint; each config passed",
         "ijc_servo_validate in the double and the float build before this file was written.",
     ]
+    top += list(notes)
     if forced:
         top.append("WARNING: exported with --force although a discrete check FAILED (see the joints).")
     out = ["/*"] + [f" * {ln}".rstrip() for ln in top] + [" */", f"#ifndef {GUARD}", f"#define {GUARD}",

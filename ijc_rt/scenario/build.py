@@ -170,6 +170,13 @@ def _fixed_config(s: Scenario, j: int, k_m: float, T_m: float) -> tuple[ServoCon
     return cfg, g
 
 
+def fixed_config(s: Scenario, j: int, k_m: float, T_m: float) -> tuple[ServoConfig, Gains | None]:
+    """Fixed-gain servo of joint ``j`` (from 0) designed by the scenario's rules on the drive
+    ``(k_m [rad/(V s)], T_m [s])`` instead of the scenario's own drive model (``ijc-rt tune``
+    designs on an identified drive this way).  Same checks as :func:`servo_configs`."""
+    return _fixed_config(s, j, k_m, T_m)
+
+
 def _maker(s: Scenario, j: int, k_m: float, T_m: float) -> Callable[[float, float], ServoConfig]:
     """``(omega_n, svf_zeta) -> ServoConfig`` of joint j with those two changed (for :func:`suggest`)."""
     def make(w: float, z: float) -> ServoConfig:

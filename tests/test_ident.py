@@ -1,0 +1,201 @@
+"""Identification and tuning of a joint drive (``ijc_rt.ident``, ``identify``/``excite``/``tune`` CLI).
+
+Independent reference: the drive is simulated here from its continuous-time solution under a
+zero-order hold (the exponential of the 2x2 state matrix written out), not with the model code.
+"""
+from __future__ import annotations
+
+import dataclasses
+import json
+import math
+
+import numpy as np
+import pytest
+from hypothesis import given, settings, strategies as st
+
+from ijc_rt import scenario as S
+from ijc_rt.cli import main
+from ijc_rt.core.servo import ServoBank
+from ijc_rt.ident.excite import play, prbs_bits, signal
+from ijc_rt.ident.logs import LogError, check, write_csv
+from ijc_rt.ident.model import fit, zoh_coefficients
+from ijc_rt.ident.report import identify
+from ijc_rt.ident.tune import tune
+
+
+def simulate_drive(k_m: float, T_m: float, T: float, u: np.ndarray, u0: float = 0.0, w0: float = 0.0) -> np.ndarray:
+    """Exact samples q[0..n] of  T_m q'' + q' = k_m (u + u0)  under ZOH, from q = 0, q' = w0."""
+    a = math.exp(-T / T_m)
+    q = np.zeros(len(u) + 1)
+    w = w0
+    for k, uk in enumerate(u):
+        v = uk + u0
+        q[k + 1] = q[k] + T_m * (1 - a) * w + k_m * (T - T_m * (1 - a)) * v
+        w = a * w + k_m * (1 - a) * v
+    return q
+
+
+def test_zoh_coefficients_match_the_step_response():
+    # a unit step from rest: q(T) = k_m (T - T_m (1 - a)) = k_m * b1
+    a, b1, b2 = zoh_coefficients(0.1, 0.01)
+    assert a == pytest.approx(math.exp(-0.1))
+    q = simulate_drive(2.0, 0.1, 0.01, np.ones(2))
+    assert q[1] == pytest.approx(2.0 * b1, rel=1e-14)
+    # second increment: a*dq1 + k_m (b1 + b2) for a held unit input
+    assert q[2] - q[1] == pytest.approx(a * q[1] + 2.0 * (b1 + b2), rel=1e-13)
+
+
+@settings(max_examples=25, deadline=None)
+@given(k_m=st.floats(0.5, 50.0), T_m=st.floats(0.004, 0.5), T=st.sampled_from([0.001, 0.005, 0.01]),
+       u0=st.floats(-1.0, 1.0), w0=st.floats(-5.0, 5.0), seed=st.integers(0, 2**31 - 1))
+def test_noiseless_identification_is_exact(k_m, T_m, T, u0, w0, seed):
+    rng = np.random.default_rng(seed)
+    u = np.repeat(rng.choice([-1.0, 1.0], 200), 4) * 2.0
+    q = simulate_drive(k_m, T_m, T, u, u0, w0)
+    f = fit(u, q, T)
+    # noiseless data satisfy the model exactly: only rounding remains (1e-9 relative is ~1e6 ulp)
+    assert f.k_m == pytest.approx(k_m, rel=1e-9)
+    assert f.T_m == pytest.approx(T_m, rel=1e-9)
+    assert f.value("u_0") == pytest.approx(u0, rel=1e-9, abs=1e-9)
+
+
+def test_error_shrinks_as_the_log_grows():
+    """Quantised position (4096 counts/rev) plus noise: the mean |error| over 6 seeds of a log
+    16x longer is at least 2x smaller (1/sqrt(n) predicts 4x; 2x leaves room for the spread)."""
+    k_m, T_m, T = 9.9, 0.1, 0.01
+    res = 2 * math.pi / 4096
+
+    def err(n: int, seed: int) -> float:
+        rng = np.random.default_rng(seed)
+        u = np.repeat(prbs_bits(n // 5 + 1), 5)[:n] * 2.0
+        q = simulate_drive(k_m, T_m, T, u)
+        qm = np.round((q + rng.normal(0, 2e-3, q.shape)) / res) * res
+        f = fit(u, qm, T)
+        return abs(f.k_m / k_m - 1) + abs(f.T_m / T_m - 1)
+
+    short = np.mean([err(600, s) for s in range(6)])
+    long_ = np.mean([err(9600, s) for s in range(6)])
+    assert long_ < short / 2, (short, long_)
+
+
+def test_intervals_cover_the_truth_on_noisy_data():
+    """White position noise, no other error: the 95 % intervals contain the true values in at
+    least 16 of 20 seeds (a binomial(20, 0.95) falls below 16 with probability 0.3 %)."""
+    k_m, T_m, T = 9.9, 0.1, 0.01
+    hits = 0
+    for seed in range(20):
+        rng = np.random.default_rng(100 + seed)
+        u = np.repeat(prbs_bits(300), 5)[:1500] * 2.0
+        q = simulate_drive(k_m, T_m, T, u) + rng.normal(0, 1e-3, 1501)
+        f = fit(u, q, T)
+        lo_k, hi_k = f.interval("k_m")
+        lo_t, hi_t = f.interval("T_m")
+        hits += (lo_k <= k_m <= hi_k) and (lo_t <= T_m <= hi_t)
+    assert hits >= 16, hits
+
+
+# ---- bad logs: one line naming the column and the row ------------------------------------------
+def _cols(n: int = 800) -> dict[str, np.ndarray]:
+    u = signal("prbs", n, 0.01, 2.0)
+    return {"t": np.arange(n) * 0.01, "u": u, "q": simulate_drive(9.9, 0.1, 0.01, u)[:n]}
+
+
+@pytest.mark.parametrize("mutate, expect", [
+    (lambda c: c["q"].__setitem__(17, np.nan), "column 'q', row 18"),
+    (lambda c: c["t"].__setitem__(40, c["t"][38]), "column 't', row 41"),
+    (lambda c: c["t"].__setitem__(slice(300, None), c["t"][300:] + 0.05), "column 't', row 301"),
+    (lambda c: c["u"].__setitem__(slice(None), 1.5), "column 'u' is constant"),
+    (lambda c: c.__setitem__("q", np.round(c["q"] * 4096)), "look like encoder counts"),
+])
+def test_bad_logs_are_named(mutate, expect):
+    c = _cols()
+    mutate(c)
+    with pytest.raises(LogError, match=expect.replace("(", r"\(").replace(")", r"\)")):
+        check(c, "log.csv")
+
+
+def test_short_and_saturated_logs_are_refused():
+    c = _cols(100)
+    with pytest.raises(LogError, match="100 rows"):
+        check(c, "log.csv")
+    c = _cols()
+    c["u"][200:260] = 10.0
+    with pytest.raises(LogError, match="column 'u', row 201: the voltage reaches the limit 10 V"):
+        check(c, "log.csv", u_max=10.0)
+
+
+# ---- the simulated Stanford arm --------------------------------------------------------------------
+def _noisy(s):
+    return s.replace(sensors=dataclasses.replace(s.sensors, pos_noise=5e-4, vel_noise=0.05, seed=7))
+
+
+@pytest.mark.slow
+def test_stanford_joints_identified_within_3_and_5_percent():
+    """Each joint excited in closed loop (PRBS, 10 V, 15 s) at the start pose of `default`, the
+    others held; quantised encoder/tach/DAC and noise on.  True values: docs/theory.md §1 at the
+    link inertia b_jj of the hold pose (the mass-matrix diagonal at that pose)."""
+    s = _noisy(S.load(S.resolve("default")))
+    for j in range(3):
+        pl = play(s, j, signal("prbs", 1500, s.T, 10.0, bit=3))
+        r = identify(check({"t": pl.t, "u": pl.u, "q": pl.q}, "sim"))
+        b = np.ones(3)
+        b[j] = pl.link_inertia
+        k_true, T_true = s.drives.first_order(b, friction=True)
+        assert r["parameters"]["k_m"]["value"] == pytest.approx(k_true[j], rel=0.03), j
+        assert r["parameters"]["T_m"]["value"] == pytest.approx(T_true[j], rel=0.05), j
+        assert r["fit_percent"] > 90, j
+
+
+@pytest.mark.slow
+def test_servo_tuned_from_identification_tracks_like_the_true_design():
+    """thesis 5.2: servos designed (same scheme, zeta, omega_n) on the drives identified at the
+    start pose track the line with a max error within 1.2x of those designed on the true drives at
+    the inertia the experiment saw (controller.inertia_average = 'start': the start pose)."""
+    s = _noisy(S.load(S.resolve("thesis_5_2")))
+    s = s.replace(controller=s.controller.replace(inertia_average="start"))
+    cfgs = []
+    for j in range(3):
+        pl = play(s, j, signal("prbs", 1500, s.T, 10.0, bit=3))
+        r = identify(check({"t": pl.t, "u": pl.u, "q": pl.q}, "sim"))
+        t = tune(s, j, r["fit"], omega_n=float(s.controller.omega_n[j]))
+        assert t.verdict.ok, (j, t.verdict.message)
+        cfgs.append(t.config)
+    true_run = S.run(s, progress=False)
+    tuned_run = S.run(s, progress=False, servo_factory=lambda flat: ServoBank(cfgs, precision=s.controller.precision))
+    for j in range(3):
+        e_true = true_run.metrics[j]["max_abs_err"]
+        e_tuned = tuned_run.metrics[j]["max_abs_err"]
+        print(f"joint {j + 1}: max error tuned {e_tuned:.4g}, true {e_true:.4g}, ratio {e_tuned / e_true:.3f}")
+        assert e_tuned <= 1.2 * e_true, (j, e_tuned, e_true)
+
+
+# ---- command line -------------------------------------------------------------------------------
+def test_cli_excite_identify_tune(tmp_path, capsys):
+    log = tmp_path / "j1.csv"
+    assert main(["excite", "--run", "default", "--joint", "1", "--amplitude", "10", "--duration", "8",
+                 "-o", str(log), "--counts"]) == 0
+    assert main(["identify", str(log), "--json"]) == 2            # counts without --cpr
+    assert "encoder counts; pass --cpr" in capsys.readouterr().err
+    assert main(["identify", str(log), "--cpr", "4096", "--json"]) == 0
+    out = json.loads(capsys.readouterr().out)
+    assert out["parameters"]["k_m"]["value"] == pytest.approx(22.79, rel=0.03)
+    h = tmp_path / "jc.h"
+    assert main(["tune", str(log), "--cpr", "4096", "--scenario", "default", "--joint", "1", "-o", str(h)]) == 0
+    text = h.read_text()
+    assert "joint 1 tuned by ijc-rt tune" in text and "ijc_servo_cfg_t" in text
+
+
+def test_cli_refusals(tmp_path, capsys):
+    assert main(["identify", str(tmp_path / "missing.csv")]) == 2
+    assert "no such file" in capsys.readouterr().err
+    assert main(["excite", "--amplitude", "1", "--duration", "0.015", "-o", str(tmp_path / "x.csv")]) == 2
+    assert "not a whole number of periods" in capsys.readouterr().err
+    assert main(["excite", "--run", "default", "--amplitude", "200", "-o", str(tmp_path / "x.csv")]) == 2
+    assert "not below the voltage limit 150 V" in capsys.readouterr().err
+    p = tmp_path / "sig.csv"
+    assert main(["excite", "--amplitude", "2", "--duration", "1", "-o", str(p)]) == 0
+    rows = p.read_text().splitlines()
+    assert rows[1] == "t,u" and len(rows) == 102
+    write_csv(tmp_path / "c.csv", np.arange(600) * 0.01, np.ones(600), np.zeros(600))
+    assert main(["identify", str(tmp_path / "c.csv")]) == 2
+    assert "is constant" in capsys.readouterr().err
