@@ -70,7 +70,12 @@ sanitize:  ## C test driver under AddressSanitizer + UndefinedBehaviorSanitizer 
 	    -fsanitize=address,undefined -fno-sanitize-recover=all -fno-omit-frame-pointer \
 	    -Icsrc tests/c/test_vsa.c $(CSRC) -lm -o build/test_vsa_$$p || exit 1; \
 	  ASAN_OPTIONS=detect_leaks=1:abort_on_error=1 UBSAN_OPTIONS=print_stacktrace=1 \
-	    ./build/test_vsa_$$p || exit 1; done
+	    ./build/test_vsa_$$p || exit 1; \
+	  $(CC) -std=c99 -Wall -Wextra -Werror -ffp-contract=off -g -O1 $$d \
+	    -fsanitize=address,undefined -fno-sanitize-recover=all -fno-omit-frame-pointer \
+	    -Icsrc tests/c/test_relay.c $(CSRC) -lm -o build/test_relay_$$p || exit 1; \
+	  ASAN_OPTIONS=detect_leaks=1:abort_on_error=1 UBSAN_OPTIONS=print_stacktrace=1 \
+	    ./build/test_relay_$$p || exit 1; done
 
 test-c: lint-c sanitize  ## the C-level checks
 

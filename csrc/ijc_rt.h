@@ -124,6 +124,13 @@ typedef enum {
     IJC_E_AD_LEARN_TIME = 94,/**< learn_time: must be finite and >= 0 */
     IJC_E_AD_LEARN_HOLD = 95,/**< learn_hold: must be >= 1 sample */
     IJC_E_AD_STORAGE = 96,   /**< scheme ADAPTIVE: no ijc_adapt_t attached (ijc_servo_attach_adaptive) */
+    IJC_E_RELAY_D = 220,     /**< d: relay amplitude must be finite and > 0 */
+    IJC_E_RELAY_LIMIT = 221, /**< bias/u_max: finite, u_max > 0 and |bias| + d <= u_max */
+    IJC_E_RELAY_HYST = 222,  /**< hyst: hysteresis must be finite and >= 0 */
+    IJC_E_RELAY_EMAX = 223,  /**< e_max: must be finite and > hyst */
+    IJC_E_RELAY_CYCLES = 224,/**< n_cycles 2..64, skip_cycles <= 64 */
+    IJC_E_RELAY_TOL = 225,   /**< tol: must be finite with 0 < tol < 1 */
+    IJC_E_RELAY_STEPS = 226, /**< max_steps: must be >= 4 samples */
     IJC_E_COEFF = 97         /* a product or ratio of the gains (K Ti, K T, K_V K_P k_tp, 1/(k_m K_V),
                                 ...) is not finite, or a signal of the step could come within 2^24
                                 of overflow for benign inputs: the gains are out of range */
@@ -948,6 +955,72 @@ ijc_err_t ijc_vsa_merge(const ijc_vsa_t *v, real_t theta1, real_t theta2, real_t
 /**   static external torque holding the link at qbar + x for preset p [N m];
  *   refuses |x| + p > defl_max (IJC_E_VSA_DEFLECTION) */
 ijc_err_t ijc_vsa_load_torque(const ijc_vsa_t *v, real_t x, real_t p, real_t *tau);
+
+/* ------------------------------------------------------------------------ */
+/* Relay-feedback autotune (docs/theory.md §12; Astrom & Hagglund 1984).     */
+/* u = bias + d sign(e) with hysteresis: the loop settles into a limit cycle */
+/* whose period and amplitude give the ultimate point of the plant.  One     */
+/* block per joint; it stops by itself after n_cycles steady cycles.         */
+/* ------------------------------------------------------------------------ */
+/* ijc_relay_step flags (bit-or of, latched until reset): */
+#define IJC_RELAY_RUNNING   0x1u   /**< oscillating, no result yet */
+#define IJC_RELAY_DONE      0x2u   /**< n_cycles steady cycles measured: result valid, output = bias */
+#define IJC_RELAY_ABORT_LIMIT 0x4u /**< |e| > e_max: aborted, output = bias */
+#define IJC_RELAY_ABORT_TIME  0x8u /**< max_steps reached without a steady cycle: aborted, output = bias */
+#define IJC_RELAY_FAULT     0x10u  /**< non-finite input (or no valid config): output = bias (0 uninitialised) */
+
+/** @brief Configuration of the relay autotune block (units on every field; e is the error the relay
+ * switches on, position [rad] or velocity [rad/s], motor side). */
+typedef struct {
+    real_t d;             /**< relay amplitude [V]: output bias +- d */
+    real_t bias;          /**< output offset [V] (e.g. a known gravity voltage) */
+    real_t u_max;         /**< output limit [V]: |bias| + d <= u_max */
+    real_t hyst;          /**< hysteresis half-width [unit of e]: switch up at e > hyst, down at e < -hyst */
+    real_t e_max;         /**< abort when |e| > e_max [unit of e] (the joint's stroke guard) */
+    real_t tol;           /**< a cycle is steady when its period and amplitude are within tol (relative) of the previous one [-] */
+    uint32_t n_cycles;    /**< steady cycles averaged for the result [cycles], 2..64 */
+    uint32_t skip_cycles; /**< first cycles ignored (transient) [cycles], 0..64 */
+    uint32_t max_steps;   /**< abort after this many steps without a result [samples], >= 4 */
+} ijc_relay_cfg_t;
+
+/** @brief Outputs of one relay step. */
+typedef struct {
+    real_t u;             /**< command [V] */
+    real_t period;        /**< result: mean limit-cycle period [s] (0 until DONE) */
+    real_t amplitude;     /**< result: mean half peak-to-peak of e over a cycle [unit of e] (0 until DONE) */
+    uint32_t cycles;      /**< full cycles seen so far [cycles] */
+} ijc_relay_out_t;
+
+/** @brief Instance of the relay block: configuration and state, caller-owned. */
+typedef struct {
+    ijc_relay_cfg_t cfg;  /**< configuration, copied at init */
+    real_t T;             /**< sample period [s] */
+    real_t e_prev;        /**< previous error [unit of e] */
+    real_t frac_up;       /**< fractional sample of the last upward crossing [samples] */
+    real_t e_hi, e_lo;    /**< extremes of e in the current cycle [unit of e] */
+    real_t p_prev, a_prev;/**< period [samples] and amplitude of the previous cycle */
+    real_t p_sum, a_sum;  /**< sums over the current run of steady cycles */
+    uint32_t k;           /**< steps since reset [samples] */
+    uint32_t k_up;        /**< sample of the last upward switch [samples] */
+    uint32_t cycles;      /**< full cycles seen [cycles] */
+    uint32_t steady;      /**< consecutive steady cycles [cycles] */
+    uint32_t flags;       /**< latched flags */
+    int32_t sign;         /**< relay state: +1 or -1 (0 before the first step) */
+    bool initialised;     /**< set by a successful init */
+    ijc_relay_out_t out;  /**< last output */
+} ijc_relay_t;
+
+/** Defaults: d = 1 V, bias 0, u_max 10 V, hyst 0, e_max 1, tol 0.05, 4 cycles, skip 2, 100000 steps. */
+void      ijc_relay_cfg_default(ijc_relay_cfg_t *cfg);
+/** IJC_OK or the IJC_E_RELAY_* code of the first invalid field. */
+ijc_err_t ijc_relay_validate(const ijc_relay_cfg_t *cfg, real_t T);
+/** Validate (T [s] included) and reset; on an error r is marked uninitialised. */
+ijc_err_t ijc_relay_init(ijc_relay_t *r, const ijc_relay_cfg_t *cfg, real_t T);
+/** Start a new experiment (flags cleared, no result). */
+void      ijc_relay_reset(ijc_relay_t *r);
+/** One sample with error e [unit of e]; out may be NULL.  Returns the latched flags.  Once DONE or
+ * aborted the output is bias until reset; a non-finite e latches IJC_RELAY_FAULT. */
+uint32_t  ijc_relay_step(ijc_relay_t *r, real_t e, ijc_relay_out_t *out);
 
 #ifdef __cplusplus
 }

@@ -57,7 +57,7 @@ def test_every_header_constant_is_mapped_to_a_python_name():
         K.RlsFlag: ("IJC_RLS_UPDATED", "IJC_RLS_DEADZONE", "IJC_RLS_REJECTED", "IJC_RLS_PROJECTED",
                     "IJC_RLS_COV_RESET", "IJC_RLS_NOT_PD"),
         K.AdFlag: ("IJC_AD_LEARNING", "IJC_AD_OPEN"), K.Err: ("IJC_OK", "IJC_E_"),
-        K.VsaLaw: ("IJC_VSA_LAW_",), K.VsaCmd: ("IJC_VSA_CMD_",),
+        K.VsaLaw: ("IJC_VSA_LAW_",), K.VsaCmd: ("IJC_VSA_CMD_",), K.RelayFlag: ("IJC_RELAY_",),
         K.VsaFlag: ("IJC_VSA_LO", "IJC_VSA_HI", "IJC_VSA_FAULT"),
     }
     for cls, prefixes in families.items():

@@ -199,3 +199,105 @@ def test_cli_refusals(tmp_path, capsys):
     write_csv(tmp_path / "c.csv", np.arange(600) * 0.01, np.ones(600), np.zeros(600))
     assert main(["identify", str(tmp_path / "c.csv")]) == 2
     assert "is constant" in capsys.readouterr().err
+
+
+# ---- the relay autotune block (csrc/ijc_relay.c) ---------------------------------------------------
+from ijc_rt.core.errors import IjcConfigError  # noqa: E402
+from ijc_rt.core.relay import Relay, RelayConfig, RelayFlag  # noqa: E402
+from ijc_rt.ident.relay import run_relay, ultimate_point  # noqa: E402
+
+PREC = ("double", "float")
+
+
+@pytest.mark.parametrize("precision", PREC)
+def test_relay_switches_with_hysteresis(precision):
+    r = Relay(RelayConfig(d=2.0, bias=0.5, u_max=3.0, hyst=0.1, e_max=5.0), T=0.01, precision=precision)
+    seq = [(0.0, 2.5), (0.05, 2.5), (-0.05, 2.5), (-0.11, -1.5), (0.0, -1.5), (0.1, -1.5), (0.11, 2.5)]
+    for e, u in seq:
+        got, f = r.step(e)
+        assert got == u, (e, got)
+    assert f == RelayFlag.RUNNING           # the first upward switch opens the first cycle
+
+
+@pytest.mark.parametrize("precision", PREC)
+def test_relay_measures_a_sinusoid(precision):
+    """e = A sin(2 pi k / 40 + 0.3): period 40 samples exactly (both crossings of a cycle sit at the
+    same phase), amplitude the sampled half peak-to-peak, done after skip + 1 + n_cycles cycles."""
+    T, A, P = 0.01, 0.7, 40
+    r = Relay(RelayConfig(d=1.0, u_max=2.0, hyst=0.05, e_max=1.0, n_cycles=3, skip_cycles=1), T, precision)
+    k = np.arange(P * 10)
+    e = A * np.sin(2 * np.pi * k / P + 0.3)
+    done_at = None
+    for i, ei in enumerate(e):
+        u, f = r.step(float(ei))
+        if f & RelayFlag.DONE and done_at is None:
+            done_at = i
+            assert u == 0.0                      # stops at the bias on the sample it is done
+    period, amp, cycles = r.result
+    tol = 1e-12 if precision == "double" else 1e-5   # float: the interpolated fraction's rounding
+    assert period == pytest.approx(P * T, rel=tol)
+    samp = e[:P]
+    assert amp == pytest.approx((samp.max() - samp.min()) / 2, rel=1e-6)
+    assert cycles == 1 + 1 + 3                   # skip 1, one to compare against, 3 steady
+    assert r.step(0.3)[0] == 0.0                 # held at the bias until reset
+
+
+@pytest.mark.parametrize("precision", PREC)
+def test_relay_aborts_and_faults(precision):
+    r = Relay(RelayConfig(d=1.0, u_max=2.0, hyst=0.0, e_max=1.0, max_steps=10), 0.01, precision)
+    r.step(0.5)
+    u, f = r.step(1.5)
+    assert u == 0.0 and f == RelayFlag.ABORT_LIMIT
+    r.reset()
+    for _ in range(10):
+        u, f = r.step(0.2)
+    assert f == RelayFlag(0) and u == 1.0       # 10 steps run (no upward switch yet)
+    u, f = r.step(0.2)
+    assert f == RelayFlag.ABORT_TIME and u == 0.0
+    r.reset()
+    u, f = r.step(float("nan"))
+    assert f == RelayFlag.FAULT and u == 0.0 and math.isfinite(u)
+
+
+@pytest.mark.parametrize("field, value, code", [
+    ("d", 0.0, "RELAY_D"), ("d", float("nan"), "RELAY_D"), ("u_max", 0.5, "RELAY_LIMIT"),
+    ("bias", 9.5, "RELAY_LIMIT"), ("hyst", -1.0, "RELAY_HYST"), ("e_max", 0.0, "RELAY_EMAX"),
+    ("n_cycles", 1, "RELAY_CYCLES"), ("skip_cycles", 65, "RELAY_CYCLES"), ("tol", 1.0, "RELAY_TOL"),
+    ("max_steps", 3, "RELAY_STEPS"),
+])
+def test_relay_validation_names_the_field(field, value, code):
+    with pytest.raises(IjcConfigError, match=field):
+        Relay(dataclasses.replace(RelayConfig(), **{field: value}), 0.01)
+
+
+def test_relay_float_equals_double_on_a_cycle():
+    """Same switching sequence in both builds on a double-rounded input; results within float
+    rounding (period to 1e-5, amplitude to 1e-6 relative)."""
+    rs = [Relay(RelayConfig(d=1.0, u_max=2.0, hyst=0.05, e_max=1.0), 0.01, p) for p in PREC]
+    e = np.float32(0.6 * np.sin(2 * np.pi * np.arange(600) / 37.3))
+    outs = [[r.step(float(x))[0] for x in e] for r in rs]
+    assert outs[0] == outs[1]
+    (p0, a0, c0), (p1, a1, c1) = rs[0].result, rs[1].result
+    assert c0 == c1 and p1 == pytest.approx(p0, rel=1e-5) and a1 == pytest.approx(a0, rel=1e-6)
+
+
+def test_ultimate_point():
+    K_u, T_u = ultimate_point(0.5, 2.0, 10.0, 0.0)
+    assert K_u == pytest.approx(40 / (2 * math.pi)) and T_u == 0.5
+    with pytest.raises(ValueError):
+        ultimate_point(0.5, 0.1, 10.0, 0.2)
+
+
+@pytest.mark.slow
+def test_relay_experiment_predicts_the_identified_model():
+    """The relay (d = 10 V, hysteresis 5 motor rad) on each joint of `default`: it finishes, and
+    the model fitted to its log is within 10 % of the PRBS identification (measured: < 1 %)."""
+    s = _noisy(S.load(S.resolve("default")))
+    for j in range(3):
+        rr = run_relay(s, j, RelayConfig(d=10.0, u_max=150.0, hyst=5.0, e_max=200.0, max_steps=1500, tol=0.02))
+        assert rr.flags == RelayFlag.DONE, (j, rr.flags)
+        f_relay = fit(rr.u, rr.q, s.T)
+        pl = play(s, j, signal("prbs", 1500, s.T, 10.0, bit=3))
+        f_prbs = fit(pl.u, pl.q, s.T)
+        assert f_relay.k_m == pytest.approx(f_prbs.k_m, rel=0.10), j
+        assert f_relay.T_m == pytest.approx(f_prbs.T_m, rel=0.10), j

@@ -82,6 +82,9 @@ VsaCmd = _enum("VsaCmd", {"preset": "IJC_VSA_CMD_PRESET", "stiffness": "IJC_VSA_
                doc="Coactivation input kind of the VSA command block (``ijc_vsa_cmd_t``).")
 VsaFlag = _enum("VsaFlag", {"LO": "IJC_VSA_LO", "HI": "IJC_VSA_HI", "FAULT": "IJC_VSA_FAULT"}, enum.IntFlag,
                 doc="VSA command block flags: request clamped up (LO) / down (HI), fault (non-finite).")
+RelayFlag = _enum("RelayFlag", {k: f"IJC_RELAY_{k}" for k in ("RUNNING", "DONE", "ABORT_LIMIT", "ABORT_TIME",
+                                                               "FAULT")}, enum.IntFlag,
+                  doc="Relay autotune flags (``IJC_RELAY_*``): running, done, aborted (limit / time), fault.")
 St = _enum("St", _prefixed("IJC_ST_"), enum.IntFlag,
              doc='Servo status word bits (``IJC_ST_*``): saturation, adaptive and fault bits (+ the ``*_ANY`` masks).')
 SatFlag = _enum("SatFlag", {"HI": "IJC_SAT_HI", "LO": "IJC_SAT_LO", "RATE": "IJC_SAT_RATE",
@@ -105,7 +108,7 @@ VERSION = (c_value("IJC_VERSION_MAJOR"), c_value("IJC_VERSION_MINOR"))
 
 #: Every enum/flag class above, by the C type or prefix it mirrors (used by the header check).
 ALL_ENUMS = (Scheme, Disc, AntiWindup, SvfDisc, SvfInput, VelSource, FFMode, SafeMode, RlsForm, RlsBound,
-             AdModel, AdInit, VsaLaw, VsaCmd, St, SatFlag, RlsFlag, AdFlag, VsaFlag, Err)
+             AdModel, AdInit, VsaLaw, VsaCmd, St, SatFlag, RlsFlag, AdFlag, VsaFlag, RelayFlag, Err)
 #: Plain integer constants (sizes, version) mapped above.
 SIZES = ("IJC_MAX_JOINTS", "IJC_RLS_MAX", "IJC_RLS_PD_PERIOD", "IJC_SERVO_IN_N", "IJC_SERVO_OUT_N", "IJC_VERSION_MAJOR",
          "IJC_VERSION_MINOR")

@@ -84,6 +84,13 @@ REQUIREMENTS: dict[str, tuple[str, str]] = {
     "VSA_DEFLECTION": ("x", "|q - qbar| + p beyond the deflection limit defl_max"),
     "VSA_INPUT": ("input", "non-finite argument or result"),
     "VSA_UNINIT": ("config", "block not initialised with a valid configuration"),
+    "RELAY_D": ("d", "relay amplitude must be finite and > 0 [V]"),
+    "RELAY_LIMIT": ("bias/u_max", "u_max must be finite and > 0 and |bias| + d <= u_max [V]"),
+    "RELAY_HYST": ("hyst", "hysteresis must be finite and >= 0"),
+    "RELAY_EMAX": ("e_max", "abort threshold must be finite and > hyst"),
+    "RELAY_CYCLES": ("n_cycles/skip_cycles", "n_cycles in 2..64 and skip_cycles in 0..64"),
+    "RELAY_TOL": ("tol", "steadiness tolerance must be finite with 0 < tol < 1"),
+    "RELAY_STEPS": ("max_steps", "must be at least 4 samples"),
     "COEFF": ("K_P/T_P/K_V/T_V/K_A/T_A/ff_k_m", "a product or ratio of these gains (K Ti, K T, K_V K_P k_tp, "
          "1/(k_m K_V), ...) is not finite: gains out of the representable range"),
 }
