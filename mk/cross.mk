@@ -23,7 +23,7 @@ XLDFLAGS := $(XARCH) -nostdlib -nostartfiles -T $(MCU)/link.ld -Wl,--gc-sections
 # every csrc/ source, unchanged (override XCSRC only to bisect a broken source)
 XCSRC    ?= $(CSRC)
 CORE_OBJ := $(patsubst csrc/%.c,$(XDIR)/core/%.o,$(XCSRC))
-FW_SRC   := startup semihost proto main probe adapt vsa_fw libc_min libm_min
+FW_SRC   := startup semihost proto main probe adapt vsa_fw relay_fw libc_min libm_min
 FW_OBJ   := $(patsubst %,$(XDIR)/fw/%.o,$(FW_SRC))
 FW_HDR   := $(wildcard $(MCU)/*.h $(MCU)/include/*.h)
 FW_ELFS  := $(XDIR)/fw_semihost.elf $(XDIR)/fw_uart.elf

@@ -20,6 +20,7 @@
 #include "proto.h"
 #include "adapt.h"
 #include "vsa_fw.h"
+#include "relay_fw.h"
 #ifdef IJC_JOINT_CONFIG_H              /* -DIJC_JOINT_CONFIG_H='"joint_config.h"' (ijc-rt export-c) */
 #include IJC_JOINT_CONFIG_H
 typedef char fw_check_joint_config_n[(IJC_JOINT_CONFIG_N <= FW_MAX_JOINTS) ? 1 : -1];
@@ -34,6 +35,8 @@ typedef char fw_check_joint_config_n[(IJC_JOINT_CONFIG_N <= FW_MAX_JOINTS) ? 1 :
 #define RAW_MAX   (PROTO_HDR + 4u + FW_MAX_JOINTS * REC_MAX + PROTO_CRC)
 #define ENC_MAX   (RAW_MAX + RAW_MAX / 254u + 2u)
 typedef char fw_check_cfg_fits[(RAW_MAX >= PROTO_HDR + 4u + CFG_WIRE_BYTES + FW_EXT_MAX + PROTO_CRC) ? 1 : -1];
+typedef char fw_check_relay_fits[(RAW_MAX >= PROTO_HDR + FW_RELAY_REPLY_MAX + PROTO_CRC &&
+                                  RAW_MAX >= PROTO_HDR + FW_RELAY_REQ_MAX + PROTO_CRC) ? 1 : -1];
 typedef char fw_check_vsa_fits[(RAW_MAX >= PROTO_HDR + FW_VSA_REPLY_MAX + PROTO_CRC &&
                                 RAW_MAX >= PROTO_HDR + FW_VSA_REQ_MAX + PROTO_CRC) ? 1 : -1];
 typedef char fw_check_real[(sizeof(real_t) == 4u) ? 1 : -1];
@@ -267,6 +270,16 @@ static void on_vsa(uint8_t type, uint16_t seq, const uint8_t *p, uint16_t len)
     send((uint8_t)(type | MSG_REPLY), seq, n);
 }
 
+/* RELAY_CONFIG / RELAY_STEP: the relay autotune blocks of relay_fw.c (checked there first) */
+static void on_relay(uint8_t type, uint16_t seq, const uint8_t *p, uint16_t len)
+{
+    uint16_t n = 0u, detail = 0u;
+    uint8_t code = fw_relay_request(type, p, len, tx_raw + PROTO_HDR, &n, &detail);
+    if (code != 0u) { send_error(code, type, seq, detail); return; }
+    ++expect_seq;
+    send((uint8_t)(type | MSG_REPLY), seq, n);
+}
+
 static void on_stats(uint16_t seq)
 {
     uint8_t *q = tx_raw + PROTO_HDR;
@@ -313,6 +326,7 @@ static int handle(const uint8_t *enc, size_t n_enc)
             break;
         case MSG_STATS: on_stats(seq); break;
         case MSG_VSA_CONFIG: case MSG_VSA_STEP: on_vsa(type, seq, pl, len); break;
+        case MSG_RELAY_CONFIG: case MSG_RELAY_STEP: on_relay(type, seq, pl, len); break;
         case MSG_EXIT:
             ++expect_seq;
             send(MSG_EXIT | MSG_REPLY, seq, 0u);

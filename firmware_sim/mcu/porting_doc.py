@@ -53,6 +53,7 @@ def render(rep: dict) -> dict[str, str]:
         f"RLS_MAX {sz['rls_max']} / 3) | {sz['live_adaptive']} / {rls['3']['live_adaptive']} |",
         f"| `ijc_servo_cfg_t` (target) | {sz['ijc_servo_cfg_t']} |",
         f"| csrc/ code, all functions (`.text` + `.data`) | {_kib(rep['core_flash'])} |",
+        f"| relay autotune block `ijc_relay.o` (optional, not in the line above) | {_kib(rep.get('relay_flash', 0))} |",
         f"| reference firmware image (flash) | {_kib(img['flash'])} |",
         f"| firmware static RAM (servo slots, `ijc_adapt_t` slots, frame buffers) | {_kib(img['ram_static'])}, "
         f"plus {_kib(img['stack_region'])} of stack region |",
@@ -65,7 +66,7 @@ def render(rep: dict) -> dict[str, str]:
         f"{ic.get('base_stack')} / {ic.get('adaptive_stack')} |",
     ]) + "\n"
     b = rep["budget"]
-    rows = [("csrc/ code", _kib(b["core_flash"])), ("firmware flash", _kib(b["fw_flash"])),
+    rows = [("csrc/ code", _kib(b["core_flash"])), ("relay block code", _kib(b.get("relay_flash", 0))), ("firmware flash", _kib(b["fw_flash"])),
             ("static RAM", _kib(b["fw_ram_static"])),
             ("fixed-gain servo (`ijc_servo_t`)", f"{b['servo_ram_scheme']} B"),
             (f"`ijc_adapt_t` (RLS_MAX {sz['rls_max']})", f"{b['adapt_ram']} B"),
@@ -80,6 +81,8 @@ def render(rep: dict) -> dict[str, str]:
                   " / ".join(_n(b[f"insn_adapt_m{m}_max"]) for m in (1, 2, 3))),
                  ("instructions per step, adaptive model 1 / 2 / 3: mean",
                   " / ".join(_n(b[f"insn_adapt_m{m}_mean"]) for m in (1, 2, 3))),
+                 ("instructions per step, relay autotune block (`ijc_relay_step`), max",
+                  _n(b.get("insn_relay_max", 0))),
                  ("CPU load of the heaviest kind, 6 joints at 100 Hz, 168 MHz", f"{b['load_pct_x100'] / 100:g} %")]
     out["budgets"] = "\n".join(["| budget | limit |", "|---|---|"] + [f"| {a} | {v} |" for a, v in rows]) + "\n"
 
@@ -100,7 +103,10 @@ def render(rep: dict) -> dict[str, str]:
             "| adaptive model (parameters) | min | mean | max | `ijc_servo_init` |", "|---|---|---|---|---|"] + [
             f"| {lab} | {_n(a[k]['min'])} | {_n(a[k]['mean'])} | {_n(a[k]['max'])} | {_n(a[k]['init'] or 0)} |"
             for lab, k in (("model 1 (2 + 3N = 11)", "adapt-m1"), ("model 2 (3)", "adapt-m2"),
-                           ("model 3 (2N + 1 = 7)", "adapt-m3"))]) + "\n"
+                           ("model 3 (2N + 1 = 7)", "adapt-m3"))]
+            + ([f"| relay autotune block, `ijc_relay_step` (not a servo; its init is not counted) | "
+                f"{_n(ic['relay']['min'])} | {_n(ic['relay']['mean'])} | {_n(ic['relay']['max'])} | - |"]
+               if ic.get("relay") else [])) + "\n"
         worst_fixed = max(v["max"] for r in ("base", "zoh") for v in ic[r].values())
 
         def load(x: float) -> str:

@@ -2,7 +2,7 @@
  * proto.h -- the PIL / port wire protocol (host <-> target), version 2.
  *
  * Framing: every frame is  COBS(raw) 0x00 ; raw is, little-endian,
- *     u8  type      request types 0x01..0x06, 0x08, 0x09 (VSA, vsa_fw.h),
+ *     u8  type      request types 0x01..0x06, 0x08, 0x09 (VSA, vsa_fw.h), 0x0C, 0x0D (relay, relay_fw.h),
  *                   reply = request | 0x80,
  *                   0x7F = error (target -> host)
  *     u8  version   PROTO_VERSION
@@ -34,6 +34,7 @@ enum {
     MSG_HELLO = 0x01, MSG_CONFIG = 0x02, MSG_RESET = 0x03, MSG_STEP = 0x04,
     MSG_STATS = 0x05, MSG_EXIT = 0x06, MSG_ERROR = 0x7F, MSG_REPLY = 0x80,
     MSG_VSA_CONFIG = 0x08, MSG_VSA_STEP = 0x09,   /* VSA command blocks (vsa_fw.h) */
+    MSG_RELAY_CONFIG = 0x0C, MSG_RELAY_STEP = 0x0D, /* relay autotune blocks (relay_fw.h) */
     MSG_BOOT = 0x87                 /* target -> host once after reset: ready to receive */
 };
 

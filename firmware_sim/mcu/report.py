@@ -22,6 +22,8 @@ import sys
 BUDGET = {
     "core_flash": 20 * 1024,          # .text+.rodata of all csrc/ objects [bytes] (issue 11: the
                                       # derived-coefficient validation and the inlined step)
+    "relay_flash": 2 * 1024,          # .text+.rodata of csrc/ijc_relay.o, the optional autotune block
+                                      # (not in core_flash: a servo firmware links it only to tune) [bytes]
     "fw_flash": 32 * 1024,            # whole firmware image [bytes]
     "fw_ram_static": 64 * 1024,       # .data + .bss without the stack region [bytes]
     "servo_ram_scheme": 256,          # a fixed-gain servo: sizeof(ijc_servo_t) (no RLS memory) [bytes]
@@ -43,6 +45,7 @@ INSN_BUDGET = {
     "insn_adapt_m1_mean": 5000,       # mean per step (issue-11 target)
     "insn_adapt_m2_mean": 1200,       # mean per step (issue-11 target)
     "insn_adapt_m3_mean": 2500,       # mean per step (issue-11 target)
+    "insn_relay_max": 200,            # ijc_relay_step (autotune block), worst step of the counted run
     "load_pct_x100": 500,             # heaviest kind, 6 joints at 100 Hz, 168 MHz [0.01 %] (5 %)
 }
 P = os.environ.get("ARM_PREFIX", "arm-none-eabi-")
@@ -119,11 +122,16 @@ def main() -> int:
     print("== flash / RAM per object (arm-none-eabi-size; text = code + rodata) ==")
     print(f"  {'object':34s} {'text':>7s} {'data':>6s} {'bss':>6s}")
     core_text = 0
+    relay_text = 0
     for name, t, d, b in sizes(core + fw):
         print(f"  {os.path.relpath(name, xdir):34s} {t:7d} {d:6d} {b:6d}")
-        if "/core/" in name:
+        if name.endswith(os.path.join("core", "ijc_relay.o")):
+            relay_text = t + d
+        elif "/core/" in name:
             core_text += t + d
-    print(f"  {'csrc/ total (all functions)':34s} {core_text:7d}")
+    print(f"  {'csrc/ total (all functions, without the relay block)':34s} {core_text:7d}")
+    print(f"  {'csrc/ijc_relay.o (autotune, optional)':34s} {relay_text:7d}")
+    rep["relay_flash"] = relay_text
     rep["core_flash"] = core_text
     for name, t, d, b in sizes(elfs):
         stack = int(run(P + "nm", name).split("__stack_top")[0].split()[-2], 16) - \
@@ -232,6 +240,12 @@ def main() -> int:
                 if v["max"] > heavy[2]:
                     heavy = (lab, v["mean"], v["max"])
         insn_measured["load_pct_x100"] = int(round(heavy[2] * 6 * 100 / 168e6 * 1e4))
+        rl = ic.get("relay")
+        if rl:
+            print(f"  relay     ijc_relay_step {rl['min']:6d} {rl['mean']:8.1f} {rl['max']:6d}         "
+                  f"bit-identical to host float: {'yes' if rl['identical'] else 'NO'}")
+            insn_measured["insn_relay_max"] = int(rl["max"])
+            ok &= bool(rl["identical"])
         print(f"  over {ic.get('steps')} steps per run; stack high-water of the firmware: schemes "
               f"{ic.get('base_stack')} B, adaptive {ic.get('adaptive_stack')} B")
         print(f"  heaviest: {heavy[0]} -- 6 joints at 100 Hz on a 168 MHz M4: "
@@ -245,7 +259,7 @@ def main() -> int:
         print(f"  {os.path.basename(e)}: " + ("no double-precision arithmetic" if not bad else "; ".join(bad)))
         ok &= not bad
     measured = {
-        "core_flash": core_text, "fw_flash": img["flash"], "fw_ram_static": img["ram_static"],
+        "core_flash": core_text, "relay_flash": relay_text, "fw_flash": img["flash"], "fw_ram_static": img["ram_static"],
         "servo_ram_scheme": szs["servo_without_adapt"], "adapt_ram": szs["ijc_adapt_t"],
         "servo_ram_adaptive": szs["ijc_servo_t"] + szs["ijc_adapt_t"],
         "scheme3_live_state": szs["live_scheme3"],

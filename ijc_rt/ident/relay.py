@@ -45,6 +45,7 @@ class RelayBank:
         self.flags = RelayFlag(0)
         self.k = 0
         self.k_stop: int | None = None    # the period the relay stopped (done, aborted or faulted)
+        self.e_seen: list[float] = []     # the error of every step, as the block got it
 
     def __len__(self) -> int:
         return len(self.bank)
@@ -60,6 +61,7 @@ class RelayBank:
         e = float(self.inputs[self.joint, IN["pos_d"]] - self.inputs[self.joint, IN["pos"]])
         out, st = self.bank.step()
         out = np.array(out, copy=True)
+        self.e_seen.append(e)
         u, self.flags = self.relay.step(e)
         if self.k_stop is None and not (self.flags & RelayFlag.RUNNING) and self.k > 0:
             self.k_stop = self.k
@@ -84,6 +86,8 @@ class RelayRun:
         ``b_jj`` at the hold pose [kg m² or kg].
     t, u, q : ndarray
         The log (time, applied voltage, encoder position) up to the stop plus ``tail`` periods.
+    e : ndarray
+        The error the block got at every step of the whole run [rad].
     """
 
     flags: RelayFlag
@@ -96,6 +100,7 @@ class RelayRun:
     t: np.ndarray
     u: np.ndarray
     q: np.ndarray
+    e: np.ndarray
 
 
 def run_relay(s: Any, joint: int, cfg: RelayConfig, steps: int | None = None, tail: int = 100) -> RelayRun:
@@ -120,4 +125,5 @@ def run_relay(s: Any, joint: int, cfg: RelayConfig, steps: int | None = None, ta
         ku, tu = ultimate_point(P, A, cfg.d, cfg.hyst)
     end = n if bank.k_stop is None else min(n, bank.k_stop + tail)
     return RelayRun(bank.flags, P, A, cyc, ku, tu, float(effective_inertia(s.arm, q=b.q_d[0])[joint]),
-                    log.t[:end], log.u_applied[:end, 0, joint].copy(), log.pos_meas[:end, 0, joint].copy())
+                    log.t[:end], log.u_applied[:end, 0, joint].copy(), log.pos_meas[:end, 0, joint].copy(),
+                    np.asarray(bank.e_seen))

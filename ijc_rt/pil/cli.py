@@ -62,6 +62,33 @@ def parser() -> argparse.ArgumentParser:
     return ap
 
 
+def _relay_counts(steps: int) -> dict[str, Any]:
+    """The relay autotune block on the target, counted: a sinusoidal error of 37.3 samples per
+    period (a limit cycle of the size the Stanford joints show), ``steps`` samples; bit identity
+    to the host float build checked on every command."""
+    import numpy as np
+
+    from ..core.relay import Relay, RelayConfig
+    from .relay import PilRelay
+
+    cfg = RelayConfig(d=10.0, u_max=150.0, hyst=5.0, e_max=200.0, max_steps=100000, tol=0.02)
+    e = (30 * np.sin(2 * np.pi * np.arange(steps) / 37.3)).astype(np.float32)
+    host = Relay(cfg, 0.01, precision="float")
+    same = True
+    t = PilRelay(cfg, 0.01, count_instructions=True)
+    try:
+        for x in e:
+            same &= host.step(float(x)) == t.step(float(x))
+    finally:
+        t.close()
+    n = (t.icounts or {}).get("step")
+    if n is None or not n.size:
+        return {"identical": bool(same), "min": 0, "mean": 0.0, "max": 0}
+    print(f"relay block: ijc_relay_step min {int(n.min())}, mean {float(n.mean()):.1f}, max {int(n.max())} "
+          f"instructions over {steps} steps; bit-identical to host float: {'yes' if same else 'NO'}")
+    return {"identical": bool(same), "min": int(n.min()), "mean": round(float(n.mean()), 1), "max": int(n.max())}
+
+
 def main(argv: Sequence[str] | None = None) -> int:
     """Smoke runs on the emulated MCU versus the host float build, with instruction counts.
 
@@ -101,6 +128,8 @@ def main(argv: Sequence[str] | None = None) -> int:
     counts["adaptive"] = count_table(r, cfgs)
     counts["adaptive_stack"] = (r["stats"] or {}).get("stack_used")
     ok = ok and r["identical"] and r["faults"] == 0
+    counts["relay"] = _relay_counts(a.steps)
+    ok = ok and counts["relay"]["identical"]
     try:   # read by the cross report (make cross-report)
         with open(os.path.join(BUILD, "icounts.json"), "w", encoding="ascii") as fh:
             json.dump(counts, fh, indent=1)

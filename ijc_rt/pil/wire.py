@@ -34,6 +34,8 @@ class Msg(IntEnum):
     EXIT = 0x06
     VSA_CONFIG = 0x08
     VSA_STEP = 0x09
+    RELAY_CONFIG = 0x0C
+    RELAY_STEP = 0x0D
     ERROR = 0x7F
     REPLY = 0x80
     BOOT = 0x87
