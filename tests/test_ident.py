@@ -301,3 +301,26 @@ def test_relay_experiment_predicts_the_identified_model():
         f_prbs = fit(pl.u, pl.q, s.T)
         assert f_relay.k_m == pytest.approx(f_prbs.k_m, rel=0.10), j
         assert f_relay.T_m == pytest.approx(f_prbs.T_m, rel=0.10), j
+
+
+def test_closed_loop_log_without_excitation_is_flagged(tmp_path, capsys):
+    """The servo holding a still reference: the voltage moves with the noise only, the intervals are
+    wide (+-35 % measured) and the held-out fit poor, and identify says so (exit 1)."""
+    s = _noisy(S.load(S.resolve("default")))
+    pl = play(s, 0, np.zeros(1500))
+    p = tmp_path / "still.csv"
+    write_csv(p, pl.t, pl.u, pl.q)
+    rc = main(["identify", str(p)])
+    out = capsys.readouterr()
+    assert rc == 1 and "the data do not determine the drive" in out.out, out
+
+
+def test_parquet_log_reads_like_csv(tmp_path):
+    pa = pytest.importorskip("pyarrow")
+    import pyarrow.parquet as pq
+    c = _cols(800)
+    pq.write_table(pa.table({"time": c["t"], "voltage": c["u"], "position": c["q"]}), tmp_path / "log.parquet")
+    write_csv(tmp_path / "log.csv", c["t"], c["u"], c["q"])
+    from ijc_rt.ident.logs import load
+    a, b = load(tmp_path / "log.parquet"), load(tmp_path / "log.csv")
+    assert np.array_equal(a.q, b.q) and np.array_equal(a.u, b.u) and a.T == b.T

@@ -20,6 +20,12 @@ from .model import DriveFit, Z95, fit, percent_fit, simulate_increments, whitene
 #: condition number of the scaled ARX regressor above which the data are said not to excite
 #: the model (the intervals then mean little)
 COND_POOR = 1e6
+#: relative half-width of the 95 % interval of k_m or T_m above which the estimate is said to be
+#: undetermined: the information matrix (the regressor's conditioning against the noise) is too
+#: small.  A still closed-loop log gives +-35 %, a PRBS experiment under 0.5 % (tests/test_ident.py)
+REL_INTERVAL_POOR = 0.10
+#: held-out fit [%] below which the model is said not to explain the data
+FIT_POOR = 50.0
 
 
 @dataclass
@@ -77,12 +83,23 @@ def identify(log: JointLog, holdout: float = 0.3, coulomb: bool = False,
         warn.append(f"the regressor is badly conditioned (cond {f.cond:.3g} > {COND_POOR:g}): the input does "
                     "not excite the drive enough to tell its parameters apart; in closed loop, excite the "
                     "reference or add the excitation to the command (ijc-rt excite)")
+    rel = {nm: (params[nm]["interval95"][1] - params[nm]["interval95"][0]) / 2 / abs(params[nm]["value"])
+           for nm in ("k_m", "T_m")}
+    worst = max(rel, key=rel.get)
+    if rel[worst] > REL_INTERVAL_POOR:
+        warn.append(f"the data do not determine the drive: {worst} is known only to +-{100 * rel[worst]:.0f} % "
+                    f"(95 %); the input does not excite it. In closed loop the reference must excite (or add "
+                    "the excitation to the command, ijc-rt excite); a servo holding a still reference is not "
+                    "an experiment")
     derived: dict[str, Any] = {}
     if motor is not None:
         derived = _derived(f, motor)
     wh = whiteness(np.cumsum(res))
+    fp = percent_fit(dq_meas, dq_sim)
+    if fp < FIT_POOR:
+        warn.append(f"the model explains only {fp:.0f} % of the held-out data (fit below {FIT_POOR:g} %)")
     return {"T": log.T, "n": n, "estimation_rows": split, "parameters": params, "derived": derived,
-            "fit_percent": percent_fit(dq_meas, dq_sim), "residual_rms": float(np.sqrt(np.mean(res ** 2))),
+            "fit_percent": fp, "residual_rms": float(np.sqrt(np.mean(res ** 2))),
             "whiteness": wh, "cond": f.cond, "warnings": warn, "fit": f,
             "validation": {"t": log.t[split + 1:], "dq_meas": dq_meas, "dq_sim": dq_sim}}
 
