@@ -13,7 +13,7 @@ import warnings
 from typing import Sequence
 
 from . import adaptive_report, compare, demo, design, export_c, run, scenarios, sweep
-from ._user import EXTRAS, MissingExtra, UserError, WarningLog
+from ._user import EXTRAS, MissingExtra, UserError, WarningLog, fresh_line
 
 #: the subcommand modules, in the order ``ijc-rt --help`` lists them
 COMMANDS = (scenarios, run, demo, compare, adaptive_report, design, sweep, export_c)
@@ -46,6 +46,7 @@ def build_parser() -> argparse.ArgumentParser:
 
 
 def _error(msg: str) -> None:
+    fresh_line()
     print(f"ijc-rt: error: {' '.join(str(msg).split())}", file=sys.stderr)
 
 
@@ -59,8 +60,7 @@ def main(argv: Sequence[str] | None = None) -> int:
     debug = os.environ.get("IJC_RT_DEBUG", "") not in ("", "0")
     wlog = WarningLog(quiet=bool(getattr(a, "quiet", False)))
     a.warning_log = wlog
-    with warnings.catch_warnings():
-        wlog.install()
+    with warnings.catch_warnings(), wlog:
         try:
             return int(a.func(a))
         except MissingExtra as exc:

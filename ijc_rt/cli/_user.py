@@ -81,13 +81,48 @@ def output_dir(path: str, option: str) -> str:
     return path
 
 
+class LineTrackingStream:
+    """A text stream proxy that remembers whether its last write ended a line.
+
+    A progress bar redraws its line with ``\\r`` and leaves it open; a message written then
+    would be glued to the bar.  :func:`fresh_line` ends such an open line first, so every
+    warning and error of ``ijc-rt`` starts a line of its own whatever was drawn before.
+    Everything else (``isatty``, ``fileno``, ``encoding``...) is the wrapped stream's.
+    """
+
+    def __init__(self, raw: Any) -> None:
+        self.raw = raw
+        self.midline = False
+
+    def write(self, s: str) -> int:
+        """Write ``s`` to the wrapped stream and note whether the line is left open."""
+        n = self.raw.write(s)
+        if s:
+            self.midline = not s.endswith("\n")
+        return n
+
+    def __getattr__(self, name: str) -> Any:
+        return getattr(self.raw, name)
+
+
+def fresh_line(stream: Any = None) -> None:
+    """End the open line of ``stream`` (default ``sys.stderr``) if a :class:`LineTrackingStream`
+    says one is open (a progress bar); a no-op on any other stream."""
+    stream = sys.stderr if stream is None else stream
+    if getattr(stream, "midline", False):
+        stream.write("\n")
+
+
 class WarningLog:
     """Collects the warnings of a command: one clean line each, once per kind.
 
     Installed as ``warnings.showwarning`` by :func:`ijc_rt.cli.main`; a warning carrying a
     ``kind`` attribute (:class:`firmware_sim.plant.PlantLimitWarning`) is deduplicated by that
-    kind, any other by its category and text.  Lines go to stderr unless ``quiet``; every entry
-    is kept in :attr:`entries` for ``--json``.
+    kind, any other by its category and text.  Lines go to stderr unless ``quiet``, each on a
+    line of its own (used as a context manager, stderr is a :class:`LineTrackingStream` for the
+    command, so a line a progress bar left open is ended first); every entry is kept in
+    :attr:`entries` for ``--json``.  The log is per command: nothing an earlier command or
+    warning filter of the process left behind changes what it prints.
     """
 
     def __init__(self, quiet: bool = False) -> None:
@@ -109,6 +144,7 @@ class WarningLog:
             entry.update(fields)
         self.entries.append(entry)
         if not self.quiet:
+            fresh_line()
             print(f"warning: {msg}", file=sys.stderr)
 
     def showwarning(self, message: Warning | str, category: type[Warning], filename: str, lineno: int,
@@ -121,3 +157,13 @@ class WarningLog:
         warnings.simplefilter("always")
         warnings.showwarning = self.showwarning  # type: ignore[assignment]
         return self
+
+    def __enter__(self) -> "WarningLog":
+        """:meth:`install` and track stderr's open line (inside ``warnings.catch_warnings()``)."""
+        self._stderr = sys.stderr
+        sys.stderr = LineTrackingStream(sys.stderr)  # type: ignore[assignment]
+        return self.install()
+
+    def __exit__(self, *exc: object) -> None:
+        fresh_line()
+        sys.stderr = self._stderr
