@@ -31,9 +31,13 @@ def _gen():
 def report() -> dict:
     if shutil.which("make") is None:
         pytest.skip("make not available")
-    # the budget verdict is not this test's concern (make cross checks it): only the numbers
-    subprocess.run(["make", "-s", "cross-report"], cwd=ROOT, capture_output=True, text=True, timeout=900)
+    # a fresh measurement or nothing: the old report is removed first, and make's exit status is
+    # checked (a source that does not cross-compile, or a budget exceeded, fails here instead of
+    # leaving a stale build/cross/report.json to compare against)
     path = ROOT / "build" / "cross" / "report.json"
+    path.unlink(missing_ok=True)
+    r = subprocess.run(["make", "-s", "cross-report"], cwd=ROOT, capture_output=True, text=True, timeout=900)
+    assert r.returncode == 0, f"make cross-report failed (exit {r.returncode}):\n{r.stdout[-3000:]}{r.stderr[-3000:]}"
     assert path.exists(), "make cross-report produced no build/cross/report.json"
     return json.loads(path.read_text(encoding="utf-8"))
 
