@@ -6,6 +6,7 @@ import math
 
 import numpy as np
 import pytest
+from hypothesis import settings
 from hypothesis import strategies as st
 
 from firmware_sim.linear_joint import LinearDrive, LinearJointPlant
@@ -15,6 +16,15 @@ from ijc_rt import IjcConfigError, ServoBank, ServoConfig
 PRECISIONS = ["double", "float"]
 DT = {"double": np.float64, "float": np.float32}
 TOL_EXACT = {"double": 1e-14, "float": 2e-6}     # hand-computed values: a few roundings / float ulps
+
+
+def examples(n: int) -> int:
+    """``max_examples`` of a ``@given``: ``n`` at the scale of the loaded hypothesis profile.
+
+    The profiles of ``conftest.py`` set ``max_examples`` to 100 (``default``, ``ci``) or 2000
+    (``thorough``); a test's count is its ``n`` times that / 100, so ``make test-thorough``
+    (``HYPOTHESIS_PROFILE=thorough``) runs every property 20 times longer."""
+    return max(1, n * settings.default.max_examples // 100)
 
 
 def closed_loop(configs: list[ServoConfig], drive: LinearDrive, T: float, n: int,

@@ -25,7 +25,7 @@ from ijc_rt.adaptive import AdaptiveConfig, adaptive_servo
 from ijc_rt.constants import St
 from ijc_rt.servo import BUS_POS, BUS_VEL, IN_FIELDS, OUT_FIELDS
 
-from helpers import closed_loop
+from helpers import closed_loop, examples
 
 PRECS = ("double", "float")
 T = 0.01
@@ -249,7 +249,7 @@ def test_non_finite_input_latches_fault_estimates_untouched(precision):
     assert bank.faults[0] == 0
 
 
-@settings(max_examples=30, deadline=None)
+@settings(max_examples=examples(30), deadline=None)
 @given(precision=st.sampled_from(PRECS), model=st.sampled_from([1, 2, 3]),
        seed=st.integers(0, 2**16), scale=st.sampled_from([1e-3, 1.0, 1e3, 1e5]),
        kind=st.sampled_from(["random", "zero", "constant"]), lam=st.floats(0.9, 1.0))

@@ -10,8 +10,9 @@ from hypothesis.extra.numpy import arrays
 
 from firmware_sim import stanford as S
 from firmware_sim.arm import Link, SerialArm, combine_bodies, cube_inertia
+from helpers import examples
 
-SETTINGS = settings(max_examples=40, deadline=None)
+SETTINGS = settings(max_examples=examples(40), deadline=None)
 ANGLE = st.floats(-np.pi, np.pi, allow_nan=False)
 
 

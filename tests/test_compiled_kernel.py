@@ -10,6 +10,7 @@ from hypothesis import given, settings, strategies as st
 from firmware_sim import ckernel
 from firmware_sim.plant import ManipulatorPlant
 from firmware_sim.stanford import stanford_arm, stanford_drives
+from helpers import examples
 
 pytestmark = pytest.mark.skipif(not ckernel.AVAILABLE, reason="compiled kernel not built")
 TOL = 1e-12
@@ -42,7 +43,7 @@ def _rel(a: np.ndarray, b: np.ndarray) -> np.ndarray:
     return np.max(np.abs(a - b), axis=1) / np.maximum(np.max(np.abs(b), axis=1), 1e-300)
 
 
-@settings(max_examples=25, deadline=None)
+@settings(max_examples=examples(25), deadline=None)
 @given(seed=st.integers(0, 2**31 - 1), batch=st.integers(1, 70),
        drives=st.sampled_from(["voltage", "current", None]), payload=st.booleans(),
        gravity=st.sampled_from([(0.0, 0.0, -9.81), (1.3, -2.0, -9.5), (0.0, 0.0, 0.0)]))

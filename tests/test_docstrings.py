@@ -32,23 +32,6 @@ from ijc_rt._lib import Backend
 
 PACKAGES = (ijc_rt, firmware_sim)
 
-#: Modules that other engineers are reworking right now (issue 10: firmware_sim.plant and .rig are
-#: being optimised in another branch; gen_stanford_closed came with the merged speed branch) and
-#: that still lack docstrings; the names are listed in the issue-10 report instead of fixed here.
-#: The lead empties this set once those branches have landed.  An entry (a module name, or a
-#: package prefix ending in "." for its submodules) makes the module's test a non-strict xfail:
-#: a module that becomes complete shows as XPASS, and should then leave the set.
-IN_PROGRESS = {
-    "firmware_sim.elastic",               # 'soft' branch (merged fcc2d3b): motor_speeds, Reduced*.reset/step
-    "firmware_sim.vsa",                   # 'soft' branch: SinhSpring/ExpSpring methods, VsaJointPlant.reset
-    "ijc_rt.vsa",                         # 'soft' branch, being edited: VsaCommand.reset
-}
-
-
-def _in_progress(modname: str) -> bool:
-    return any(modname == p or (p.endswith(".") and modname.startswith(p)) for p in IN_PROGRESS)
-
-
 def public_modules() -> list[str]:
     names: list[str] = []
     for pkg in PACKAGES:
@@ -96,14 +79,7 @@ def undocumented(modname: str) -> list[str]:
     return missing
 
 
-def _module_params():
-    for modname in public_modules():
-        marks = [pytest.mark.xfail(reason="module in progress elsewhere (IN_PROGRESS)", strict=False)] \
-            if _in_progress(modname) else []
-        yield pytest.param(modname, marks=marks, id=modname)
-
-
-@pytest.mark.parametrize("modname", list(_module_params()))
+@pytest.mark.parametrize("modname", public_modules())
 def test_every_public_name_has_a_docstring(modname):
     missing = undocumented(modname)
     assert not missing, f"{len(missing)} public names without a docstring: {missing}"

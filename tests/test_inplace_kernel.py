@@ -5,9 +5,10 @@ from hypothesis import given, settings, strategies as st
 
 from firmware_sim.inplace_kernel import compile_inplace
 from firmware_sim.stanford import closed_form_dynamics, stanford_arm, stanford_cube_payload
+from helpers import examples
 
 
-@settings(max_examples=25, deadline=None)
+@settings(max_examples=examples(25), deadline=None)
 @given(seed=st.integers(0, 2**31 - 1), tilted=st.booleans(), batched=st.booleans())
 def test_inplace_accel_kernel_is_bit_identical(seed, tilted, batched):
     rng = np.random.default_rng(seed)

@@ -25,7 +25,7 @@ from ijc_rt import IjcConfigError, PI
 from ijc_rt.constants import SatFlag
 
 from helpers import (DT, PRECISIONS, TOL_EXACT, approx, check_error, finite_inputs, r, rel_err,
-                     signal_for)
+                     signal_for, examples)
 
 
 # --------------------------------------------------------------------------
@@ -48,7 +48,7 @@ def pi_reference(K: float, Ti: float, T: float, disc: str, e: np.ndarray) -> np.
 
 @pytest.mark.parametrize("precision", PRECISIONS)
 @pytest.mark.parametrize("disc", ["tustin", "backward_euler"])
-@settings(max_examples=40)
+@settings(max_examples=examples(40))
 @given(K=gain, Ti=tzero, T=period, seed=st.integers(0, 2**32 - 1))
 @example(K=2.0, Ti=0.5, T=0.01, seed=1)
 @example(K=7.3, Ti=0.0, T=1e-4, seed=2)
@@ -172,7 +172,7 @@ pi_gains = st.tuples(st.floats(0.05, 100.0), st.one_of(st.just(0.0), st.floats(1
 @pytest.mark.parametrize("precision", PRECISIONS)
 @pytest.mark.parametrize("aw", ["clamp", "backcalc"])
 @pytest.mark.parametrize("disc", ["tustin", "backward_euler"])
-@settings(max_examples=50)
+@settings(max_examples=examples(50))
 @given(g=pi_gains, lim=st.tuples(st.floats(-50, 0.0, exclude_max=True), st.floats(0.0, 50, exclude_min=True)),
        tt=st.floats(1.0, 20.0), data=st.data())
 def test_pi_limits_and_integrator_bounded(precision, aw, disc, g, lim, tt, data):
@@ -206,7 +206,7 @@ def _recovery(precision, disc, aw, K, Ti, T, umin, umax, n_sat, e_sat, e_leave, 
 @pytest.mark.parametrize("precision", PRECISIONS)
 @pytest.mark.parametrize("aw", ["clamp", "backcalc"])
 @pytest.mark.parametrize("disc", ["tustin", "backward_euler"])
-@settings(max_examples=60)
+@settings(max_examples=examples(60))
 @given(g=pi_gains, umax=st.floats(0.1, 20.0), span=st.floats(0.1, 40.0), tt=st.floats(1.0, 20.0),
        n_sat=st.integers(1, 300), e_sat=st.floats(1e-2, 1e4), data=st.data())
 def test_pi_recovery_bound(precision, aw, disc, g, umax, span, tt, n_sat, e_sat, data):
@@ -235,7 +235,7 @@ def test_pi_recovery_bound(precision, aw, disc, g, umax, span, tt, n_sat, e_sat,
 
 @pytest.mark.parametrize("precision", PRECISIONS)
 @pytest.mark.parametrize("disc", ["tustin", "backward_euler"])
-@settings(max_examples=30)
+@settings(max_examples=examples(30))
 @given(K=st.floats(0.5, 20.0), Ti=st.floats(0.0, 0.5), n_sat=st.integers(200, 600),
        e_sat=st.floats(5.0, 50.0))
 def test_pi_no_antiwindup_winds_up(precision, disc, K, Ti, n_sat, e_sat):
@@ -253,7 +253,7 @@ def test_pi_no_antiwindup_winds_up(precision, disc, K, Ti, n_sat, e_sat):
 @pytest.mark.parametrize("aw", ["clamp", "backcalc", "none"])
 @pytest.mark.parametrize("disc", ["tustin", "backward_euler"])
 @pytest.mark.parametrize("limits", [None, (-5.0, 5.0)])
-@settings(max_examples=40)
+@settings(max_examples=examples(40))
 @given(K=st.floats(0.5, 100.0), Ti=st.floats(2.0 / 0.5, 10.0),
        x=st.lists(st.one_of(st.floats(-100, 100),
                             st.sampled_from(["nan", "inf", "-inf", "big", "-big"])),

@@ -27,6 +27,7 @@ from ijc_rt.errors import IjcConfigError
 from ijc_rt.pil import wire
 from ijc_rt.pil.wire import ProtoErr
 from ijc_rt.servo import IN, OUT
+from helpers import examples
 
 ROOT = pil.ROOT
 U8 = {f: i for i, f in enumerate(pil.CFG_U8)}
@@ -101,7 +102,7 @@ def _crc32_bitwise(data: bytes) -> int:
     return crc ^ 0xFFFFFFFF
 
 
-@settings(max_examples=200, deadline=None)
+@settings(max_examples=examples(200), deadline=None)
 @given(hst.binary(max_size=700), hst.integers(0, 0xFFFF), hst.sampled_from(list(pil.Msg)))
 def test_frame_round_trip_and_crc(payload, seq, ftype):
     enc = pil.cobs_encode(payload)

@@ -24,6 +24,7 @@ from ijc_rt.errors import IjcConfigError
 from ijc_rt.pil import vsa as pvsa
 from ijc_rt.pil.wire import ProtoErr
 from ijc_rt.vsa import VSA_FAULT, VSA_HI, VSA_LO, VsaCommand, VsaConfig
+from helpers import examples
 
 ROOT = pil.ROOT
 
@@ -98,7 +99,7 @@ _cfg = hst.builds(VsaConfig, law=hst.sampled_from(["sinh", "exp"]), k=hst.floats
                   gear=hst.floats(0.5, 50.0), cmd=hst.sampled_from(["preset", "stiffness"]))
 
 
-@settings(max_examples=40, deadline=None)
+@settings(max_examples=examples(40), deadline=None)
 @given(cfg=_cfg, seq=hst.lists(hst.tuples(hst.lists(_real, min_size=N, max_size=N),
                                           hst.lists(_real, min_size=N, max_size=N)), min_size=1, max_size=12),
        qbar0=_real)

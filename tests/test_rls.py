@@ -17,6 +17,7 @@ from hypothesis import given, settings, strategies as st
 from ijc_rt import IjcConfigError
 from ijc_rt.rls import RLS, RLSConfig
 from ijc_rt.constants import RlsFlag
+from helpers import examples
 
 PRECS = ("double", "float")
 TOL = {"double": 1e-9, "float": 2e-3}
@@ -218,7 +219,7 @@ def _check_cov(r, trace_max):
     assert np.trace(F) <= trace_max * (1 + 1e-6)                     # bounded
 
 
-@settings(max_examples=25, deadline=None)
+@settings(max_examples=examples(25), deadline=None)
 @given(precision=st.sampled_from(PRECS), form=st.sampled_from(["apriori", "exact"]),
        bound=st.sampled_from(["reset", "scale"]),
        lam=st.floats(0.5, 1.0), kind=st.sampled_from(["zero", "constant"]),
@@ -244,7 +245,7 @@ def test_long_non_exciting_runs_stay_symmetric_pd_bounded(precision, form, bound
 finite_any = st.floats(allow_nan=False, allow_infinity=False, width=32)
 
 
-@settings(max_examples=40, deadline=None)
+@settings(max_examples=examples(40), deadline=None)
 @given(precision=st.sampled_from(PRECS), form=st.sampled_from(["apriori", "exact"]),
        lam=st.floats(0.5, 1.0), n=st.integers(1, 6),
        rows=st.lists(st.lists(finite_any, min_size=7, max_size=7), min_size=1, max_size=60))

@@ -18,7 +18,7 @@ from ijc_rt.constants import St
 from ijc_rt.design import Drive, design
 from ijc_rt.sampled import UnstableDesignError, check, max_omega_n, sampled_loop
 
-from helpers import closed_loop
+from helpers import closed_loop, examples
 
 DRV = Drive(9.9, 0.1)
 LIN = LinearDrive(9.9, 0.1, 20.0)
@@ -40,7 +40,7 @@ def test_sampled_model_reproduces_the_c_servo_on_the_plant(scheme, wn, X_R, tach
     np.testing.assert_allclose(log.u_cmd[:, 0, 0], u, atol=1e-9 * np.max(np.abs(u)))
 
 
-@settings(max_examples=30)
+@settings(max_examples=examples(30))
 @given(scheme=st.sampled_from(["scheme1", "scheme2", "scheme3"]), frac=st.floats(0.1, 1.0),
        zeta=st.floats(0.4, 1.3), g=st.floats(0.05, 3.0), wf=st.floats(60.0, 300.0),
        tach=st.booleans(), delay=st.booleans())

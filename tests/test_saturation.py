@@ -16,7 +16,7 @@ from hypothesis import assume, given, settings, strategies as st
 from ijc_rt import IjcConfigError, Saturation
 from ijc_rt.constants import SatFlag
 
-from helpers import DT, PRECISIONS, TOL_EXACT, check_error, finite_inputs, r
+from helpers import DT, PRECISIONS, TOL_EXACT, check_error, finite_inputs, r, examples
 
 
 # --------------------------------------------------------------------------
@@ -58,7 +58,7 @@ limit_pair = st.tuples(st.floats(-1e4, 1e4), st.floats(-1e4, 1e4)).map(sorted)
 
 
 @pytest.mark.parametrize("precision", PRECISIONS)
-@settings(max_examples=100)
+@settings(max_examples=examples(100))
 @given(lim=limit_pair, rate=st.one_of(st.just(0.0), st.floats(1e-3, 1e5)),
        T=st.floats(1e-4, 0.1), data=st.data())
 def test_saturation_bounds_and_rate(precision, lim, rate, T, data):
@@ -86,7 +86,7 @@ def test_saturation_bounds_and_rate(precision, lim, rate, T, data):
 
 
 @pytest.mark.parametrize("precision", PRECISIONS)
-@settings(max_examples=60)
+@settings(max_examples=examples(60))
 @given(x=st.lists(st.one_of(st.floats(-10, 10), st.sampled_from([math.nan, math.inf, -math.inf])),
                   min_size=1, max_size=80),
        rate=st.one_of(st.just(0.0), st.floats(1.0, 1e3)))

@@ -16,6 +16,7 @@ from ijc_rt import scenario as S
 from ijc_rt.cli import main
 from ijc_rt.design import DesignError, Drive, design
 from ijc_rt.scenario import schema
+from helpers import examples
 
 ROOT = Path(__file__).resolve().parents[1]
 SCEN = ROOT / "firmware_sim" / "scenarios"
@@ -263,7 +264,7 @@ def test_design_cli_refuses_scheme3_options_for_other_schemes(capsys, scheme, op
 
 
 # ---------------------------------------------------------------- design() at the scheme-1 boundary
-@settings(max_examples=300, deadline=None)
+@settings(max_examples=examples(300), deadline=None)
 @given(T_m=st.floats(1e-4, 10.0), zeta=st.floats(1e-2, 10.0), k_m=st.floats(1e-2, 1e3),
        ulp=st.integers(-3, 3))
 def test_scheme1_at_its_feasibility_boundary_raises_design_error_or_is_valid(T_m, zeta, k_m, ulp):

@@ -20,6 +20,7 @@ from hypothesis import strategies as st
 from ijc_rt import scenario as S
 from ijc_rt.cli import main
 from ijc_rt.scenario import schema
+from helpers import examples
 
 SCEN = Path(__file__).resolve().parents[1] / "firmware_sim" / "scenarios"
 SHIPPED = {p.stem: tomllib.loads(p.read_text(encoding="utf-8")) for p in sorted(SCEN.glob("*.toml"))}
@@ -145,7 +146,7 @@ def _meaningful(r: Any) -> None:
     assert r.metrics and all(np.isfinite(m["max_abs_err"]) for m in r.metrics)
 
 
-SLOW = settings(max_examples=60, deadline=None, suppress_health_check=[HealthCheck.too_slow])
+SLOW = settings(max_examples=examples(60), deadline=None, suppress_health_check=[HealthCheck.too_slow])
 
 
 @SLOW
@@ -166,7 +167,7 @@ def test_python_api_runs_or_names_a_key(case):
     _meaningful(r)
 
 
-@settings(max_examples=30, deadline=None, suppress_health_check=[HealthCheck.too_slow])
+@settings(max_examples=examples(30), deadline=None, suppress_health_check=[HealthCheck.too_slow])
 @given(mutated())
 def test_cli_exits_0_or_2_naming_a_key(tmp_path_factory, case):
     name, raw, log = case

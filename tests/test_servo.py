@@ -27,7 +27,7 @@ from ijc_rt.constants import St
 from ijc_rt.design import Drive, design
 from ijc_rt.servo import IN, IN_BASE, IN_FIELDS
 
-from helpers import DT, PRECISIONS, TOL_EXACT, approx, closed_loop, r
+from helpers import DT, PRECISIONS, TOL_EXACT, approx, closed_loop, r, examples
 
 
 # --------------------------------------------------------------------------
@@ -199,7 +199,7 @@ def _state_finite(bank):
 
 
 @pytest.mark.parametrize("precision", PRECISIONS)
-@settings(max_examples=15)
+@settings(max_examples=examples(15))
 @given(cfgs=bank_configs, seed=st.integers(0, 2**32 - 1), scale=st.sampled_from([1e-3, 1.0, 100.0, 1.0]))
 def test_servo_finite_inputs_finite_bounded_output(precision, cfgs, seed, scale):
     bank = ServoBank(list(cfgs), precision=precision)
@@ -218,7 +218,7 @@ def test_servo_finite_inputs_finite_bounded_output(precision, cfgs, seed, scale)
 
 
 @pytest.mark.parametrize("precision", PRECISIONS)
-@settings(max_examples=15)
+@settings(max_examples=examples(15))
 @given(cfgs=bank_configs, seed=st.integers(0, 2**32 - 1), n_good=st.integers(1, 40),
        col=st.integers(0, len(IN_BASE) - 1),    # the columns every fixed-gain scheme reads
        bad=st.sampled_from(["nan", "inf", "-inf", "over", "-over", "huge"]))
@@ -443,7 +443,7 @@ def disturbance_peak_prediction(gains, d: float) -> float:
     return float(np.max(np.abs(y)) * d)
 
 
-@settings(max_examples=25)
+@settings(max_examples=examples(25))
 @given(scheme=st.sampled_from(["scheme1", "scheme2", "scheme3"]),
        frac=st.floats(0.2, 1.0), zeta=st.floats(0.6, 1.2), g=st.floats(0.1, 0.6),
        d=st.floats(0.01, 0.2))

@@ -25,7 +25,7 @@ from scipy import signal
 import ijc_rt as ij
 from ijc_rt import IjcConfigError, StateVariableFilter
 
-from helpers import DT, PRECISIONS, TOL_EXACT, approx, check_error, rel_err, signal_for
+from helpers import DT, PRECISIONS, TOL_EXACT, approx, check_error, rel_err, signal_for, examples
 
 
 # --------------------------------------------------------------------------
@@ -83,7 +83,7 @@ def check_svf(precision, disc, wnT, zeta, T, seed, n=1200):
 
 @pytest.mark.parametrize("precision", PRECISIONS)
 @pytest.mark.parametrize("disc", ["tustin", "zoh"])
-@settings(max_examples=40)
+@settings(max_examples=examples(40))
 @given(p=st.data(), seed=st.integers(0, 2**32 - 1))
 def test_svf_matches_scipy(precision, disc, p, seed):
     wnT, zeta, T = p.draw(svf_params(precision))
@@ -121,7 +121,7 @@ def test_svf_zoh_series_branch_boundary(precision, wnT, side, factor):
 
 
 @pytest.mark.parametrize("disc", ["tustin", "zoh"])
-@settings(max_examples=60)
+@settings(max_examples=examples(60))
 @given(wnT=st.floats(1e-3, 3.1), zeta=st.one_of(st.floats(0.2, 3.0), st.sampled_from([1.0, 1 - 1e-6, 1 + 1e-6])),
        T=period)
 def test_svf_discrete_poles(disc, wnT, zeta, T):
@@ -278,7 +278,7 @@ def test_svf_steady_state(precision, disc):
 # --------------------------------------------------------------------------
 @pytest.mark.parametrize("precision", PRECISIONS)
 @pytest.mark.parametrize("disc", ["tustin", "zoh"])
-@settings(max_examples=60)
+@settings(max_examples=examples(60))
 @given(x=st.lists(st.one_of(st.floats(-1e3, 1e3), st.sampled_from([math.nan, math.inf, -math.inf])),
                   min_size=1, max_size=80),
        wnT=st.floats(0.01, 3.0), zeta=st.floats(0.2, 3.0))

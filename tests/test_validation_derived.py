@@ -17,6 +17,7 @@ from ijc_rt.constants import St
 from ijc_rt.errors import IjcConfigError
 from ijc_rt.rls import RLS
 from ijc_rt.servo import IN_FIELDS, ServoBank
+from helpers import examples
 
 PRECISIONS = ["double", "float"]
 
@@ -105,7 +106,7 @@ def raw_configs(draw, precision):
 
 
 @pytest.mark.parametrize("precision", PRECISIONS)
-@settings(max_examples=300)
+@settings(max_examples=examples(300))
 @given(data=st.data())
 def test_whatever_validates_steps(precision, data):
     cfg = data.draw(raw_configs(precision))
@@ -161,7 +162,7 @@ def test_bound_none_rejects_overflowing_n_sigma(precision):
 
 
 @pytest.mark.parametrize("precision", PRECISIONS)
-@settings(max_examples=40)
+@settings(max_examples=examples(40))
 @given(n=st.integers(1, 12), tmax=st.floats(1.0, 1e6), seed=st.integers(0, 2**31),
        lam=st.floats(0.5, 1.0))
 def test_scale_bound_is_exact(precision, n, tmax, seed, lam):

@@ -11,6 +11,7 @@ from scipy.optimize import brentq
 from firmware_sim.vsa import bench_summary, ExpSpring, SinhSpring, VsaDeflectionWarning, VsaJointPlant, vsa_bench_drives
 from ijc_rt.errors import IjcConfigError
 from ijc_rt.vsa import VSA_FAULT, VSA_HI, VSA_LO, VsaCommand, VsaConfig
+from helpers import examples
 
 K, A, DEFL = 0.0222, 6.7328, 0.8
 EXP = VsaConfig(law="exp", k=K, a=A)      # the bench's exp law: alpha = k, beta = a (decisions.md)
@@ -39,7 +40,7 @@ def test_stiffness_range_is_the_closed_form(law, prec):
         assert round(lo, 2) == 0.30 and round(hi, 1) == 32.6
 
 
-@settings(max_examples=300, deadline=None)
+@settings(max_examples=examples(300), deadline=None)
 @given(law=st.sampled_from(["sinh", "exp"]), prec=st.sampled_from(PREC),
        qbar=st.floats(-3.0, 3.0), p=st.floats(0.0, DEFL))
 def test_round_trip_qbar_p(law, prec, qbar, p):
@@ -55,7 +56,7 @@ def test_round_trip_qbar_p(law, prec, qbar, p):
     assert abs(qb - qbar) <= 4 * TOL[prec] * scale and abs(pp - p) <= 4 * TOL[prec] * scale
 
 
-@settings(max_examples=300, deadline=None)
+@settings(max_examples=examples(300), deadline=None)
 @given(law=st.sampled_from(["sinh", "exp"]), prec=st.sampled_from(PREC), frac=st.floats(0.0, 1.0))
 def test_round_trip_stiffness_preset_stiffness(law, prec, frac):
     """Over the whole achievable range: σ -> p -> σ, and p against numpy's arccosh / log."""
