@@ -74,10 +74,15 @@ sanitize:  ## C test driver under AddressSanitizer + UndefinedBehaviorSanitizer 
 
 test-c: lint-c sanitize  ## the C-level checks
 
-test-py: $(STAMP)  ## pytest only
-	$(PY) -m pytest
+test-py: $(STAMP)  ## pytest only (random order; skips allowed outside make test)
+	$(PY) -m pytest $(PYTEST_ARGS)
 
-test: $(STAMP) test-c test-py fuzz  ## everything CI runs (fuzzing: FUZZ_SECONDS per target, default 40)
+# make test = CI: every tool and extra installed first (test-deps, mk/test.mk), then a missing one is a
+# failure (IJC_RT_REQUIRE_ALL=1), the same hypothesis profile as CI (ci), a printed random-order seed
+test: export IJC_RT_REQUIRE_ALL := 1
+test: export HYPOTHESIS_PROFILE = $(TEST_PROFILE)
+test: PYTEST_ARGS = --randomly-seed=$(TEST_SEED) --continue-on-collection-errors
+test: test-deps test-c test-seed test-py fuzz  ## everything CI runs: install every tool, C checks, pytest (random order), fuzzing
 
 clean:  ## remove build products (keeps the venv)
 	rm -rf build $(OUT) .pytest_cache .hypothesis ijc_rt/core/_core_*.so ijc_rt/core/_core_*.c ijc_rt/core/_core_*.o *.egg-info

@@ -72,9 +72,14 @@ def test_version_scenarios_and_shipped_names(installed: dict[str, Path]) -> None
     assert r.returncode == 0 and json.loads(r.stdout)["scenario"] == "default"
     r = _ijc(installed, "run", "firmware_sim/scenarios/default.toml")
     assert r.returncode == 2 and r.stderr.count("\n") == 1 and "ijc-rt scenarios" in r.stderr
+    # the design verdicts are pinned, both ways: omega_n 20 passes the sampled-data check (exit 0,
+    # least damping 0.552 >= 0.3); omega_n 45 (X_R 300) is stable but fails the damping (exit 1, 0.160)
     r = _ijc(installed, "design", "scheme3", "--k-m", "9.9", "--T-m", "0.1", "--omega-n", "20", "--X-R", "80.8",
              "--svf-zeta", "1.5")
-    assert r.returncode in (0, 1) and "sampled" in r.stdout
+    assert r.returncode == 0 and "least damping 0.552 (required 0.3)" in r.stdout, r.stdout + r.stderr
+    r = _ijc(installed, "design", "scheme3", "--k-m", "9.9", "--T-m", "0.1", "--omega-n", "45", "--X-R", "300",
+             "--svf-zeta", "1.5")
+    assert r.returncode == 1 and "least damping 0.160 (required 0.3: FAILS" in r.stdout, r.stdout + r.stderr
 
 
 def test_missing_matplotlib_one_line_and_nothing_written(installed: dict[str, Path]) -> None:

@@ -3,7 +3,7 @@
 * equals scipy: C(s) = K (1 + s Ti)/s = (K Ti s + K)/s, Tustin = scipy
   ``bilinear([K Ti, K], [1, 0], fs=1/T)``, backward Euler = the z-domain TF
   K Ti + K T z/(z - 1) written out by hand, both run with ``lfilter`` from rest
-  (tolerance 1e-9 double, 1e-4 float, of max |c - ref| / max |ref|);
+  (tolerance 2e-13 double, 1e-5 float, of max |c - ref| / max |ref|, from the measured spread);
 * hand-computed steps of each discretisation and anti-windup (1e-14 double, 2e-6 float);
 * properties: output within limits, integrator inside [u_min, u_max] however long
   the saturation (clamp, backcalc); the documented recovery bound -- once the error has
@@ -31,7 +31,12 @@ from helpers import (DT, PRECISIONS, TOL_EXACT, approx, check_error, finite_inpu
 # --------------------------------------------------------------------------
 # equal an independent scipy.signal computation of the same transfer function
 # --------------------------------------------------------------------------
-TOL = {"double": 1e-9, "float": 1e-4}
+# max |c - ref| / max |ref| over 1500 samples.  Measured spread (`python tests/measure_tolerances.py
+# pi`, 400 random draws of this domain per precision and discretisation): float max 1.6e-6 (p99
+# 1.4e-6), double max 3.3e-14.  The rounding model agrees: an integrator accumulates about
+# sqrt(N) u, float u = 2^-24: sqrt(1500) * 6e-8 = 2.3e-6.  Tolerance ~6x the largest measured:
+# a coefficient wrong by 1e-5 (relative) fails (the former 1e-4 / 1e-9 were 60x / 30 000x the error).
+TOL = {"double": 2e-13, "float": 1e-5}
 gain = st.floats(0.05, 200.0)
 tzero = st.one_of(st.just(0.0), st.floats(1e-3, 3.0))
 period = st.floats(1e-4, 0.1)
@@ -69,8 +74,8 @@ def test_pi_reference_is_not_trivially_equal():
     than the tolerance, and so does a 1 % gain error."""
     e = signal_for(7, 500, "double")
     u, _ = PI(K=3.0, Ti=0.2, T=0.01, disc="tustin").run(e)
-    assert rel_err(u, pi_reference(3.0, 0.2, 0.01, "backward_euler", e)) > 1e-4
-    assert rel_err(u, pi_reference(3.03, 0.2, 0.01, "tustin", e)) > 1e-4
+    assert rel_err(u, pi_reference(3.0, 0.2, 0.01, "backward_euler", e)) > 100 * TOL["float"]
+    assert rel_err(u, pi_reference(3.03, 0.2, 0.01, "tustin", e)) > 100 * TOL["float"]
 
 
 # --------------------------------------------------------------------------

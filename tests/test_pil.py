@@ -174,13 +174,19 @@ def test_each_scheme_bit_identical_to_host_float_and_counted():
 
 def test_zoh_backcalc_feedforward_ratelimits_match_host():
     """Transcendental functions (ZOH SVF init: expf, cosf, ...) come from the
-    firmware's own float libm, not glibc: equality is not guaranteed by IEEE
-    there, so allow a few ulps; the servo step itself uses basic operations only."""
+    firmware's own float libm (firmware_sim/mcu/libm_min.c, <= 1 ulp), not glibc, so IEEE
+    does not promise equality; the servo step itself uses basic operations only.
+
+    Tolerance: measured, not guessed -- on these configurations the outputs are bit-identical
+    (max 0 ulp, status words equal; the emulator is deterministic, so there is no run-to-run
+    spread).  Equality is asserted: a libm or init change that moves a coefficient by an ulp
+    fails here and is reviewed (re-derive the bound then), instead of passing unseen."""
     cfgs = pil.smoke_configs("zoh")
     r = pil.run_compare(cfgs, steps=200, count=False)
     assert r["faults"] == 0
-    assert np.array_equal(r["status_pil"], r["status_host"]) or r["max_ulp"].max() <= 4
-    assert r["max_ulp"].max() <= 4, r["max_ulp"]
+    assert np.array_equal(r["status_pil"], r["status_host"])
+    assert r["max_ulp"].max() == 0, r["max_ulp"]
+    assert r["identical"]
 
 
 def test_uart_transport_matches_host():

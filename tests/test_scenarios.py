@@ -45,6 +45,15 @@ def test_scenario_round_trip_within_predicted_bound(results, name):
         # so the lag is about (K_D/K_P) max|q'_d| (joint space; x2 for the transients)
         for m in r.metrics:
             assert m["faults"] == 0 and abs(m["final_err"]) < 1e-3
+        if c.type == "op_space_pd":
+            # no closed-form lag for the Cartesian law near the singular cylinder (its lag is far
+            # above (K_D/K_P) |p'_d|), so the run is pinned: max |e| per joint [rad, rad, m] and at
+            # the gripper [m], measured by `python tests/measure_tolerances.py scenarios`.  The run
+            # is deterministic (compiled-kernel and numpy-RK4 plant paths agree to < 1e-8
+            # relative); rel 1e-3 leaves room for roundoff-level changes of the integration and
+            # catches any change of the law, its gains or the plant (0.1 % of the lag).
+            got = [m["max_abs_err"] for m in r.metrics] + [r.cartesian_max_err]
+            assert got == pytest.approx([0.88478, 0.81296, 0.25790, 0.25814], rel=1e-3)
         if c.type == "pd_gravity":
             lag = c.Kd / c.Kp * np.max(np.abs(r.built.qd_d), axis=0)
             for m, b in zip(r.metrics, lag):
@@ -66,14 +75,19 @@ def test_scenario_round_trip_within_predicted_bound(results, name):
 
 def test_linear_prediction_matches_the_nonlinear_plant_closely(results):
     """On the thesis runs without computed torque the linear sampled-data model
-    predicts the max error of every joint within 35 %."""
+    predicts the max error of every excited joint within 15 %.
+
+    Tolerance from the measured ratios measured/predicted (`python tests/measure_tolerances.py
+    scenarios`): 5.2: 1.128, 1.008, 0.988; 5.4.2: 0.994, 0.999, 1.001; 5.4.1: 0.995, 0.956 -- the
+    worst is 12.8 % (5.2 joint 1: the coupling and gravity the decoupled model leaves out);
+    15 % is that plus 2 points for roundoff-level changes of the plant, not the 35 % it was."""
     for name in ("thesis_5_2", "thesis_5_4_2", "thesis_5_4_1"):
         r = results[name]
         pred = np.max(np.abs(S.linear_prediction(r.built)), axis=0)
         meas = np.array([m["max_abs_err"] for m in r.metrics])
         big = pred > 1e-4
         assert big.any()
-        np.testing.assert_allclose(meas[big], pred[big], rtol=0.35)
+        np.testing.assert_allclose(meas[big], pred[big], rtol=0.15)
 
 
 def test_computed_torque_and_decentralized_feedforward_improve_tracking(results):
@@ -104,7 +118,9 @@ def test_payload_grasp_droop_and_recovery():
     assert droop > 5 * np.max(np.abs(e2[k - 10:k]))          # the cube makes joint 2 droop ...
     assert np.max(np.abs(e2[k + 40:])) < 0.15 * droop         # ... and within 0.4 s it has recovered
     pred = S.linear_prediction(r.built)[:, 1]
-    assert droop == pytest.approx(np.max(np.abs(pred[k:k + 30])), rel=0.35)
+    # measured droop / predicted = 1.156 (tests/measure_tolerances.py scenarios): the linear model
+    # sees the cube's weight, not the inertia change it brings; 20 % = that 15.6 % plus a margin
+    assert droop == pytest.approx(np.max(np.abs(pred[k:k + 30])), rel=0.20)
 
 
 def test_cli_run_json(capsys):
