@@ -2,7 +2,7 @@
 # ASan + UBSan, clang from Debian) and a line/branch coverage report of csrc/.
 # Included by the main Makefile (-include mk/*.mk).
 #
-#   make fuzz            every target for FUZZ_SECONDS (default 40) each; part of `make test`
+#   make fuzz            every target for FUZZ_TIME_<target> s (5-30; FUZZ_SECONDS=N for all); part of `make test`
 #   make fuzz-coverage   replay the corpora with an instrumented build: llvm-cov report of csrc/
 #   make fuzz-corpus     merge the new inputs that reach new coverage into tests/fuzz/corpus/
 #
@@ -13,7 +13,18 @@
 # out-of-limit output, a state change on a faulting step, an accepted config
 # that faults on benign input); the crash input is written to build/fuzz/.
 
-FUZZ_SECONDS ?= 40
+# seconds per target.  The checked-in corpus holds the coverage: in a 40 s run from it (fixed seed,
+# fresh clone) servo, proto, pi, sat and vsa reached no new edge (new features: 2, 0, 0, 2, 16),
+# adapt 1 new edge (50 features) and rls 2 (20 features); the inputs of that run are merged into the
+# corpus (make fuzz-corpus).  The two still exploring keep 30 s, the saturated ones run shorter.
+# FUZZ_SECONDS=N gives every target N seconds (exploratory runs: FUZZ_SECONDS=600 FUZZ_SEED=0).
+FUZZ_TIME_servo ?= 15
+FUZZ_TIME_adapt ?= 30
+FUZZ_TIME_rls   ?= 30
+FUZZ_TIME_proto ?= 5
+FUZZ_TIME_pi    ?= 5
+FUZZ_TIME_sat   ?= 5
+FUZZ_TIME_vsa   ?= 15
 # a fixed seed makes the bounded run in `make test` repeatable on the same corpus (what CI runs is
 # what was run here); FUZZ_SEED=0 draws a random seed for exploratory runs
 FUZZ_SEED    ?= 1
@@ -54,16 +65,18 @@ $(FDIR)/cov_%: tests/fuzz/*.c tests/fuzz/*.h $(CSRC) $(CHDR) firmware_sim/mcu/pr
 	@mkdir -p $(@D)
 	$(FUZZ_CC) $(FUZZ_CFLAGS) $(FUZZ_COV) $(FUZZ_DEF_$*) $(FUZZ_SRC_$*) -lm -o $@
 
-fuzz: $(patsubst %,$(FDIR)/fuzz_%,$(FUZZ_TARGETS))  ## libFuzzer + ASan/UBSan on servo, adaptive loop, RLS, frame decoder, PI, saturation, VSA (FUZZ_SECONDS each, default 40)
-	@for t in $(FUZZ_TARGETS); do \
+FUZZ_PLAN = $(foreach t,$(FUZZ_TARGETS),$(t):$(or $(FUZZ_SECONDS),$(FUZZ_TIME_$(t))))
+
+fuzz: $(patsubst %,$(FDIR)/fuzz_%,$(FUZZ_TARGETS))  ## libFuzzer + ASan/UBSan on servo, adaptive loop, RLS, frame decoder, PI, saturation, VSA (FUZZ_TIME_<target> s each, or FUZZ_SECONDS)
+	@for p in $(FUZZ_PLAN); do t=$${p%%:*}; s=$${p##*:}; \
 	  mkdir -p $(FDIR)/work/$$t tests/fuzz/corpus/$$t; \
-	  ./$(FDIR)/fuzz_$$t -max_total_time=$(FUZZ_SECONDS) -seed=$(FUZZ_SEED) -timeout=10 -rss_limit_mb=2048 -max_len=512 \
+	  ./$(FDIR)/fuzz_$$t -max_total_time=$$s -seed=$(FUZZ_SEED) -timeout=10 -rss_limit_mb=2048 -max_len=512 \
 	    -artifact_prefix=$(FDIR)/crash_$$t- -print_final_stats=1 \
 	    $(FDIR)/work/$$t tests/fuzz/corpus/$$t > $(FDIR)/log_$$t.txt 2>&1 \
 	  || { tail -40 $(FDIR)/log_$$t.txt; echo "fuzz: FINDING in target $$t (input in $(FDIR)/crash_$$t-*)"; exit 1; }; \
 	  printf "fuzz %-6s %10s executions in %ss, corpus %s inputs, %s\n" $$t \
 	    "$$(grep -o 'stat::number_of_executed_units: *[0-9]*' $(FDIR)/log_$$t.txt | grep -o '[0-9]*$$')" \
-	    $(FUZZ_SECONDS) "$$(ls $(FDIR)/work/$$t tests/fuzz/corpus/$$t | wc -l)" \
+	    $$s "$$(ls $(FDIR)/work/$$t tests/fuzz/corpus/$$t | wc -l)" \
 	    "$$(grep -o 'cov: [0-9]* ft: [0-9]*' $(FDIR)/log_$$t.txt | tail -1)"; \
 	done; echo "fuzz: no findings"
 
