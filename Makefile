@@ -19,7 +19,7 @@ help:  ## list the targets
 	@echo "ijc_rt -- independent-joint-control runtime"
 	@echo
 	@echo "  make run       install (venv + C build) and run the default scenario; prints metrics, writes plots to $(OUT)/"
-	@echo "  make test      install, build, and run every test (strict C build, ASan+UBSan C driver, pytest, fuzzing)"
+	@echo "  make test      install every tool, build, and run every test (strict C build, ASan+UBSan C driver, pytest in random order, fuzzing)"
 	@echo
 	@grep -hE '^[a-zA-Z_-]+:.*## ' $(MAKEFILE_LIST) | sort -u | \
 	  awk 'BEGIN{FS=":.*## "}{printf "  make %-12s %s\n", $$1, $$2}'
