@@ -3,7 +3,7 @@
 * equals scipy: C(s) = K (1 + s Ti)/s = (K Ti s + K)/s, Tustin = scipy
   ``bilinear([K Ti, K], [1, 0], fs=1/T)``, backward Euler = the z-domain TF
   K Ti + K T z/(z - 1) written out by hand, both run with ``lfilter`` from rest
-  (tolerance 1e-9 double, 1e-4 float, of max |c - ref| / max |ref|);
+  (tolerance 2e-13 double, 1e-5 float, of max |c - ref| / max |ref|, from the measured spread);
 * hand-computed steps of each discretisation and anti-windup (1e-14 double, 2e-6 float);
 * properties: output within limits, integrator inside [u_min, u_max] however long
   the saturation (clamp, backcalc); the documented recovery bound -- once the error has
@@ -25,13 +25,18 @@ from ijc_rt import IjcConfigError, PI
 from ijc_rt.core.constants import SatFlag
 
 from helpers import (DT, PRECISIONS, TOL_EXACT, approx, check_error, finite_inputs, r, rel_err,
-                     signal_for)
+                     signal_for, examples)
 
 
 # --------------------------------------------------------------------------
 # equal an independent scipy.signal computation of the same transfer function
 # --------------------------------------------------------------------------
-TOL = {"double": 1e-9, "float": 1e-4}
+# max |c - ref| / max |ref| over 1500 samples.  Measured spread (`python tests/measure_tolerances.py
+# pi`, 400 random draws of this domain per precision and discretisation): float max 1.6e-6 (p99
+# 1.4e-6), double max 3.3e-14.  The rounding model agrees: an integrator accumulates about
+# sqrt(N) u, float u = 2^-24: sqrt(1500) * 6e-8 = 2.3e-6.  Tolerance ~6x the largest measured:
+# a coefficient wrong by 1e-5 (relative) fails (the former 1e-4 / 1e-9 were 60x / 30 000x the error).
+TOL = {"double": 2e-13, "float": 1e-5}
 gain = st.floats(0.05, 200.0)
 tzero = st.one_of(st.just(0.0), st.floats(1e-3, 3.0))
 period = st.floats(1e-4, 0.1)
@@ -48,7 +53,7 @@ def pi_reference(K: float, Ti: float, T: float, disc: str, e: np.ndarray) -> np.
 
 @pytest.mark.parametrize("precision", PRECISIONS)
 @pytest.mark.parametrize("disc", ["tustin", "backward_euler"])
-@settings(max_examples=40)
+@settings(max_examples=examples(40))
 @given(K=gain, Ti=tzero, T=period, seed=st.integers(0, 2**32 - 1))
 @example(K=2.0, Ti=0.5, T=0.01, seed=1)
 @example(K=7.3, Ti=0.0, T=1e-4, seed=2)
@@ -69,8 +74,8 @@ def test_pi_reference_is_not_trivially_equal():
     than the tolerance, and so does a 1 % gain error."""
     e = signal_for(7, 500, "double")
     u, _ = PI(K=3.0, Ti=0.2, T=0.01, disc="tustin").run(e)
-    assert rel_err(u, pi_reference(3.0, 0.2, 0.01, "backward_euler", e)) > 1e-4
-    assert rel_err(u, pi_reference(3.03, 0.2, 0.01, "tustin", e)) > 1e-4
+    assert rel_err(u, pi_reference(3.0, 0.2, 0.01, "backward_euler", e)) > 100 * TOL["float"]
+    assert rel_err(u, pi_reference(3.03, 0.2, 0.01, "tustin", e)) > 100 * TOL["float"]
 
 
 # --------------------------------------------------------------------------
@@ -172,7 +177,7 @@ pi_gains = st.tuples(st.floats(0.05, 100.0), st.one_of(st.just(0.0), st.floats(1
 @pytest.mark.parametrize("precision", PRECISIONS)
 @pytest.mark.parametrize("aw", ["clamp", "backcalc"])
 @pytest.mark.parametrize("disc", ["tustin", "backward_euler"])
-@settings(max_examples=50)
+@settings(max_examples=examples(50))
 @given(g=pi_gains, lim=st.tuples(st.floats(-50, 0.0, exclude_max=True), st.floats(0.0, 50, exclude_min=True)),
        tt=st.floats(1.0, 20.0), data=st.data())
 def test_pi_limits_and_integrator_bounded(precision, aw, disc, g, lim, tt, data):
@@ -206,7 +211,7 @@ def _recovery(precision, disc, aw, K, Ti, T, umin, umax, n_sat, e_sat, e_leave, 
 @pytest.mark.parametrize("precision", PRECISIONS)
 @pytest.mark.parametrize("aw", ["clamp", "backcalc"])
 @pytest.mark.parametrize("disc", ["tustin", "backward_euler"])
-@settings(max_examples=60)
+@settings(max_examples=examples(60))
 @given(g=pi_gains, umax=st.floats(0.1, 20.0), span=st.floats(0.1, 40.0), tt=st.floats(1.0, 20.0),
        n_sat=st.integers(1, 300), e_sat=st.floats(1e-2, 1e4), data=st.data())
 def test_pi_recovery_bound(precision, aw, disc, g, umax, span, tt, n_sat, e_sat, data):
@@ -235,7 +240,7 @@ def test_pi_recovery_bound(precision, aw, disc, g, umax, span, tt, n_sat, e_sat,
 
 @pytest.mark.parametrize("precision", PRECISIONS)
 @pytest.mark.parametrize("disc", ["tustin", "backward_euler"])
-@settings(max_examples=30)
+@settings(max_examples=examples(30))
 @given(K=st.floats(0.5, 20.0), Ti=st.floats(0.0, 0.5), n_sat=st.integers(200, 600),
        e_sat=st.floats(5.0, 50.0))
 def test_pi_no_antiwindup_winds_up(precision, disc, K, Ti, n_sat, e_sat):
@@ -253,7 +258,7 @@ def test_pi_no_antiwindup_winds_up(precision, disc, K, Ti, n_sat, e_sat):
 @pytest.mark.parametrize("aw", ["clamp", "backcalc", "none"])
 @pytest.mark.parametrize("disc", ["tustin", "backward_euler"])
 @pytest.mark.parametrize("limits", [None, (-5.0, 5.0)])
-@settings(max_examples=40)
+@settings(max_examples=examples(40))
 @given(K=st.floats(0.5, 100.0), Ti=st.floats(2.0 / 0.5, 10.0),
        x=st.lists(st.one_of(st.floats(-100, 100),
                             st.sampled_from(["nan", "inf", "-inf", "big", "-big"])),
