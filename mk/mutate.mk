@@ -1,0 +1,60 @@
+# mk/mutate.mk -- mutation testing: do the tests fail when the code is wrong?
+# Included by the main Makefile (-include mk/*.mk).  Long runs, NOT part of `make test`.
+#
+#   make mutate-c    universalmutator over csrc/*.c; oracle: the C drivers (plain build, then
+#                    ASan+UBSan for what survives), then the block's fast pytest files
+#   make mutate-py   mutmut over the Python modules that hold the claims
+#   make mutate      both
+#
+#   MUTATE_FILES=csrc/ijc_pi.c    a subset (mutate-c: csrc files; mutate-py: module paths)
+#   make -j2 mutate-c             workers (or MUTATE_JOBS=2); default 1
+#   MUTATE_SAMPLE=300             at most this many mutants per C file, fixed seed (0: all)
+#   MUTATE_FRESH=1                discard earlier results (default: resume; survivors re-run)
+#
+# Results: out/mutation/c/{summary.json,survivors.txt,results.jsonl}, out/mutation/py/...;
+# the scores and the date are written into the generated section of tests/README.md.
+# Equivalent mutants, with the reason: tools/mutation/equivalent_c.txt, equivalent_py.txt.
+# Everything runs under `nice -n $(MUTATE_NICE)` (the machine is shared).
+
+MUTATE_FILES  ?=
+MUTATE_SAMPLE ?= 0
+MUTATE_FRESH  ?=
+MUTATE_NICE   ?= 15
+MUTATE_JOBS   ?= $(or $(patsubst -j%,%,$(filter -j%,$(MAKEFLAGS))),1)
+MUT_STAMP     := $(VENV)/.mutation-tools
+MUT_OUT       := $(OUT)/mutation
+
+.PHONY: mutate mutate-c mutate-py mutation-tools sanitize-mutants
+
+# the [mutation] extra of pyproject.toml, installed into the venv without rebuilding the package
+$(MUT_STAMP): $(STAMP) pyproject.toml
+	$(PY) -c "import tomllib; print('\n'.join(tomllib.load(open('pyproject.toml','rb'))['project']['optional-dependencies']['mutation']))" \
+	  | xargs $(PIP) install -q --disable-pip-version-check
+	@touch $@
+
+mutation-tools: $(MUT_STAMP)  ## (internal) install the [mutation] extra (universalmutator, mutmut)
+
+mutate-c: $(MUT_STAMP)  ## mutation score of csrc/*.c (universalmutator; long): out/mutation/c/, tests/README.md
+	PATH="$(abspath $(VENV))/bin:$$PATH" nice -n $(MUTATE_NICE) $(PY) tools/mutation/c_mutate.py \
+	  --files "$(MUTATE_FILES)" -j $(MUTATE_JOBS) --sample $(MUTATE_SAMPLE) --out $(MUT_OUT)/c \
+	  $(if $(MUTATE_FRESH),--fresh)
+	$(PY) tools/mutation/readme.py
+
+mutate-py: $(MUT_STAMP)  ## mutation score of the claim-holding Python modules (mutmut; long): out/mutation/py/, tests/README.md
+	PATH="$(abspath $(VENV))/bin:$$PATH" nice -n $(MUTATE_NICE) $(PY) tools/mutation/py_mutate.py \
+	  --files "$(MUTATE_FILES)" -j $(MUTATE_JOBS) --out $(MUT_OUT)/py $(if $(MUTATE_FRESH),--fresh)
+	$(PY) tools/mutation/readme.py
+
+mutate: mutate-c mutate-py  ## both mutation runs
+
+# the driver of the tests written for surviving mutants runs with the other C drivers
+sanitize: sanitize-mutants
+sanitize-mutants:
+	@mkdir -p build
+	@for p in double float; do \
+	  d=""; [ $$p = float ] && d="-DIJC_REAL_FLOAT"; \
+	  $(CC) -std=c99 -Wall -Wextra -Werror -ffp-contract=off -g -O1 $$d \
+	    -fsanitize=address,undefined -fno-sanitize-recover=all -fno-omit-frame-pointer \
+	    -Icsrc tests/c/test_mutants.c $(CSRC) -lm -o build/test_mutants_$$p || exit 1; \
+	  ASAN_OPTIONS=detect_leaks=1:abort_on_error=1 UBSAN_OPTIONS=print_stacktrace=1 \
+	    ./build/test_mutants_$$p || exit 1; done
