@@ -9,14 +9,23 @@
 #include <stdio.h>
 #include <math.h>
 #include <string.h>
+#include <float.h>
 #include "ijc_rt.h"
+
+#if IJC_REAL_IS_FLOAT
+#define R(x) x##f
+#else
+#define R(x) x
+#endif
 
 #include "check.h"
 
 #if IJC_REAL_IS_FLOAT
 #define PREC_NAME "float"
+#define REAL_MAX_T FLT_MAX
 #else
 #define PREC_NAME "double"
+#define REAL_MAX_T DBL_MAX
 #endif
 
 /* exact equality: every expected value below is exactly representable and the computation
@@ -27,8 +36,214 @@
         CHECK(a_ == b_, "%s: got %.17g, expected %.17g", what, a_, b_);                     \
     } while (0)
 
+
+/* ------------------------------------------------------------------------ */
+/* ijc_sat.c                                                                 */
+/* ------------------------------------------------------------------------ */
+static void sat_cfg(ijc_sat_cfg_t *c, real_t rate)
+{
+    ijc_sat_cfg_default(c);
+    c->enabled = true;
+    c->lo = R(-1.0);
+    c->hi = R(1.0);
+    c->rate = rate;
+}
+
+/* NULL guards: default/reset/run/step with NULL pointers are no-ops, init names IJC_E_NULL */
+static void test_sat_null_guards(void)
+{
+    ijc_sat_t s;
+    ijc_sat_cfg_t c;
+    real_t x[2] = {R(0.5), R(0.5)}, y[2] = {R(7.0), R(7.0)};
+    uint32_t f[2] = {99u, 99u};
+    ijc_sat_cfg_default(NULL);
+    ijc_sat_reset(NULL, R(0.5));
+    sat_cfg(&c, R(0.0));
+    CHECK(ijc_sat_init(&s, NULL, R(0.01)) == IJC_E_NULL, "sat_init(s, NULL) must be IJC_E_NULL");
+    CHECK(ijc_sat_init(NULL, &c, R(0.01)) == IJC_E_NULL, "sat_init(NULL, cfg) must be IJC_E_NULL");
+    CHECK(ijc_sat_init(&s, &c, R(0.01)) == IJC_OK, "sat_init ok");
+    ijc_sat_run(NULL, x, y, f, 2);
+    ijc_sat_run(&s, NULL, y, f, 2);
+    ijc_sat_run(&s, x, NULL, f, 2);
+    CHECK_EQ(y[0], 7.0, "sat_run with a NULL argument writes nothing (y[0])");
+    CHECK(f[0] == 99u, "sat_run with a NULL argument writes no flags");
+    CHECK_EQ(ijc_sat_step(&s, R(2.0), NULL), 1.0, "sat_step(flags = NULL) clamps");
+}
+
+/* run writes exactly n outputs (y[n] untouched) */
+static void test_sat_run_bounds(void)
+{
+    ijc_sat_t s;
+    ijc_sat_cfg_t c;
+    real_t x[4] = {R(0.5), R(2.0), R(-3.0), R(0.25)}, y[4] = {R(9.0), R(9.0), R(9.0), R(9.0)};
+    uint32_t f[4] = {7u, 7u, 7u, 7u};
+    sat_cfg(&c, R(0.0));
+    CHECK(ijc_sat_init(&s, &c, R(0.01)) == IJC_OK, "sat_init ok");
+    ijc_sat_run(&s, x, y, f, 3);
+    CHECK_EQ(y[0], 0.5, "run y[0]");
+    CHECK_EQ(y[1], 1.0, "run y[1]");
+    CHECK_EQ(y[2], -1.0, "run y[2]");
+    CHECK_EQ(y[3], 9.0, "run must not write y[n]");
+    CHECK(f[3] == 7u, "run must not write flags[n]");
+}
+
+/* init and reset start from 0 (a non-finite reset value also means 0) */
+static void test_sat_reset_value(void)
+{
+    ijc_sat_t s;
+    ijc_sat_cfg_t c;
+    sat_cfg(&c, R(25.0)); /* dmax = 25 * 0.01 = 0.25 */
+    CHECK(ijc_sat_init(&s, &c, R(0.01)) == IJC_OK, "sat_init ok");
+    CHECK_EQ(s.st.y_prev, 0.0, "init leaves y_prev = 0");
+    CHECK_EQ(ijc_sat_step(&s, R(1.0), NULL), 0.25, "first rate-limited step from 0");
+    ijc_sat_reset(&s, (real_t)NAN);
+    CHECK_EQ(s.st.y_prev, 0.0, "reset(NaN) means reset(0)");
+    ijc_sat_reset(&s, (real_t)INFINITY);
+    CHECK_EQ(s.st.y_prev, 0.0, "reset(inf) means reset(0)");
+}
+
+/* a value exactly on a limit passes unflagged; exactly one rate step is not rate-limited */
+static void test_sat_boundaries(void)
+{
+    ijc_sat_t s;
+    ijc_sat_cfg_t c;
+    uint32_t f = 99u;
+    sat_cfg(&c, R(0.0));
+    CHECK(ijc_sat_init(&s, &c, R(0.01)) == IJC_OK, "sat_init ok");
+    CHECK_EQ(ijc_sat_step(&s, R(1.0), &f), 1.0, "x = hi");
+    CHECK(f == 0u, "x = hi exactly: no flag (got %u)", (unsigned)f);
+    CHECK_EQ(ijc_sat_step(&s, R(-1.0), &f), -1.0, "x = lo");
+    CHECK(f == 0u, "x = lo exactly: no flag (got %u)", (unsigned)f);
+    sat_cfg(&c, R(25.0)); /* dmax = 0.25 */
+    CHECK(ijc_sat_init(&s, &c, R(0.01)) == IJC_OK, "sat_init ok");
+    CHECK_EQ(ijc_sat_step(&s, R(0.25), &f), 0.25, "up by exactly dmax");
+    CHECK(f == 0u, "a step of exactly dmax up is not rate-limited (got %u)", (unsigned)f);
+    CHECK_EQ(ijc_sat_step(&s, R(0.0), &f), 0.0, "down by exactly dmax");
+    CHECK(f == 0u, "a step of exactly dmax down is not rate-limited (got %u)", (unsigned)f);
+}
+
+/* limits have priority over the rate: a state above hi (apply() on a caller's state) comes
+ * back to hi at once, not by dmax per sample */
+static void test_sat_limits_over_rate(void)
+{
+    ijc_sat_t s;
+    ijc_sat_cfg_t c;
+    ijc_sat_state_t st;
+    uint32_t f = 0u;
+    sat_cfg(&c, R(25.0)); /* dmax = 0.25 */
+    CHECK(ijc_sat_init(&s, &c, R(0.01)) == IJC_OK, "sat_init ok");
+    st.y_prev = R(5.0);
+    CHECK_EQ(ijc_sat_apply(&s, &st, R(0.0), &f), 1.0, "state 5 above hi = 1: output hi");
+    CHECK_EQ(st.y_prev, 1.0, "the state follows the output");
+    st.y_prev = R(-5.0);
+    CHECK_EQ(ijc_sat_apply(&s, &st, R(0.0), &f), -1.0, "state -5 below lo = -1: output lo");
+}
+
+/* ------------------------------------------------------------------------ */
+/* cfg_default: every field of the documented defaults (ijc_rt.h), on a     */
+/* struct filled with garbage first                                         */
+/* ------------------------------------------------------------------------ */
+static void test_documented_defaults(void)
+{
+    ijc_sat_cfg_t sc;
+    ijc_pi_cfg_t pc;
+    ijc_svf_cfg_t fc;
+    memset(&sc, 0x5a, sizeof sc);
+    ijc_sat_cfg_default(&sc);
+    CHECK(!sc.enabled, "sat default: disabled");
+    CHECK_EQ(sc.lo, -1.0, "sat default lo");
+    CHECK_EQ(sc.hi, 1.0, "sat default hi");
+    CHECK_EQ(sc.rate, 0.0, "sat default rate");
+    memset(&pc, 0x5a, sizeof pc);
+    ijc_pi_cfg_default(&pc);
+    CHECK_EQ(pc.K, 1.0, "pi default K");
+    CHECK_EQ(pc.Ti, 0.0, "pi default Ti");
+    CHECK_EQ(pc.T, (real_t)0.01, "pi default T");
+    CHECK(pc.disc == IJC_DISC_TUSTIN, "pi default disc");
+    CHECK(pc.aw == IJC_AW_CLAMP, "pi default aw");
+    CHECK_EQ(pc.Tt, (real_t)0.1, "pi default Tt");
+    CHECK(!pc.limit, "pi default: no limits");
+    CHECK_EQ(pc.u_min, -1.0, "pi default u_min");
+    CHECK_EQ(pc.u_max, 1.0, "pi default u_max");
+    memset(&fc, 0x5a, sizeof fc);
+    ijc_svf_cfg_default(&fc);
+    CHECK_EQ(fc.wn, 100.0, "svf default wn");
+    CHECK_EQ(fc.zeta, (real_t)0.7, "svf default zeta");
+    CHECK_EQ(fc.T, (real_t)0.01, "svf default T");
+    CHECK(fc.disc == IJC_SVF_TUSTIN, "svf default disc");
+    CHECK(fc.input == IJC_SVF_POSITION, "svf default input");
+    ijc_pi_cfg_default(NULL);
+    ijc_svf_cfg_default(NULL);
+}
+
+/* ------------------------------------------------------------------------ */
+/* ijc_pi.c                                                                  */
+/* ------------------------------------------------------------------------ */
+/* NULL guards and run bounds; a non-finite error holds the previous output with flags NULL */
+static void test_pi_null_and_bounds(void)
+{
+    ijc_pi_t p;
+    ijc_pi_cfg_t c;
+    real_t e[4] = {R(1.0), R(1.0), R(1.0), R(1.0)}, u[4] = {R(9.0), R(9.0), R(9.0), R(9.0)};
+    uint32_t f[4] = {7u, 7u, 7u, 7u};
+    ijc_pi_cfg_default(&c);
+    c.K = R(2.0);
+    c.Ti = R(0.5);
+    c.T = R(0.25);
+    c.disc = IJC_DISC_BACKWARD_EULER;
+    CHECK(ijc_pi_init(&p, &c) == IJC_OK, "pi_init ok");
+    ijc_pi_reset(NULL, R(1.0));
+    ijc_pi_run(NULL, e, u, f, 3);
+    ijc_pi_run(&p, NULL, u, f, 3);
+    ijc_pi_run(&p, e, NULL, f, 3);
+    CHECK_EQ(u[0], 9.0, "pi_run with a NULL argument writes nothing");
+    CHECK(f[0] == 7u, "pi_run with a NULL argument writes no flags");
+    /* kp = K Ti = 1, ki = K T = 0.5 (backward Euler): u = e + I + 0.5 e, I += 0.5 e */
+    ijc_pi_run(&p, e, u, f, 3);
+    CHECK_EQ(u[0], 1.5, "pi_run u[0]");
+    CHECK_EQ(u[1], 2.0, "pi_run u[1]");
+    CHECK_EQ(u[2], 2.5, "pi_run u[2]");
+    CHECK_EQ(u[3], 9.0, "pi_run must not write u[n]");
+    CHECK(f[3] == 7u, "pi_run must not write flags[n]");
+    CHECK_EQ(ijc_pi_step(&p, (real_t)NAN, NULL), 2.5, "pi_step(NaN, flags NULL) holds");
+    CHECK_EQ(ijc_pi_step(&p, R(1.0), NULL), 3.0, "pi_step(flags NULL) steps");
+    ijc_pi_reset(&p, (real_t)NAN);
+    CHECK_EQ(p.st.I, 0.0, "pi_reset(NaN) means reset(0)");
+    CHECK_EQ(p.st.u_prev, 0.0, "pi_reset(NaN): held output 0");
+}
+
+/* "whatever validates must step": an unlimited integrator must stay below IJC_SIG_MAX =
+ * REAL_MAX / 2^24 over 2 * 65536 increments of K T; K T = 0.75 SIG_MAX / 65536 fails,
+ * 0.25 SIG_MAX / 65536 passes (both exact powers-of-two scalings of REAL_MAX) */
+static void test_pi_benign_bound(void)
+{
+    ijc_pi_cfg_t c;
+    real_t sig_max = REAL_MAX_T * R(5.9604645e-8);
+    ijc_pi_cfg_default(&c);
+    c.T = R(1.0);
+    c.Tt = R(1.0);
+    c.K = R(0.75) * sig_max / R(65536.0);
+    CHECK(ijc_pi_validate(&c) == IJC_E_PI_K, "pi: 2*65536*K*T = 1.5 SIG_MAX must be IJC_E_PI_K (got %d)",
+          (int)ijc_pi_validate(&c));
+    c.limit = true; /* clamped integrator: the bound does not apply */
+    CHECK(ijc_pi_validate(&c) == IJC_OK, "pi: the same gain with limits (clamp) is valid (got %d)",
+          (int)ijc_pi_validate(&c));
+    c.limit = false;
+    c.K = R(0.25) * sig_max / R(65536.0);
+    CHECK(ijc_pi_validate(&c) == IJC_OK, "pi: 2*65536*K*T = 0.5 SIG_MAX is valid (got %d)",
+          (int)ijc_pi_validate(&c));
+}
+
 int main(void)
 {
+    test_pi_benign_bound();
+    test_documented_defaults();
+    test_pi_null_and_bounds();
+    test_sat_null_guards();
+    test_sat_run_bounds();
+    test_sat_reset_value();
+    test_sat_boundaries();
+    test_sat_limits_over_rate();
     printf("test_mutants (%s): %ld checks passed, %ld failed\n", PREC_NAME, n_pass, n_fail);
     return n_fail ? 1 : 0;
 }

@@ -255,34 +255,35 @@ def test_mutant(job: dict) -> dict:
     with open(msrc, "wb") as fh:
         fh.write(text)
     res = dict(job, status="survived", killer="")
+
+    def done(status: str, why: str) -> dict:
+        res.update(status=status, killer=why, seconds=round(time.monotonic() - t0, 3))
+        return res
+
+    # double first: most mutants are rejected by the compiler or killed by the double drivers,
+    # and then the float build is never compiled
     objs: dict[str, str] = {}
-    same = True
+    same: dict[str, bool] = {}
     for prec in PRECISIONS:
         o = os.path.join(wdir, f"{src_name[:-2]}_{prec}.o")
         rc, _, out = compile_obj(msrc, o, prec, cwd_inc=wdir)
         if rc != 0:
             first = next((l for l in out.splitlines() if "error" in l), out.strip()[:200])
-            res.update(status="invalid", killer=f"does not compile ({prec}): {first[-160:]}")
-            res["seconds"] = round(time.monotonic() - t0, 3)
-            return res
+            return done("invalid", f"does not compile ({prec}): {first[-160:]}")
         objs[prec] = o
         with open(o, "rb") as fh:
-            same = same and sha(fh.read()) == base.obj_hash[(prec, src_name)]
-    if same:
-        res.update(status="equivalent", killer="TCE: object code identical to the original (-O1, double and float)")
-        res["seconds"] = round(time.monotonic() - t0, 3)
-        return res
-    for prec in PRECISIONS:
-        for d in base.drivers:
-            exe = os.path.join(wdir, f"{d}_{prec}")
-            rc, _, out = base.link_run(prec, d, {src_name: objs[prec]}, exe,
-                                       timeout=base.timeout(prec, d, args.timeout_scale))
-            if rc != 0:
-                why = "timeout" if rc is None else ("link error" if rc == "link" else f"exit {rc}")
-                fails = [l for l in out.splitlines() if l.startswith("FAIL")]
-                res.update(status="killed", killer=f"c:{d}:{prec} {why}" + (f" {fails[0][5:][:160]}" if fails else ""))
-                res["seconds"] = round(time.monotonic() - t0, 3)
-                return res
+            same[prec] = sha(fh.read()) == base.obj_hash[(prec, src_name)]
+        if not same[prec]:
+            for d in base.drivers:
+                exe = os.path.join(wdir, f"{d}_{prec}")
+                rc, _, out = base.link_run(prec, d, {src_name: o}, exe,
+                                           timeout=base.timeout(prec, d, args.timeout_scale))
+                if rc != 0:
+                    why = "timeout" if rc is None else ("link error" if rc == "link" else f"exit {rc}")
+                    fails = [l for l in out.splitlines() if l.startswith("FAIL")]
+                    return done("killed", f"c:{d}:{prec} {why}" + (f" {fails[0][5:][:160]}" if fails else ""))
+    if all(same.values()):
+        return done("equivalent", "TCE: object code identical to the original (-O1, double and float)")
     for prec in PRECISIONS:
         o = os.path.join(wdir, f"{src_name[:-2]}_{prec}.san.o")
         rc, _, out = compile_obj(msrc, o, prec, cwd_inc=wdir, san=True)
@@ -414,6 +415,17 @@ def summarize(results: list[dict], files: list[str], out: str, commit: str, wall
     return summ
 
 
+def sample_size(spec: str, f: str) -> int:
+    spec = spec.strip()
+    if "=" not in spec:
+        return int(spec or 0)
+    for part in spec.split(","):
+        name, _, n = part.partition("=")
+        if os.path.basename(name.strip()) == f:
+            return int(n)
+    return 0
+
+
 def main(argv=None) -> int:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--files", default="", help="space-separated csrc/*.c (default: all)")
@@ -424,8 +436,9 @@ def main(argv=None) -> int:
     ap.add_argument("--pytest-timeout", type=float, default=300.0)
     ap.add_argument("--no-pytest", dest="pytest", action="store_false")
     ap.add_argument("--nice", type=int, default=0, help="extra niceness of the workers")
-    ap.add_argument("--sample", type=int, default=0,
-                    help="test only this many mutants per file, drawn with a fixed seed (0: all)")
+    ap.add_argument("--sample", default="0",
+                    help="test only N mutants per file, drawn with a fixed seed (0: all); "
+                         "N or file=N,file=N,... (files not named: all)")
     ap.add_argument("--fresh", action="store_true", help="discard earlier results of these files")
     ap.add_argument("--report-only", action="store_true")
     args = ap.parse_args(argv)
@@ -454,12 +467,15 @@ def main(argv=None) -> int:
         js = generate(f, os.path.join(args.out, "mutants", f[:-2]))
         ids = {j["id"] for j in js}
         gen_counts[f] = len(js)
-        if args.sample and len(js) > args.sample:
+        n = sample_size(args.sample, f)
+        if n and len(js) > n:
             import random
-            js = sorted(random.Random(f).sample(js, args.sample), key=lambda j: j["id"])
+            js = sorted(random.Random(f).sample(js, n), key=lambda j: j["id"])
         for j in js:
             old = results.get((f, j["id"]))
             # survivors are always run again: the tests may have changed since
+            if args.report_only:
+                continue
             if args.fresh or not old or old.get("source_sha") != j["source_sha"] \
                     or old.get("mutant_sha") != j["mutant_sha"] or old["status"] == "survived":
                 results.pop((f, j["id"]), None)
@@ -484,10 +500,11 @@ def main(argv=None) -> int:
                 if done % 100 == 0 or r["status"] == "survived":
                     tag = "SURVIVED " + f"{r['file']}:{r['line']} {r['mutant']}" if r["status"] == "survived" else ""
                     print(f"  {done}/{len(jobs)} {tag}", flush=True)
-    # rewrite the log without superseded lines
-    with open(res_path, "w", encoding="utf-8") as log:
-        for k in sorted(results):
-            log.write(json.dumps(results[k]) + "\n")
+    # rewrite the log without superseded lines (not in --report-only: a run may be appending)
+    if not args.report_only:
+        with open(res_path, "w", encoding="utf-8") as log:
+            for k in sorted(results):
+                log.write(json.dumps(results[k]) + "\n")
     shutil.rmtree(args.work, ignore_errors=True)
     # the summary covers every file with results (a MUTATE_FILES subset adds to earlier runs)
     done_files = sorted({r["file"] for r in results.values()} | set(files))
