@@ -234,8 +234,84 @@ static void test_pi_benign_bound(void)
           (int)ijc_pi_validate(&c));
 }
 
+/* ijc_pi_update's inhibit argument (used by the servo's inner-limit signal): +1 freezes only a
+ * positive increment, -1 only a negative one. aw NONE, kp = 0, ki = K T = 0.5 (backward Euler),
+ * u_sat = u (no output limit involved). */
+static void test_pi_inhibit(void)
+{
+    static const struct { int inhibit; double e, I; } cases[] = {
+        {+1, 1.0, 0.0}, {+1, -1.0, -0.5}, {-1, -1.0, 0.0}, {-1, 1.0, 0.5}, {0, 1.0, 0.5}, {0, -1.0, -0.5},
+    };
+    ijc_pi_t p;
+    ijc_pi_cfg_t c;
+    size_t i;
+    ijc_pi_cfg_default(&c);
+    c.T = R(0.5);
+    c.disc = IJC_DISC_BACKWARD_EULER;
+    c.aw = IJC_AW_NONE;
+    CHECK(ijc_pi_init(&p, &c) == IJC_OK, "pi_init ok");
+    for (i = 0; i < sizeof cases / sizeof cases[0]; ++i) {
+        ijc_pi_state_t st = p.st;
+        real_t e = (real_t)cases[i].e;
+        real_t u = ijc_pi_output(&p, &st, e);
+        ijc_pi_update(&p, &st, e, u, u, cases[i].inhibit);
+        CHECK(st.I == (real_t)cases[i].I, "pi inhibit %d, e %g: I = %g, expected %g", cases[i].inhibit,
+              cases[i].e, (double)st.I, cases[i].I);
+    }
+}
+
+/* clamping anti-windup: the integrator freezes when the output is limited and the increment
+ * pushes further into the limit (from above and from below, also for a small excess
+ * 0 < u_sat - u <= 1). kp = K Ti = 2, ki = K T = 0.5 (backward Euler), limits [-1, 1]. */
+static void test_pi_clamp_direction(void)
+{
+    static const struct { double e, y, I; } cases[] = {
+        {1.0, 1.0, 0.0},     /* u = 2.5: limited from above, inc 0.5 > 0: frozen */
+        {-1.0, -1.0, 0.0},   /* u = -2.5: limited from below, inc -0.5 < 0: frozen */
+        {-0.5, -1.0, 0.0},   /* u = -1.25: u_sat - u = 0.25, inc -0.25 < 0: frozen */
+        {0.25, 0.625, 0.125} /* u = 0.625 inside the limits: integrates */
+    };
+    ijc_pi_t p;
+    ijc_pi_cfg_t c;
+    size_t i;
+    uint32_t f;
+    ijc_pi_cfg_default(&c);
+    c.K = R(1.0);
+    c.Ti = R(2.0);
+    c.T = R(0.5);
+    c.disc = IJC_DISC_BACKWARD_EULER;
+    c.aw = IJC_AW_CLAMP;
+    c.limit = true;
+    for (i = 0; i < sizeof cases / sizeof cases[0]; ++i) {
+        real_t y;
+        CHECK(ijc_pi_init(&p, &c) == IJC_OK, "pi_init ok");
+        y = ijc_pi_step(&p, (real_t)cases[i].e, &f);
+        CHECK(y == (real_t)cases[i].y, "pi clamp e %g: y = %g, expected %g", cases[i].e, (double)y, cases[i].y);
+        CHECK(p.st.I == (real_t)cases[i].I, "pi clamp e %g: I = %g, expected %g", cases[i].e,
+              (double)p.st.I, cases[i].I);
+    }
+}
+
+/* an output that overflows is a fault: the previous output is held, also with flags NULL */
+static void test_pi_overflow_fault_flags_null(void)
+{
+    ijc_pi_t p;
+    ijc_pi_cfg_t c;
+    uint32_t f = 0u;
+    ijc_pi_cfg_default(&c);
+    c.Ti = R(1.0); /* kp = 1, ki = K T / 2 = 0.005 (Tustin) */
+    CHECK(ijc_pi_init(&p, &c) == IJC_OK, "pi_init ok");
+    CHECK_EQ(ijc_pi_step(&p, REAL_MAX_T, NULL), 0.0, "pi: u = MAX + 0.005 MAX overflows, flags NULL: hold 0");
+    CHECK_EQ(ijc_pi_step(&p, REAL_MAX_T, &f), 0.0, "pi: overflow holds 0");
+    CHECK(f == IJC_SAT_FAULT, "pi: overflow raises IJC_SAT_FAULT (got %u)", (unsigned)f);
+    CHECK_EQ(p.st.I, 0.0, "pi: a faulting step leaves the integrator");
+}
+
 int main(void)
 {
+    test_pi_overflow_fault_flags_null();
+    test_pi_inhibit();
+    test_pi_clamp_direction();
     test_pi_benign_bound();
     test_documented_defaults();
     test_pi_null_and_bounds();

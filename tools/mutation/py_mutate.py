@@ -58,6 +58,24 @@ def load_equivalents() -> dict[str, str]:
     return eq
 
 
+def pending_names(mdir: str, files: list[str], sample: int) -> list[str] | None:
+    """Mutants of ``files`` without a result or that survived (None: not generated yet)."""
+    out: list[str] = []
+    for f in files:
+        paths = [f] if f.endswith(".py") else sorted(
+            os.path.relpath(p, mdir)[:-5] for p in glob.glob(os.path.join(mdir, f, "**", "*.py.meta"), recursive=True))
+        for rel in paths:
+            meta = os.path.join(mdir, rel + ".meta")
+            if not os.path.exists(meta):
+                return None
+            keys = sorted(json.load(open(meta, encoding="utf-8"))["exit_code_by_key"].items())
+            if sample and len(keys) > sample:
+                import random
+                keys = sorted(random.Random(rel).sample(keys, sample))
+            out += [k for k, code in keys if code is None or code in SURVIVED]
+    return out
+
+
 def git_commit() -> str:
     p = subprocess.run(["git", "-C", ROOT, "rev-parse", "HEAD"], capture_output=True, text=True)
     head = p.stdout.strip() or "unknown"
@@ -70,6 +88,8 @@ def main(argv=None) -> int:
     ap.add_argument("--files", default="", help="space-separated module paths (default: all configured)")
     ap.add_argument("--out", default=os.path.join(ROOT, "out", "mutation", "py"))
     ap.add_argument("-j", "--jobs", type=int, default=1)
+    ap.add_argument("--sample", type=int, default=0,
+                    help="at most this many mutants per module, fixed seed (0: all)")
     ap.add_argument("--fresh", action="store_true")
     ap.add_argument("--report-only", action="store_true")
     args = ap.parse_args(argv)
@@ -90,14 +110,24 @@ def main(argv=None) -> int:
     if args.fresh:
         shutil.rmtree(mdir, ignore_errors=True)
     if not args.report_only:
-        cmd = [mutmut_exe(), "run", "--max-children", str(args.jobs), *[module_glob(f) for f in files]]
+        # mutmut re-runs every mutant named on its command line and skips the others that have
+        # a result: name the ones without a result and the survivors (the tests may have
+        # changed), so that a run resumes; the first run (no .meta yet) names the module globs
+        names = pending_names(mdir, files or sorted(configured), args.sample)
+        if names is None:
+            names = [module_glob(f) for f in files] if files else []
+        elif not names:
+            print("mutate-py: every mutant has a result and none survived; nothing to run")
+        cmd = [mutmut_exe(), "run", "--max-children", str(args.jobs), *names]
         env = dict(os.environ)
         env.pop("CI", None)
-        with open(os.path.join(args.out, "run.log"), "w") as log:
-            p = subprocess.run(cmd, cwd=ROOT, stdout=log, stderr=subprocess.STDOUT, env=env)
-        if p.returncode != 0:
+        rc = 0
+        if names != []:
+            with open(os.path.join(args.out, "run.log"), "w") as log:
+                rc = subprocess.run(cmd, cwd=ROOT, stdout=log, stderr=subprocess.STDOUT, env=env).returncode
+        if rc != 0:
             tail = open(os.path.join(args.out, "run.log"), errors="replace").read()[-3000:]
-            print(f"mutate-py: mutmut run failed (exit {p.returncode}):\n{tail}", file=sys.stderr)
+            print(f"mutate-py: mutmut run failed (exit {rc}):\n{tail}", file=sys.stderr)
             return 1
     wall = time.monotonic() - t0
     eq = load_equivalents()

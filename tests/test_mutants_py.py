@@ -1,0 +1,97 @@
+"""Cases written because a mutant of the claim-holding Python modules survived the other tests
+(`make mutate-py`, tools/mutation/py_mutate.py).  Each test names what it pins down; the expected
+values are computed independently (numpy polynomial products, the closed forms of THEORY (B6.8)
+written out here) or are exact literals."""
+from __future__ import annotations
+
+import math
+
+import numpy as np
+import pytest
+
+from ijc_rt.design.gains import DesignError, Gains, drive_from_motor
+
+# relative tolerance for a handful of float operations done in a different order: a few ulps
+REL = 1e-14
+
+MOTOR = dict(R_a=1.5, K_t=0.25, K_B=0.3, J_m=2e-4, B_v=3e-3, gear=50.0, b_ii=2.0, G_v=4.0)
+
+
+def test_design_error_carries_condition_and_detail():
+    e = DesignError("X_R > 1", "X_R = 0.5")
+    assert e.condition == "X_R > 1"
+    assert e.detail == "X_R = 0.5"
+    assert str(e) == "infeasible design: X_R > 1 is violated (X_R = 0.5)"
+    assert isinstance(e, ValueError)
+
+
+def test_drive_from_motor_closed_form_with_and_without_friction():
+    m = MOTOR
+    inertia = m["J_m"] + m["b_ii"] / m["gear"] ** 2
+    den = m["R_a"] * m["B_v"] + m["K_B"] * m["K_t"]
+    d = drive_from_motor(**m)
+    assert d.k_m == pytest.approx(m["G_v"] * m["K_t"] / den, rel=REL)
+    assert d.T_m == pytest.approx(m["R_a"] * inertia / den, rel=REL)
+    d0 = drive_from_motor(**m, friction=False)
+    assert d0.k_m == pytest.approx(m["G_v"] / m["K_B"], rel=REL)
+    assert d0.T_m == pytest.approx(m["R_a"] * inertia / (m["K_B"] * m["K_t"]), rel=REL)
+    assert type(d.k_m) is float and type(d.T_m) is float
+    # G_v defaults to 1 and friction to True
+    d1 = drive_from_motor(*(m[k] for k in ("R_a", "K_t", "K_B", "J_m", "B_v", "gear", "b_ii")))
+    assert d1.k_m == pytest.approx(m["K_t"] / den, rel=REL)
+
+
+@pytest.mark.parametrize("name", ["R_a", "K_t", "K_B", "gear", "G_v"])
+@pytest.mark.parametrize("bad", [0.0, -1.0, math.nan, math.inf])
+def test_drive_from_motor_positive_parameters_named(name, bad):
+    with pytest.raises(DesignError) as ei:
+        drive_from_motor(**{**MOTOR, name: bad})
+    assert ei.value.condition == f"{name} > 0"
+    assert ei.value.detail == f"{name} = {bad!r}"
+
+
+@pytest.mark.parametrize("name", ["J_m", "B_v", "b_ii"])
+@pytest.mark.parametrize("bad", [-1e-9, math.nan, math.inf])
+def test_drive_from_motor_nonnegative_parameters_named(name, bad):
+    with pytest.raises(DesignError) as ei:
+        drive_from_motor(**{**MOTOR, name: bad})
+    assert ei.value.condition == "J_m, B_v, b_ii >= 0"
+    vals = {**MOTOR, name: bad}
+    assert ei.value.detail == f"J_m={vals['J_m']!r}, B_v={vals['B_v']!r}, b_ii={vals['b_ii']!r}"
+
+
+@pytest.mark.parametrize("name", ["J_m", "B_v", "b_ii"])
+def test_drive_from_motor_zero_is_allowed(name):
+    d = drive_from_motor(**{**MOTOR, name: 0.0})
+    assert d.k_m > 0 and d.T_m > 0
+
+
+def test_gains_as_dict_drops_only_the_drive():
+    g = Gains("scheme2", 10.0, 0.8, 3.0, 0.5, k_tp=2.0, K_P=7.0, drive=drive_from_motor(**MOTOR))
+    d = g.as_dict()
+    assert "drive" not in d
+    assert d == {"scheme": "scheme2", "omega_n": 10.0, "zeta": 0.8, "X_R": 3.0, "T_R": 0.5,
+                 "k_tp": 2.0, "k_tv": 1.0, "k_ta": 1.0, "K_P": 7.0, "T_P": 0.0, "K_V": 0.0,
+                 "T_V": 0.0, "K_A": 0.0, "T_A": 0.0, "real_pole": None}
+
+
+GAINS = dict(k_tp=2.0, k_tv=3.0, k_ta=5.0, K_P=7.0, T_P=11.0, K_V=13.0, T_V=17.0, K_A=19.0, T_A=23.0)
+
+
+@pytest.mark.parametrize("scheme", ["scheme1", "scheme2", "scheme3"])
+def test_equivalent_coefficients_are_the_expanded_products(scheme):
+    """R(s) s = sum of the nested PI products, expanded here with numpy.polymul (independent)."""
+    g = Gains(scheme, 10.0, 0.8, 1.0, 1.0, **GAINS)
+    G = GAINS
+    if scheme == "scheme1":    # K_P k_tp (1 + s T_P) / s
+        num = G["K_P"] * G["k_tp"] * np.array([G["T_P"], 1.0])
+    elif scheme == "scheme2":  # K_V (1 + s T_V)(K_P k_tp + k_tv s) / s
+        num = G["K_V"] * np.polymul([G["T_V"], 1.0], [G["k_tv"], G["K_P"] * G["k_tp"]])
+    else:                      # K_A (1 + s T_A)(K_V K_P k_tp + K_V k_tv s + k_ta s^2) / s
+        num = G["K_A"] * np.polymul([G["T_A"], 1.0],
+                                    [G["k_ta"], G["K_V"] * G["k_tv"], G["K_V"] * G["K_P"] * G["k_tp"]])
+    coeffs = list(num[::-1]) + [0.0] * (4 - len(num))   # Ki, Kp, Kd, Kdd
+    got = g.equivalent_coefficients()
+    assert set(got) == {"Ki", "Kp", "Kd", "Kdd"}
+    for k, want in zip(("Ki", "Kp", "Kd", "Kdd"), coeffs):
+        assert got[k] == pytest.approx(want, rel=REL), k
