@@ -10,7 +10,7 @@ import argparse
 import os
 import sys
 import warnings
-from typing import Sequence
+from typing import NoReturn, Sequence
 
 from . import adaptive_report, compare, demo, design, export_c, run, scenarios, sweep
 from ._user import EXTRAS, MissingExtra, UserError, WarningLog
@@ -22,26 +22,38 @@ COMMANDS = (scenarios, run, demo, compare, adaptive_report, design, sweep, expor
 EXIT_CODES = {
     0: "ok",
     1: "a check failed (design: the sampled-data check)",
-    2: "bad input: a scenario key or option out of its domain, a missing file, a missing optional package",
+    2: "bad input: a scenario key or option out of its domain, a missing file, a missing optional package, "
+       "a run too large for the memory limit (--max-memory)",
     3: "the run completed but a servo latched a fault (the summary names joint, time and fault bits)",
     4: "internal error (rerun with IJC_RT_DEBUG=1 for the traceback)",
+    130: "interrupted (Ctrl-C)",
 }
 
 
 def _epilog() -> str:
-    return "exit status:\n" + "\n".join(f"  {k}  {v}" for k, v in EXIT_CODES.items())
+    return "exit status:\n" + "\n".join(f"  {k:>3}  {v}" for k, v in EXIT_CODES.items())
+
+
+class OneLineParser(argparse.ArgumentParser):
+    """An argument parser whose errors are one line, as every other ``ijc-rt`` error:
+    ``ijc-rt: error: <what> (ijc-rt run --help)``, exit 2 (argparse prints the usage block first)."""
+
+    def error(self, message: str) -> NoReturn:
+        _error(f"{message} (see {self.prog} --help)")
+        raise SystemExit(2)
 
 
 def build_parser() -> argparse.ArgumentParser:
     """The ``ijc-rt`` argument parser with every subcommand of :data:`COMMANDS`."""
     from .. import __version__
 
-    p = argparse.ArgumentParser(prog="ijc-rt", description="independent-joint-control runtime",
+    p = OneLineParser(prog="ijc-rt", description="independent-joint-control runtime",
                                 epilog=_epilog(), formatter_class=argparse.RawDescriptionHelpFormatter)
     p.add_argument("--version", action="version", version=f"ijc-rt {__version__}")
     sub = p.add_subparsers(dest="cmd", required=True, metavar="COMMAND")
     for mod in COMMANDS:
         mod.add_parser(sub)
+    p.set_defaults(subcommands=sub.choices)
     return p
 
 
@@ -55,7 +67,9 @@ def main(argv: Sequence[str] | None = None) -> int:
     from ..errors import IjcConfigError
 
     p = build_parser()
-    a = p.parse_args(argv)
+    a, extra = p.parse_known_args(argv)
+    if extra:           # name the subcommand whose options these are not
+        a.subcommands[a.cmd].error(f"unrecognized arguments: {' '.join(extra)}")
     debug = os.environ.get("IJC_RT_DEBUG", "") not in ("", "0")
     wlog = WarningLog(quiet=bool(getattr(a, "quiet", False)))
     a.warning_log = wlog

@@ -75,6 +75,37 @@ def output_file(path: str, option: str) -> str:
     return path
 
 
+def plot_formats() -> dict[str, str]:
+    """Extension -> description of every format matplotlib's non-interactive canvas saves."""
+    from matplotlib.backend_bases import FigureCanvasBase
+
+    return dict(FigureCanvasBase.get_supported_filetypes())
+
+
+def plot_file(path: str, option: str = "--plot") -> str:
+    """Check a ``--plot`` file name before the run and return the name the plot will have.
+
+    An empty name is refused; a name without an extension gets ``.png`` (what matplotlib would
+    write, said up front so that the message names the real file); an extension matplotlib
+    cannot write is refused with the list of those it can; then :func:`output_file`.
+    Needs matplotlib (:func:`require_extra` names the extra when it is missing).
+    """
+    if not path.strip():
+        raise UserError(f"{option} {path!r}: expected a file name such as out/plot.png")
+    require_extra("matplotlib", option)
+    if path.endswith(("/", os.sep)) or Path(path).name in ("", ".", "..") or Path(path).is_dir():
+        raise UserError(f"{option} {path}: is a folder, expected a file name such as out/plot.png")
+    suffix = Path(path).suffix
+    if not suffix or suffix == ".":
+        path = path.rstrip(".") + ".png"
+        suffix = ".png"
+    fmts = plot_formats()
+    if suffix[1:].lower() not in fmts:
+        raise UserError(f"{option} {path}: matplotlib cannot write '{suffix}' files "
+                        f"(it writes {', '.join('.' + k for k in sorted(fmts))})")
+    return output_file(path, option)
+
+
 def output_dir(path: str, option: str) -> str:
     """Check an output folder of ``option`` before the run (created, writable).  Returns ``path``."""
     _writable_dir(Path(path), option, path)

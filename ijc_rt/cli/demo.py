@@ -7,16 +7,15 @@ import sys
 
 from ._common import jsonable
 
-from ._user import output_file, require_extra
+from ._user import plot_file
 
 
 def cmd(a: argparse.Namespace) -> int:
     """Run ``ijc-rt demo`` with the parsed arguments ``a``; return the exit status."""
     from ..studies.demo import DemoSetup, format_table, plot_demo, run_demo
 
-    if a.plot:
-        require_extra("matplotlib", "--plot")
-        output_file(a.plot, "--plot")
+    if a.plot is not None:
+        a.plot = plot_file(a.plot)
 
     s = DemoSetup(delay=a.delay, precision=a.precision)
     rows, log, names = run_demo(s)
@@ -26,7 +25,7 @@ def cmd(a: argparse.Namespace) -> int:
         print(f"single-joint demo (T = {s.T} s, encoder {s.encoder_cpr} cpr, 12-bit DAC +-10 V, "
               f"delay {'on' if s.delay else 'off'}, {s.precision})")
         print(format_table(rows))
-    if a.plot:
+    if a.plot is not None:
         plot_demo(log, names, s, a.plot)
         print(f"plot written to {a.plot}", file=sys.stderr)
     return 0

@@ -13,12 +13,27 @@ def cmd(a: argparse.Namespace) -> int:
     """Run ``ijc-rt export-c`` with the parsed arguments ``a``; return the exit status."""
     from ..export import CheckFailed, export_c
 
-    out = output_file(a.output, "-o")
+    to_stdout = a.output == "-"
+    out = "-" if to_stdout else output_file(a.output, "-o")
     try:
         text, joints = export_c(a.scenario, variant=a.variant, force=a.force)
     except CheckFailed as exc:
         print(f"ijc-rt: export-c: the discrete check failed: {exc}", file=sys.stderr)
         return 1
+    if to_stdout:
+        sys.stdout.write(text)
+        sys.stdout.flush()
+    else:
+        _write_atomic(out, text)
+    if not a.quiet:
+        kinds = ", ".join(f"{je.joint}: {je.config.scheme}" for je in joints)
+        where = "standard output" if to_stdout else out
+        print(f"wrote {where}: {len(joints)} joint configs ({kinds})", file=sys.stderr)
+    return 0
+
+
+def _write_atomic(out: str, text: str) -> None:
+    """Write ``text`` to ``out`` through a temporary file in the same folder (no half-written header)."""
     d = os.path.dirname(os.path.abspath(out))
     try:
         fd, tmp = tempfile.mkstemp(prefix=".export_c_", suffix=".h", dir=d)
@@ -34,10 +49,6 @@ def cmd(a: argparse.Namespace) -> int:
     finally:
         if os.path.exists(tmp):
             os.unlink(tmp)
-    if not a.quiet:
-        kinds = ", ".join(f"{je.joint}: {je.config.scheme}" for je in joints)
-        print(f"wrote {out}: {len(joints)} joint configs ({kinds})", file=sys.stderr)
-    return 0
 
 
 def add_parser(sub: argparse._SubParsersAction) -> None:
@@ -49,7 +60,8 @@ def add_parser(sub: argparse._SubParsersAction) -> None:
                                    "2 for a scenario that is not exportable (centralized controller, soft "
                                    "joints) or a config the core rejects.")
     r.add_argument("scenario", help="a scenario file, or a shipped name such as thesis_5_2")
-    r.add_argument("-o", "--output", required=True, metavar="FILE.h", help="the header to write")
+    r.add_argument("-o", "--output", required=True, metavar="FILE.h",
+                   help="the header to write ('-': standard output)")
     r.add_argument("--variant", metavar="NAME", help="merge the file's [variants.NAME] table over it")
     r.add_argument("--force", action="store_true", help="export even when a discrete check fails")
     r.add_argument("--quiet", action="store_true", help="no summary line on stderr")

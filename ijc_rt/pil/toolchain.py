@@ -120,7 +120,11 @@ def _stage() -> None:
         if not os.path.lexists(link):
             os.symlink(target, link)
     mk = os.path.join(ROOT, "Makefile")
-    if not os.path.exists(mk) or open(mk, encoding="ascii").read() != _STUB_MAKEFILE:
+    current = None
+    if os.path.exists(mk):
+        with open(mk, encoding="ascii") as fh:
+            current = fh.read()
+    if current != _STUB_MAKEFILE:
         with open(mk, "w", encoding="ascii") as fh:
             fh.write(_STUB_MAKEFILE)
 

@@ -54,12 +54,41 @@ class Built:
     batch: int
 
 
-def effective_inertia(s: Scenario, q_d: np.ndarray) -> np.ndarray:
+#: samples per chunk of the per-sample work of :func:`build` (the progress line moves per chunk,
+#: and the arm dynamics' temporaries stay a few MB instead of growing with the run)
+CHUNK = 16384
+
+
+def _per_sample(fn: Callable[..., np.ndarray], arrays: tuple[np.ndarray, ...], progress: Any) -> np.ndarray:
+    """``fn(*arrays)`` evaluated over the leading (sample) axis in chunks of :data:`CHUNK`; ``fn``
+    must act on each sample alone (the result is then the one of a single call, bit for bit)."""
+    n = arrays[0].shape[0]
+    out: np.ndarray | None = None
+    for i in range(0, n, CHUNK):
+        part = fn(*(a[i:i + CHUNK] for a in arrays))
+        if out is None:
+            out = np.empty((n,) + part.shape[1:], part.dtype)
+        out[i:i + CHUNK] = part
+        if progress is not None:
+            progress.advance(part.shape[0])
+    assert out is not None
+    return out
+
+
+def effective_inertia(s: Scenario, q_d: np.ndarray, progress: Any = None) -> np.ndarray:
     """b_ii per joint [kg m^2 or kg] for the design: ``controller.inertia_average`` of ``s``
-    over the desired joint path ``q_d`` (steps, joints), times ``controller.design_inertia_scale``."""
+    over the desired joint path ``q_d`` (steps, joints), times ``controller.design_inertia_scale``.
+    ``progress`` (a :class:`~ijc_rt.scenario.progress.RunProgress`) counts the samples done."""
     mode = s.controller.inertia_average
     if mode == "start":
         b = _inertia(s.arm, q=q_d[0])
+    elif mode == "trajectory":
+        if progress is not None:
+            progress.phase("inertia along the path", q_d.shape[0])
+        diag = _per_sample(lambda q: np.diagonal(s.arm.mass_matrix(q), axis1=-2, axis2=-1), (q_d,), progress)
+        # mean along each joint's own contiguous row: numpy then sums pairwise along the path, as it
+        # does for the strided diagonal of one big mass-matrix call (same bits as joint_models)
+        b = np.ascontiguousarray(diag.T).mean(axis=1)
     else:
         b = _inertia(s.arm, average=mode, q_traj=q_d)
     return b * s.controller.design_inertia_scale
@@ -204,7 +233,8 @@ def servo_configs(s: Scenario, b_bar: np.ndarray) -> tuple[list[ServoConfig], li
     return cfgs, gains
 
 
-def build(s: Scenario, batch: int = 1, servo_factory: Callable[..., Any] | None = None) -> Built:
+def build(s: Scenario, batch: int = 1, servo_factory: Callable[..., Any] | None = None,
+          progress: Any = None) -> Built:
     """Instantiate plant, servos, references and feedforward for ``batch`` copies of ``s``.
 
     Parameters
@@ -214,13 +244,19 @@ def build(s: Scenario, batch: int = 1, servo_factory: Callable[..., Any] | None 
         Copies run side by side.
     servo_factory : callable, optional
         ``factory(configs) -> bank`` (e.g. the PIL bank); default :class:`ijc_rt.servo.ServoBank`.
+    progress : RunProgress, optional
+        Told each phase of the build (:mod:`ijc_rt.scenario.progress`).
     """
     assert s.drives is not None and s.trajectory is not None and s.sensors is not None
     N = s.steps
     t = np.arange(N) * s.T
-    q_d, qd_d, qdd_d, jerk_d = s.trajectory.sample(t)
+    if progress is not None:
+        progress.phase("desired path")
+    q_d, qd_d, qdd_d, jerk_d = s.trajectory.sample(t)   # one call: a Cartesian path is unwrapped along it
     gear = np.asarray(s.drives.gear, float)
-    b_bar = effective_inertia(s, q_d)
+    b_bar = effective_inertia(s, q_d, progress)
+    if progress is not None:
+        progress.phase("plant and servos")
     try:
         plant = ManipulatorPlant(s.arm, s.drives, batch=batch, dt_control=s.T, substep=s.substep,
                                  q0=q_d[0], warn_limits=True)
@@ -247,8 +283,14 @@ def build(s: Scenario, batch: int = 1, servo_factory: Callable[..., Any] | None 
     def tile(x: np.ndarray) -> np.ndarray:
         return np.repeat((x * gear)[:, None, :], batch, axis=1)
 
+    if progress is not None:
+        progress.phase("feedforward", N)
+    drives, mode = s.drives, c.computed_torque
+    v_ff = _per_sample(lambda q, qd, qdd: computed_torque_voltage(s.arm, drives, b_bar, q, qd, qdd, mode),
+                       (q_d, qd_d, qdd_d), progress)
+    if progress is not None:
+        progress.phase("allocating")
     ref = Reference(tile(q_d), tile(qd_d), tile(qdd_d), tile(jerk_d))
-    v_ff = computed_torque_voltage(s.arm, s.drives, b_bar, q_d, qd_d, qdd_d, c.computed_torque)
     v_ff = np.repeat(v_ff[:, None, :], batch, axis=1)
     dist = None
     if s.disturbances:

@@ -64,7 +64,43 @@ def load(path: str | Path, variant: str | None = None) -> Scenario:
         raise ScenarioError("file", str(p), f"cannot be read: {exc.strerror or exc}") from None
     except tomllib.TOMLDecodeError as exc:
         raise ScenarioError("file", str(p), f"not valid TOML: {exc}") from None
-    return from_dict(raw, source=str(p), variant=variant)
+    s = from_dict(raw, source=str(p), variant=variant)
+    check_variants(raw, str(p), skip=s.variant)
+    return s
+
+
+def _in_table(doc: Any, dotted: str) -> bool:
+    """Whether the dotted key ``a.b.c`` is written in the nested table ``doc``."""
+    for part in dotted.split("."):
+        if not isinstance(doc, dict) or part not in doc:
+            return False
+        doc = doc[part]
+    return True
+
+
+def check_variants(raw: dict[str, Any], source: str = "<dict>", skip: str | None = None) -> None:
+    """Validate every ``[variants.NAME]`` of the document merged over it (all but ``skip``), so
+    that a bad value in a variant nobody selected is refused when the file is read, not when
+    someone first runs that variant.
+
+    Raises
+    ------
+    ScenarioError
+        The first variant that does not validate: the key is ``variants.NAME.<key>`` when the
+        variant writes the offending key, else the merged key with the variant named in the reason.
+    """
+    vs = raw.get("variants", {})
+    if not isinstance(vs, dict):
+        return                                # from_dict has refused it already
+    for name, over in vs.items():
+        if name == skip:
+            continue
+        try:
+            from_dict(raw, source=source, variant=name)
+        except ScenarioError as exc:
+            if _in_table(over, exc.key):
+                raise ScenarioError(f"variants.{name}.{exc.key}", exc.value, exc.why, source) from None
+            raise ScenarioError(exc.key, exc.value, f"{exc.why} (with [variants.{name}] merged)", source) from None
 
 
 def deep_merge(base: dict[str, Any], over: dict[str, Any]) -> dict[str, Any]:
@@ -273,6 +309,11 @@ def _trajectory(raw: Any, arm: Any, duration: float, src: str) -> tuple[Trajecto
 def _controller(raw: Any, src: str) -> Controller:
     ct = Table(raw, "controller", src)
     head = ct.read("type", "target", "precision", "computed_torque")
+    if head["target"] == "pil":
+        if ct.has("precision") and head["precision"] != "float":
+            raise ct.err("precision", "the emulated Cortex-M4F (target = 'pil') runs the float build of the "
+                                      "C core: use 'float' or leave it out")
+        head["precision"] = "float"
     if head["type"] != "decentralized":
         return Controller(**head, Kp=ct.get("Kp"), Kd=ct.get("Kd"), sat_u=ct.get("sat_u", 150.0))
     sch = raw.get("scheme", "scheme3")

@@ -1,6 +1,8 @@
 """Text and plot reports of a scenario run."""
 from __future__ import annotations
 
+import textwrap
+
 import numpy as np
 
 from ..metrics import FAULT_MASK, SAT_MASK
@@ -29,25 +31,43 @@ def format_metrics(r: Result) -> str:
     return "\n".join(lines)
 
 
-def faults(r: Result) -> list[dict[str, object]]:
-    """The servos of batch copy 0 that latched a fault: one entry per joint with ``joint``
-    (1-based), ``t`` [s] of the first faulted sample and ``bits`` (its fault bit names,
-    :func:`ijc_rt.servo.decode_status`)."""
-    st = r.log.status[:, 0, :]
+def _latched(t: np.ndarray, st: np.ndarray, **where: object) -> list[dict[str, object]]:
+    """One entry per column of the status words ``st`` (steps, joints) that latched a fault."""
     out: list[dict[str, object]] = []
     for j in range(st.shape[1]):
         hit = np.flatnonzero(st[:, j] & FAULT_MASK)
         if hit.size:
             k = int(hit[0])
             bits = [b for b in decode_status(int(st[k, j])) if b.startswith("fault")]
-            out.append({"joint": j + 1, "t": float(r.log.t[k]), "bits": bits})
+            out.append({**where, "joint": j + 1, "t": float(t[k]), "bits": bits})
     return out
+
+
+def faults(r: Result) -> list[dict[str, object]]:
+    """The servos that latched a fault: one entry per joint with ``joint`` (1-based), ``t`` [s]
+    of the first faulted sample and ``bits`` (its fault bit names, :func:`ijc_rt.servo.decode_status`).
+
+    A rigid-arm run: batch copy 0.  A VSA bench run: every preset (``copy``, 0-based; joints are
+    the two motors).  An elastic-arm run (no status log kept): every run of its table whose
+    metrics count faulted samples (``run``, ``joint``, ``samples``; no time)."""
+    if hasattr(r, "as_json"):                 # soft-joint results
+        log = getattr(r, "log", None)
+        if log is not None:
+            return [f for b in range(log.status.shape[1]) for f in _latched(log.t, log.status[:, b, :], copy=b)]
+        return [{"run": row["label"], "joint": m["joint"], "samples": int(m["faults"])}
+                for row in getattr(r, "rows", []) for m in row.get("joints", []) if m.get("faults")]
+    return _latched(r.log.t, r.log.status[:, 0, :])
 
 
 def format_faults(fl: list[dict[str, object]]) -> str:
     """One line per faulted joint: ``joint 2 latched a fault at t = 0.51 s: fault_input``."""
-    return "\n".join(f"joint {f['joint']} latched a fault at t = {f['t']:.3g} s: "
-                     f"{', '.join(f['bits']) or 'fault'}" for f in fl)  # type: ignore[arg-type]
+    def one(f: dict[str, object]) -> str:
+        where = (f"run {f['run']}: " if "run" in f else "") + (f"copy {f['copy']}: " if "copy" in f else "")
+        if "t" not in f:
+            return f"{where}joint {f['joint']} latched a fault ({f['samples']} faulted samples)"
+        return (f"{where}joint {f['joint']} latched a fault at t = {f['t']:.3g} s: "
+                f"{', '.join(f['bits']) or 'fault'}")  # type: ignore[arg-type]
+    return "\n".join(one(f) for f in fl)
 
 
 def events(r: Result) -> list[tuple[float, str]]:
@@ -108,7 +128,7 @@ def plot(r: Result, path: str) -> None:
             if len(a.get_legend_handles_labels()[0]) > 1:
                 a.legend(fontsize=7, loc="best")
     title = f"{s.name}: {s.description}" if s.description else s.name
-    fig.suptitle(title[:140], fontsize=10)
+    fig.suptitle(textwrap.fill(title, 140), fontsize=10)       # wrapped, not cut
     fig.tight_layout()
     fig.savefig(path, dpi=100)
     plt.close(fig)

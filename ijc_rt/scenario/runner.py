@@ -15,6 +15,7 @@ from firmware_sim.stanford import stanford_cube_payload
 from ..metrics import tracking_metrics
 from .build import Built, build
 from .model import Scenario
+from .progress import RunProgress, chain
 from .resources import check_memory
 
 JOINT_UNITS = ("rad", "rad", "m")
@@ -49,7 +50,8 @@ def run(s: Scenario, batch: int = 1, progress: bool = True,
     batch : int
         Copies run side by side (metrics are of copy 0).
     progress : bool
-        Show a progress bar.
+        Show one progress line on stderr from the start of the build to the metrics
+        (:class:`~ijc_rt.scenario.progress.RunProgress`: phase, fraction, time left).
     servo_factory : callable, optional
         See :func:`ijc_rt.scenario.build`.
     record_theta : bool
@@ -64,10 +66,20 @@ def run(s: Scenario, batch: int = 1, progress: bool = True,
         Metrics are joint side (rad, rad, m) per joint.
     """
     check_memory(s.duration, s.T, batch, max_memory)
-    if s.plant.type != "rigid":      # soft joints (issue 14): elastic arm or VSA bench
+    if s.plant.type != "rigid":      # soft joints: elastic arm or VSA bench (their own runners)
         from .soft_run import run_soft
         return run_soft(s, batch, progress, servo_factory)  # type: ignore[return-value]
-    b = build(s, batch, servo_factory)
+    bar = RunProgress(s.name) if progress else None
+    try:
+        return _run_rigid(s, batch, servo_factory, record_theta, bar)
+    finally:
+        if bar is not None:
+            bar.close()
+
+
+def _run_rigid(s: Scenario, batch: int, servo_factory: Callable[..., Any] | None, record_theta: bool,
+               bar: RunProgress | None) -> Result:
+    b = build(s, batch, servo_factory, progress=bar)
     assert s.drives is not None
     gear = np.asarray(s.drives.gear, float)
     on_tick = None
@@ -88,13 +100,17 @@ def run(s: Scenario, batch: int = 1, progress: bool = True,
 
                 def rec(k: int) -> dict[str, np.ndarray]:
                     return {f"theta_j{i + 1}": b.servos.adaptive_state(i)["theta"] for i in ad}
+            if bar is not None:
+                bar.phase("running", s.steps)
             log = run_loop(b.servos, b.plant, b.ref, s.T, sensors=s.sensors, v_ff=b.v_ff,
-                           disturbance=b.dist, on_tick=on_tick, record_extra=rec,
-                           progress=f"{s.name}" if progress else False)
+                           disturbance=b.dist, on_tick=chain(on_tick, bar.tick if bar else None),
+                           record_extra=rec)
     finally:
         close = getattr(b.servos, "close", None)
         if close is not None:
             close()
+    if bar is not None:
+        bar.phase("metrics")
     err = (log.pos_d - log.pos)[:, 0, :] / gear
     metrics = tracking_metrics(err, log.u_applied[:, 0, :], log.status[:, 0, :], s.T, JOINT_UNITS)
     cart = None

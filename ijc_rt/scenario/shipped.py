@@ -51,7 +51,9 @@ def resolve(arg: str) -> Path:
     names = {describe(f)[0]: f for f in ship.values()}
     if "/" not in arg and stem in names:
         return names[stem]
-    close = difflib.get_close_matches(stem, list(ship) + list(names), n=3, cutoff=0.5)
+    # a file stem and its name key are often the same word: offer each candidate once
+    candidates = list(dict.fromkeys(list(ship) + list(names)))
+    close = difflib.get_close_matches(stem, candidates, n=3, cutoff=0.5)
     hint = (f"did you mean {', '.join(close)}?" if close else f"shipped: {', '.join(ship)}")
     raise ScenarioError("file", arg, f"no such file and no shipped scenario of that name; {hint} "
                                      "(ijc-rt scenarios lists them)")

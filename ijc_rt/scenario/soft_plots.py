@@ -1,6 +1,7 @@
 """Plots of the soft-joint scenarios (issue 14): elastic arm and VSA bench studies."""
 from __future__ import annotations
 
+import textwrap
 from typing import Any
 
 import numpy as np
@@ -40,7 +41,7 @@ def plot_elastic(r: Any, path: str) -> None:
             ax[3].plot(t, spring[:, i], label=f"joint {j + 1}")
     ax[3].set_ylabel("spring torque K(θ−q)+D(θ̇−q̇) [N m]")
     ax[3].set_xlabel("time [s]")
-    ax[0].set_title(f"{s.name}: {s.description}"[:110], fontsize=9)
+    ax[0].set_title(textwrap.fill(f"{s.name}: {s.description}", 110), fontsize=9)   # wrapped, not cut
     for a in ax:
         a.grid(True, alpha=0.3)
         a.legend(fontsize=7)
@@ -104,7 +105,7 @@ def plot_vsa(r: Any, path: str) -> None:
         ax[2].set_ylabel("spring torques [N m]")
         ax[3].set_ylabel("net spring torque on link [N m]")
         ax[3].set_xlabel("time [s]")
-        ax[0].set_title(f"{s.name}: {s.description}"[:110], fontsize=9)
+        ax[0].set_title(textwrap.fill(f"{s.name}: {s.description}", 110), fontsize=9)   # wrapped, not cut
         for a in ax:
             a.grid(True, alpha=0.3)
             a.legend(fontsize=6, ncol=3)

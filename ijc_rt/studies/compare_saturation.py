@@ -27,6 +27,8 @@ from .tables import md_table
 SAT_BITS = {"sat_V": int(St.SAT_V_HI | St.SAT_V_LO), "sat_A": int(St.SAT_A_HI | St.SAT_A_LO),
             "sat_u": int(St.SAT_U_HI | St.SAT_U_LO)}
 #: the limits each scheme has (paper §4: the more loops, the more quantities can be limited)
+#: the unit of each limit's value, as the table and the plot print it (motor side)
+LIMIT_UNIT = {"sat_V": "rad/s", "sat_A": "rad/s²", "sat_u": "V"}
 LIMITS = {1: ("sat_u",), 2: ("sat_V", "sat_u"), 3: ("sat_V", "sat_A", "sat_u")}
 _FIELD = {"sat_V": ("sat_v", "ref_v"), "sat_A": ("sat_a", "ref_a"), "sat_u": ("sat_u", "u_cmd")}
 
@@ -70,7 +72,7 @@ def saturation_study(s: Setup | None = None, fraction: float = 0.7, after: float
              "e0_after": float(e0[tail].max()) if tail.any() else 0.0,
              "t_on": (float(t[idx[0]]), float(t[idx[-1]])) if idx.size else (float("nan"),) * 2}
         out.append(d)
-        unit = {"sat_V": "rad/s", "sat_A": "rad/s²", "sat_u": "V"}[lim]
+        unit = LIMIT_UNIT[lim]
         rows.append([f"scheme {k}", f"{lim} = ±{val:.3g} {unit}", d["t_sat"], d["t_other"],
                      f"{d['t_on'][0]:.2f}-{d['t_on'][1]:.2f}", e_sat, e0_sat, d["ratio"], d["e_after"],
                      d["e0_after"]])
@@ -92,7 +94,7 @@ def plot_saturation(sat: dict[str, Any], path: str) -> None:
     rows, t = sat["rows"], sat["t"]
     fig, ax = plt.subplots(len(rows), 1, figsize=(10, 2.0 * len(rows)), sharex=True)
     for b, (a, d) in enumerate(zip(ax, rows)):
-        a.plot(t, sat["err"][:, b], label=f"scheme {d['scheme']}, {d['limit']} ±{d['value']:.3g}")
+        a.plot(t, sat["err"][:, b], label=f"scheme {d['scheme']}, {d['limit']} ±{d['value']:.3g} {LIMIT_UNIT[d['limit']]}")
         a.plot(t, sat["err0"][:, d["scheme"] - 1], "--", label="unsaturated")
         a.fill_between(t, 0, 1, where=sat["sat_on"][b], alpha=0.15, transform=a.get_xaxis_transform(),
                        label="limit acts")
