@@ -5,8 +5,8 @@ import textwrap
 
 import numpy as np
 
-from ..metrics import FAULT_MASK, SAT_MASK
-from ..servo import decode_status
+from ..design.metrics import FAULT_MASK, SAT_MASK
+from ..core.servo import decode_status
 from .runner import JOINT_UNITS, Result
 from .schema import N_JOINTS
 
@@ -45,7 +45,7 @@ def _latched(t: np.ndarray, st: np.ndarray, **where: object) -> list[dict[str, o
 
 def faults(r: Result) -> list[dict[str, object]]:
     """The servos that latched a fault: one entry per joint with ``joint`` (1-based), ``t`` [s]
-    of the first faulted sample and ``bits`` (its fault bit names, :func:`ijc_rt.servo.decode_status`).
+    of the first faulted sample and ``bits`` (its fault bit names, :func:`ijc_rt.core.servo.decode_status`).
 
     A rigid-arm run: batch copy 0.  A VSA bench run: every preset (``copy``, 0-based; joints are
     the two motors).  An elastic-arm run (no status log kept): every run of its table whose
