@@ -186,8 +186,8 @@ def test_fault_latched_exit_3_names_joint_time_bits(monkeypatch: pytest.MonkeyPa
 
     real_build = runner.build
 
-    def tight(s, batch, factory):  # type: ignore[no-untyped-def]
-        return real_build(s, batch, lambda cfgs: ServoBank([c.replace(input_max=1.0) for c in cfgs]))
+    def tight(s, batch, factory, **kw):  # type: ignore[no-untyped-def]
+        return real_build(s, batch, lambda cfgs: ServoBank([c.replace(input_max=1.0) for c in cfgs]), **kw)
 
     monkeypatch.setattr(runner, "build", tight)
     rc, out, _ = _run(capsys, "run", "thesis_5_2", "--json")

@@ -10,7 +10,7 @@ import argparse
 import json
 import math
 import sys
-from typing import Callable
+from typing import Any, Callable
 
 import numpy as np
 
@@ -36,24 +36,42 @@ def number(lo: float | None, hi: float | None, lo_open: bool = True, hi_open: bo
     return conv
 
 
-def _maker(a: argparse.Namespace, drv: object, x_r_ratio: float | None) -> Callable[[float, float], object]:
-    """``(omega_n, svf_zeta) -> ServoConfig`` of this design with the two changed (X_R / omega_n^2 kept)."""
+def _maker(a: argparse.Namespace, drv: object, x_r_ratio: float | None) -> Callable[..., object]:
+    """``make(omega_n=, svf_zeta=, zeta=) -> ServoConfig`` of this design with those changed
+    (X_R / omega_n^2 kept; :data:`ijc_rt.design.remedy.Maker`)."""
     from ..core.config import SVFConfig
     from ..design.gains import design
 
-    def make(w: float, z: float) -> object:
+    def make(omega_n: float | None = None, svf_zeta: float | None = None, zeta: float | None = None) -> object:
+        w = a.omega_n if omega_n is None else omega_n
         xr = w * w * x_r_ratio if x_r_ratio is not None else None
         wf = a.svf_wn if a.svf_wn is not None else D.svf_wn(w, a.T)
-        return design(a.scheme, drv, w, a.zeta, X_R=xr, cancel=a.cancel).servo_config(  # type: ignore[arg-type]
-            T=a.T, sat_u=None, svf=SVFConfig(wn=wf, zeta=z), vel_source="tach" if a.tach else "svf")
+        return design(a.scheme, drv, w, a.zeta if zeta is None else zeta, X_R=xr,  # type: ignore[arg-type]
+                      cancel=a.cancel).servo_config(
+            T=a.T, sat_u=None, svf=SVFConfig(wn=wf, zeta=a.svf_zeta if svf_zeta is None else svf_zeta),
+            vel_source="tach" if a.tach else "svf")
     return make
+
+
+#: the (open low, closed high) domains of the options a remedy may name
+DOMAIN = {"omega_n": (0.0, 1e4), "zeta": (0.0, 100.0), "svf_zeta": (0.0, 100.0)}
+
+
+def knobs(a: argparse.Namespace) -> list[Any]:
+    """The settings ``ijc-rt design`` may suggest changing (:class:`ijc_rt.design.remedy.Knob`),
+    with their option domains."""
+    from ..design.remedy import Knob
+
+    return [Knob("svf_zeta", "--svf-zeta", a.svf_zeta, *DOMAIN["svf_zeta"]),
+            Knob("omega_n", "--omega-n", a.omega_n, *DOMAIN["omega_n"]),
+            Knob("zeta", "--zeta", a.zeta, *DOMAIN["zeta"])]
 
 
 def cmd(a: argparse.Namespace) -> int:
     """Run ``ijc-rt design`` with the parsed arguments ``a``; return the exit status."""
     from ..core.config import SVFConfig
     from ..design.gains import Drive, design, predict
-    from ..design.remedy import suggest
+    from ..design.remedy import nothing_passes, suggest
     from ..design.sampled import check, max_omega_n
 
     err = _scheme_option_error(a)
@@ -73,16 +91,17 @@ def cmd(a: argparse.Namespace) -> int:
     make = _maker(a, drv, g.X_R / a.omega_n ** 2 if g.scheme == "scheme3" else None)
 
     def mk(w: float) -> object:
-        return make(w, a.svf_zeta)
+        return make(omega_n=w)
 
-    fix = "" if v.ok else suggest(make, a.omega_n, a.svf_zeta, drv.k_m, drv.T_m, a.delay, a.min_damping,
-                                  "--svf-zeta", "--omega-n")
+    kn = knobs(a)
+    fix = "" if v.ok else suggest(make, kn, drv.k_m, drv.T_m, a.delay, a.min_damping)
     out = {"gains": g.as_dict(), "equivalent": g.equivalent_coefficients(), "poles": [[z.real, z.imag] for z in p.poles], "bandwidth": p.bandwidth,
            "ref_to_pos": [p.ref_to_pos[0].tolist(), p.ref_to_pos[1].tolist()],
            "dist_to_pos": [p.dist_to_pos[0].tolist(), p.dist_to_pos[1].tolist()],
            "svf": {"wn": svf_wn, "zeta": a.svf_zeta},
            "sampled": {"T": a.T, "ok": v.ok, "stable": v.stable, "spectral_radius": v.spectral_radius,
-                       "least_damping": v.min_damping, "message": v.message, "to_pass": fix},
+                       "least_damping": v.min_damping, "message": v.message,
+                       "to_pass": fix or ("" if v.ok else nothing_passes(kn))},
            "max_omega_n_stable": max_omega_n(mk, drv.k_m, drv.T_m, a.delay),
            "max_omega_n_damped": max_omega_n(mk, drv.k_m, drv.T_m, a.delay, min_damping=a.min_damping)}
     if a.json:
@@ -99,7 +118,7 @@ def cmd(a: argparse.Namespace) -> int:
         print(f"{'svf':>10} = wn {svf_wn:.4g} rad/s, zeta {a.svf_zeta:g}")
         print(f"   sampled: {v.message}")
         if not v.ok:
-            print(f"   to pass: {fix or 'neither a larger --svf-zeta nor a lower --omega-n passes'}")
+            print(f"   to pass: {fix or nothing_passes(kn)}")
         print(f"   largest omega_n at T = {a.T} s: {out['max_omega_n_stable']:.4g} rad/s stable, "
               f"{out['max_omega_n_damped']:.4g} rad/s with damping >= {a.min_damping} "
               f"(SVF damping {a.svf_zeta:g})")
@@ -126,8 +145,8 @@ def add_parser(sub: argparse._SubParsersAction) -> None:
     g.add_argument("scheme", choices=("scheme1", "scheme2", "scheme3"))
     g.add_argument("--k-m", type=number(0, 1e9), required=True, help="drive gain k_m [rad/(V s)], (0, 1e9]")
     g.add_argument("--T-m", type=number(0, 1e4), required=True, help="drive time constant T_m [s], (0, 1e4]")
-    g.add_argument("--omega-n", type=number(0, 1e4), required=True, help="natural frequency [rad/s], (0, 1e4]")
-    g.add_argument("--zeta", type=number(0, 100), default=D.ZETA, help=f"damping [-], (0, 100] (default {D.ZETA})")
+    g.add_argument("--omega-n", type=number(*DOMAIN["omega_n"]), required=True, help="natural frequency [rad/s], (0, 1e4]")
+    g.add_argument("--zeta", type=number(*DOMAIN["zeta"]), default=D.ZETA, help=f"damping [-], (0, 100] (default {D.ZETA})")
     g.add_argument("--X-R", type=number(0, 1e12),
                    help="scheme 3: disturbance rejection factor, (0, 1e12] (default (1 + accel_gain) omega_n^2/k_m)")
     g.add_argument("--accel-gain", type=number(0, 1e6),
@@ -135,7 +154,7 @@ def add_parser(sub: argparse._SubParsersAction) -> None:
     g.add_argument("--T", type=number(0, 1), default=D.T, help=f"sample period [s], (0, 1] (default {D.T})")
     g.add_argument("--svf-wn", type=number(0, 1e6),
                    help="SVF natural frequency [rad/s], (0, 1e6] (default min(10 omega_n, 0.8 pi/T))")
-    g.add_argument("--svf-zeta", type=number(0, 100), default=D.SVF_ZETA,
+    g.add_argument("--svf-zeta", type=number(*DOMAIN["svf_zeta"]), default=D.SVF_ZETA,
                    help=f"SVF damping [-], (0, 100] (default {D.SVF_ZETA})")
     g.add_argument("--tach", action="store_true", help="velocity from a tachometer")
     g.add_argument("--delay", action="store_true", help="one-sample computation delay")

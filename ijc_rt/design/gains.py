@@ -334,7 +334,7 @@ class Prediction:
     T_R : float
         Recovery-time estimate [s].
     bandwidth : float
-        -3 dB frequency of ``ref_to_pos`` [rad/s] (inf when not found below 1e4 rad/s).
+        -3 dB frequency of ``ref_to_pos`` [rad/s] (:func:`bandwidth`; inf when not found).
     """
 
     poles: np.ndarray
@@ -408,14 +408,40 @@ def predict(g: Gains, drive: Drive | None = None) -> Prediction:
         ref = (num_r, char)
         dist = (np.polymul(-M_num, Ca_den), char)
     p = np.roots(char)
-    # bandwidth of ref: scan |H(jw)| for the -3 dB point relative to DC
-    w = np.logspace(-2, 4, 4000)
-    H = np.abs(np.polyval(ref[0], 1j * w) / np.polyval(ref[1], 1j * w))
-    dc = abs(np.polyval(ref[0], 0.0) / np.polyval(ref[1], 0.0))
-    below = np.nonzero(H < dc / math.sqrt(2.0))[0]
-    bw = float(w[below[0]]) if below.size else float("inf")
     return Prediction(p, (np.trim_zeros(ref[0], "f"), ref[1]), (np.trim_zeros(dist[0], "f"), dist[1]),
-                      g.X_R, g.T_R, bw)
+                      g.X_R, g.T_R, bandwidth(ref[0], ref[1], p))
+
+
+def bandwidth(num: np.ndarray, den: np.ndarray, poles: np.ndarray | None = None) -> float:
+    """The -3 dB frequency [rad/s] of ``num(s)/den(s)``: the first ``w`` with
+    ``|H(jw)| < |H(0)|/sqrt(2)``, to a relative 1e-9.
+
+    The scan covers 1e-3 to 1e3 times the slowest and fastest pole magnitudes (a fixed range
+    would floor a slow loop's bandwidth at its lower end), then bisects the crossing on log w.
+    Returns inf when ``|H|`` stays above the level over that range.
+    """
+    pl = np.abs(np.roots(den) if poles is None else np.asarray(poles))
+    pl = pl[pl > 0]
+    if pl.size == 0:
+        return float("inf")
+    dc = abs(np.polyval(num, 0.0) / np.polyval(den, 0.0))
+    level = dc / math.sqrt(2.0)
+
+    def mag(w: np.ndarray | float) -> np.ndarray:
+        return np.abs(np.polyval(num, 1j * np.asarray(w)) / np.polyval(den, 1j * np.asarray(w)))
+
+    w = np.logspace(math.log10(pl.min()) - 3, math.log10(pl.max()) + 3, 4000)
+    below = np.nonzero(mag(w) < level)[0]
+    if not below.size:
+        return float("inf")
+    i = int(below[0])
+    if i == 0:
+        return float(w[0])
+    lo, hi = math.log(w[i - 1]), math.log(w[i])
+    while hi - lo > 1e-9:
+        mid = 0.5 * (lo + hi)
+        lo, hi = (mid, hi) if mag(math.exp(mid)) >= level else (lo, mid)
+    return math.exp(hi)
 
 
 def max_omega_scheme1(drive: Drive, zeta: float) -> float:

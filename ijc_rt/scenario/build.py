@@ -15,12 +15,12 @@ from ..core.config import Limit, ServoConfig, SVFConfig, scheme_base
 from ..control.centralized import CentralizedController
 from ..control.feedforward import computed_torque_voltage
 from ..design.gains import DesignError, Drive, Gains, design
-from ..design.remedy import suggest
+from ..design.remedy import Knob, nothing_passes, suggest
 from ..core.errors import IjcConfigError
 from .joint_models import effective_inertia as _inertia
 from .model import Scenario
 from .reader import ScenarioError
-from .schema import N_JOINTS
+from .schema import N_JOINTS, keys
 
 
 @dataclass
@@ -189,22 +189,40 @@ def _fixed_config(s: Scenario, j: int, k_m: float, T_m: float) -> tuple[ServoCon
             check(cfg, drv.k_m, drv.T_m, delay=s.sensors.delay if s.sensors else False,
                   min_damping=c.min_damping, on_fail="raise" if c.sampled_check == "error" else "warn")
         except UnstableDesignError as exc:
-            fix = suggest(_maker(s, j, k_m, T_m), wn, c.svf_zeta, drv.k_m, drv.T_m,
-                          s.sensors.delay if s.sensors else False, c.min_damping,
-                          "controller.svf_zeta", f"controller.omega_n (joint {j + 1})")
+            kn = _knobs(s, j)
+            fix = suggest(_maker(s, j, k_m, T_m), kn, drv.k_m, drv.T_m, s.sensors.delay if s.sensors else False,
+                          c.min_damping)
             raise ScenarioError(f"controller (joint {j + 1})", {"scheme": scheme, "omega_n": wn},
                                 f"sampled-data check failed: {exc}; "
-                                f"{fix + ' to pass' if fix else 'neither a larger svf_zeta nor a lower omega_n passes'}"
+                                f"{fix + ' to pass' if fix else nothing_passes(kn)}"
                                 f" (or set controller.sampled_check = 'warn' to run anyway)", s.source) from None
     return cfg, g
 
 
-def _maker(s: Scenario, j: int, k_m: float, T_m: float) -> Callable[[float, float], ServoConfig]:
-    """``(omega_n, svf_zeta) -> ServoConfig`` of joint j with those two changed (for :func:`suggest`)."""
-    def make(w: float, z: float) -> ServoConfig:
-        om = np.array(s.controller.omega_n, float)
-        om[j] = w
-        c2 = s.controller.replace(omega_n=om, svf_zeta=z, sampled_check="off")
+def _knobs(s: Scenario, j: int) -> list[Knob]:
+    """The settings of joint j a refusal may suggest changing, with their schema domains."""
+    def kn(key: str, name: str, value: float) -> Knob:
+        k = keys("controller")[key]
+        return Knob(key, name, value, float(k.lo), float(k.hi))   # (lo, hi]: every one of them is POS
+    c = s.controller
+    assert c.omega_n is not None
+    return [kn("svf_zeta", "controller.svf_zeta", float(c.svf_zeta)),
+            kn("omega_n", f"controller.omega_n (joint {j + 1})", float(c.omega_n[j])),
+            kn("zeta", f"controller.zeta (joint {j + 1})", float(c.zeta[j]))]
+
+
+def _maker(s: Scenario, j: int, k_m: float, T_m: float) -> Callable[..., ServoConfig]:
+    """``make(omega_n=, svf_zeta=, zeta=) -> ServoConfig`` of joint j with those changed (for
+    :func:`~ijc_rt.design.remedy.suggest`)."""
+    def make(omega_n: float | None = None, svf_zeta: float | None = None, zeta: float | None = None) -> ServoConfig:
+        c = s.controller
+        om, ze = np.array(c.omega_n, float), np.array(c.zeta, float)
+        if omega_n is not None:
+            om[j] = omega_n
+        if zeta is not None:
+            ze[j] = zeta
+        c2 = c.replace(omega_n=om, zeta=ze, svf_zeta=c.svf_zeta if svf_zeta is None else svf_zeta,
+                       sampled_check="off")
         return _fixed_config(s.replace(controller=c2), j, k_m, T_m)[0]
     return make
 
@@ -299,3 +317,19 @@ def build(s: Scenario, batch: int = 1, servo_factory: Callable[..., Any] | None 
             on = (t >= d.time) & (t < d.until)
             dist[on, :, d.joint] += -d.torque / gear[d.joint]   # joint torque -> motor load
     return Built(s, plant, servos, ref, q_d, qd_d, qdd_d, v_ff, dist, gains, b_bar, cfgs, batch)
+
+
+def largest_omega_n(s: Scenario, j: int, hi: float = 1e3) -> float:
+    """The largest ``controller.omega_n`` of joint ``j`` (0-based) that passes the sampled-data
+    check of ``s`` with every other setting kept (:func:`ijc_rt.design.sampled.max_omega_n` on
+    this joint's drive model, scanned from 0.1 rad/s up to ``hi``) [rad/s]; 0 when none does.
+    ``docs/scenarios.md`` tabulates it for the defaults (``docs/gen_scenarios_md.py``)."""
+    from ..design.sampled import max_omega_n
+
+    assert s.drives is not None and s.trajectory is not None
+    q_d = s.trajectory.sample(np.arange(s.steps) * s.T)[0] if s.controller.inertia_average == "trajectory" \
+        else np.asarray(s.trajectory.q_start, float)[None, :]
+    k_m, T_m = drive_model(s.drives, effective_inertia(s, q_d))
+    make = _maker(s, j, float(k_m[j]), float(T_m[j]))
+    return max_omega_n(lambda w: make(omega_n=w), float(k_m[j]), float(T_m[j]),
+                       bool(s.sensors.delay) if s.sensors else False, min_damping=s.controller.min_damping, hi=hi)

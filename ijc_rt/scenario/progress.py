@@ -11,11 +11,17 @@ It is drawn once ``min_time`` has passed since the run started (short runs print
 redrawn at most every ``every`` seconds; :meth:`close` ends the line with the elapsed time.
 The work of a phase is counted in samples, so the bar moves as the build works through its
 chunks (:func:`ijc_rt.scenario.build.build`) and as the rig steps (:meth:`tick`).
+
+A line redrawn with carriage returns belongs on a terminal: on the default stream it is drawn
+only when stderr is one (a log file gets no ``\r`` debris).  Used as a context manager it wraps
+:func:`warnings.showwarning` so that a warning raised mid-run first ends the progress line and
+then prints on a line of its own.
 """
 from __future__ import annotations
 
 import sys
 import time
+import warnings
 from typing import Any, Callable, TextIO
 
 #: width of the bar [characters]
@@ -42,6 +48,8 @@ class RunProgress:
     def __init__(self, label: str, stream: TextIO | None = None, min_time: float = 0.5, every: float = 0.1,
                  clock: Callable[[], float] = time.perf_counter) -> None:
         self.label, self.stream = label, stream if stream is not None else sys.stderr
+        #: drawing at all: always on a given stream, on stderr only when it is a terminal
+        self.enabled = stream is not None or bool(getattr(sys.stderr, "isatty", lambda: False)())
         self.min_time, self.every, self.clock = min_time, every, clock
         self.t0 = clock()
         self.shown = False
@@ -49,6 +57,7 @@ class RunProgress:
         self._name, self._total, self._done = "", 0, 0
         self._t_phase = self.t0
         self._last = -float("inf")
+        self._shown_before: Callable[..., None] = warnings.showwarning
 
     def phase(self, name: str, total: int = 0) -> None:
         """Start phase ``name`` of ``total`` units of work (0: no fraction, elapsed time only)."""
@@ -82,7 +91,29 @@ class RunProgress:
         eta = f"eta {el * (1 - frac) / frac:.1f} s" if frac > 0 else "eta ?"
         return f"{head} [{bar:<{WIDTH}}] {100 * frac:5.1f}%  {eta}"
 
+    def __enter__(self) -> "RunProgress":
+        self._shown_before = warnings.showwarning
+
+        def show(*args: Any, **kw: Any) -> None:
+            self.clear()
+            self._shown_before(*args, **kw)
+        warnings.showwarning = show  # type: ignore[assignment]
+        return self
+
+    def __exit__(self, *exc: object) -> None:
+        warnings.showwarning = self._shown_before  # type: ignore[assignment]
+        self.close()
+
+    def clear(self) -> None:
+        """Blank the line drawn so far (before something else prints); the next draw redraws it."""
+        if self.shown:
+            self.stream.write("\r" + " " * 79 + "\r")
+            self.stream.flush()
+            self._last = -float("inf")
+
     def _draw(self, force: bool = False) -> None:
+        if not self.enabled:
+            return
         now = self.clock()
         if now - self.t0 < self.min_time or (not force and now - self._last < self.every):
             return
@@ -92,10 +123,11 @@ class RunProgress:
         self.stream.flush()
 
     def close(self) -> None:
-        """End the line with the total elapsed time (when it was drawn at all)."""
+        """End the line with the total elapsed time (when it was drawn at all); idempotent."""
         if self.shown:
             self.stream.write(f"\r{f'{self.label}: done in {self.clock() - self.t0:.1f} s':<79}\n")
             self.stream.flush()
+            self.shown = False
 
 
 def chain(*hooks: Callable[[int], Any] | None) -> Callable[[int], None] | None:

@@ -69,12 +69,10 @@ def run(s: Scenario, batch: int = 1, progress: bool = True,
     if s.plant.type != "rigid":      # soft joints: elastic arm or VSA bench (their own runners)
         from .soft_run import run_soft
         return run_soft(s, batch, progress, servo_factory)  # type: ignore[return-value]
-    bar = RunProgress(s.name) if progress else None
-    try:
+    if not progress:
+        return _run_rigid(s, batch, servo_factory, record_theta, None)
+    with RunProgress(s.name) as bar:
         return _run_rigid(s, batch, servo_factory, record_theta, bar)
-    finally:
-        if bar is not None:
-            bar.close()
 
 
 def _run_rigid(s: Scenario, batch: int, servo_factory: Callable[..., Any] | None, record_theta: bool,
