@@ -5,7 +5,7 @@ The servo core is portable C (csrc/), bound here through cffi in two builds:
 """
 from __future__ import annotations
 
-from .core._lib import backend
+from .core import backend
 from .core.blocks import PI, Saturation, StateVariableFilter
 from .core.config import Limit, SVFConfig, ServoConfig
 from .core.errors import IjcConfigError

@@ -2,3 +2,8 @@
 Python face of each block (configs, ``PI``/``Saturation``/``StateVariableFilter``, ``ServoBank``,
 the RLS estimator, the adaptive loop and the VSA command block), the C constants as Python enums
 and the error table."""
+from __future__ import annotations
+
+from ._lib import PRECISIONS, Backend, backend
+
+__all__ = ["Backend", "PRECISIONS", "backend"]

@@ -26,7 +26,7 @@ from typing import Any
 
 import numpy as np
 
-from ..core._lib import Backend, backend
+from ..core import Backend, backend
 from ..core.config import ServoConfig
 from ..design.gains import Gains
 from ..core.errors import IjcConfigError, raise_for_code

@@ -11,7 +11,7 @@ from typing import Any, Sequence
 
 import numpy as np
 
-from ..core._lib import backend
+from ..core import backend
 from ..core.config import ServoConfig, config_list
 from ..core.errors import raise_for_code
 from ..core.servo import IN_FIELDS, OUT_FIELDS

@@ -5,7 +5,7 @@ from typing import Any, Sequence
 
 import numpy as np
 
-from ..core._lib import backend
+from ..core import backend
 from ..core.config import ServoConfig
 from ..core.errors import raise_for_code
 

@@ -23,7 +23,7 @@ from __future__ import annotations
 import struct
 from typing import Any
 
-from ..core._lib import backend
+from ..core import backend
 from ..core.config import ServoConfig
 from ..core.constants import Scheme
 

@@ -23,7 +23,7 @@ from typing import Any
 
 import numpy as np
 
-from ..core._lib import backend
+from ..core import backend
 from ..core.errors import IjcConfigError, raise_for_code
 from ..core.vsa import OUT_FIELDS, VsaCommand, VsaConfig, cfg_to_c
 from .bank import PilServoBank

@@ -22,7 +22,7 @@ from firmware_sim.trajectory import CartesianLine, JointAccelProfile, JointQuint
 from .model import (AdaptiveSpec, Controller, Disturbance, DrivesSpec, ExplicitGains, Payload, PlantSpec,
                     Scenario, SegmentSpec, SensorsSpec, TrajectorySpec)
 from . import meaning
-from .reader import ScenarioError, Table, _finite
+from .reader import ScenarioError, Table, finite_number
 from .schema import N_JOINTS, SCHEMES, TABLES
 
 TOP = {t for t in TABLES if "." not in t}
@@ -262,7 +262,7 @@ def _trajectory(raw: Any, arm: Any, duration: float, src: str) -> tuple[Trajecto
             pieces = s.get("pieces")
             if not isinstance(pieces, list) or not pieces:
                 raise st.err("pieces", "must be a list of [t_start, t_end, acceleration]")
-            if not all(isinstance(p, list) and len(p) == 3 and all(_finite(x) and abs(x) <= PIECE_MAX for x in p)
+            if not all(isinstance(p, list) and len(p) == 3 and all(finite_number(x) and abs(x) <= PIECE_MAX for x in p)
                        for p in pieces):
                 raise st.err("pieces", f"must be a list of [t_start, t_end, acceleration], each a finite number "
                                        f"of magnitude <= {PIECE_MAX:g} (s, s, rad/s² or m/s²)")

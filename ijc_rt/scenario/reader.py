@@ -33,7 +33,7 @@ class ScenarioError(ValueError):
         super().__init__(f"{where}[{key}] = {shown}: {why}")
 
 
-def _finite(x: Any) -> bool:
+def finite_number(x: Any) -> bool:
     """A finite real number (an int too large for a float, e.g. 400 digits, is not)."""
     if isinstance(x, bool) or not isinstance(x, (int, float)):
         return False
@@ -45,7 +45,7 @@ def _finite(x: Any) -> bool:
 
 def out_of_domain(s: Key, x: Any) -> str | None:
     """Why the number ``x`` is outside the domain of key ``s`` (None when inside)."""
-    if not _finite(x):
+    if not finite_number(x):
         return "must be a finite number" + (f" ({domain_text(s)})" if s.lo is not None or s.hi is not None else "")
     if s.zero_ok and x == 0:
         return None
@@ -130,7 +130,7 @@ class Table:
             return self._joint(s)
         if s.kind == "vec":
             v = self.data[k]
-            if not isinstance(v, list) or len(v) != s.size or not all(_finite(x) for x in v):
+            if not isinstance(v, list) or len(v) != s.size or not all(finite_number(x) for x in v):
                 raise self.err(k, f"must be a list of {s.size} finite numbers ({domain_text(s)})")
             for x in v:
                 why = out_of_domain(s, x)
