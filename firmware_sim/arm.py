@@ -435,11 +435,6 @@ class SerialArm:
         return energy
 
     # ------------------------------------------------------------------ kinematics
-    def link_frames(self, q: ArrayLike) -> tuple[NDArray, NDArray]:
-        """All frame rotations (..., n+1, 3, 3) and origins (..., n+1, 3), frame 0 first."""
-        rots, poss = self._frames(self._check_q(q))
-        return np.stack(rots, -3), np.stack(poss, -2)
-
     def fkine(self, q: ArrayLike) -> NDArray:
         """Tool (gripper) point in the base frame, (..., 3)."""
         rots, poss = self._frames(self._check_q(q))
@@ -507,13 +502,6 @@ class SerialArm:
         k = self.n - 1
         m, c, inertia_new = combine_bodies(self.masses[k], self.coms[k], self.inertias_com[k], m2, c2, i2)
         return self.with_link_inertia(k, m, c, inertia_new)
-
-    def with_gravity(self, gravity: ArrayLike) -> "SerialArm":
-        """Copy with a different gravity vector."""
-        new = object.__new__(SerialArm)
-        new.__dict__.update(self.__dict__)
-        new.gravity_vector = _as_vec3(gravity, "gravity")
-        return new
 
     def __repr__(self) -> str:
         joints = "".join(lk.joint for lk in self.links)

@@ -254,13 +254,6 @@ def render_c() -> str:
     return _C_HEAD.format(nk=j) + "\n".join(body) + "\n" + _C_TAIL.format()
 
 
-def term_count() -> int:
-    """Number of coefficients the C kernel reads per scenario (all terms of the table)."""
-    from ._stanford_closed import _CF_TERMS
-
-    return sum(len(_CF_TERMS[n]) for n in NAMES)
-
-
 def main(argv: list[str] | None = None) -> int:
     """Write (default), check (``--check``) or print (``--stdout``) the generated module; exit status."""
     ap = argparse.ArgumentParser(description="write firmware_sim/_stanford_closed.py and _stanford_closed_c.c")

@@ -39,6 +39,7 @@ class OneLineParser(argparse.ArgumentParser):
     ``ijc-rt: error: <what> (ijc-rt run --help)``, exit 2 (argparse prints the usage block first)."""
 
     def error(self, message: str) -> NoReturn:
+        """Print ``message`` as one ``ijc-rt: error:`` line naming the ``--help`` to read; exit 2."""
         _error(f"{message} (see {self.prog} --help)")
         raise SystemExit(2)
 

@@ -142,9 +142,10 @@ class WarningLog:
         if not self.quiet:
             print(f"warning: {msg}", file=sys.stderr)
 
-    def showwarning(self, message: Warning | str, category: type[Warning], filename: str, lineno: int,
-                    file: Any = None, line: str | None = None) -> None:
-        """A drop-in for :func:`warnings.showwarning`."""
+    def showwarning(self, message: Warning | str, category: type[Warning], _filename: str, _lineno: int,
+                    _file: Any = None, _line: str | None = None) -> None:
+        """A drop-in for :func:`warnings.showwarning` (called positionally; where the warning
+        came from is not shown: one clean line)."""
         self.add(message, category)
 
     def install(self) -> "WarningLog":

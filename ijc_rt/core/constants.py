@@ -103,9 +103,6 @@ SERVO_IN_N = c_value("IJC_SERVO_IN_N")
 SERVO_OUT_N = c_value("IJC_SERVO_OUT_N")
 VERSION = (c_value("IJC_VERSION_MAJOR"), c_value("IJC_VERSION_MINOR"))
 
-#: Every enum/flag class above, by the C type or prefix it mirrors (used by the header check).
-ALL_ENUMS = (Scheme, Disc, AntiWindup, SvfDisc, SvfInput, VelSource, FFMode, SafeMode, RlsForm, RlsBound,
-             AdModel, AdInit, VsaLaw, VsaCmd, St, SatFlag, RlsFlag, AdFlag, VsaFlag, Err)
 #: Plain integer constants (sizes, version) mapped above.
 SIZES = ("IJC_MAX_JOINTS", "IJC_RLS_MAX", "IJC_RLS_PD_PERIOD", "IJC_SERVO_IN_N", "IJC_SERVO_OUT_N", "IJC_VERSION_MAJOR",
          "IJC_VERSION_MINOR")
@@ -144,28 +141,3 @@ def enum_value(cls: Any, value: Any, field: str) -> int:
         if int(value) in {int(m) for m in cls}:
             return int(value)
     raise IjcConfigError(0, field, value, f"must be one of {sorted(cls.__members__)}")
-
-
-def enum_name(cls: Any, value: Any, field: str) -> str:
-    """Canonical member name of ``value`` in ``cls`` (see :func:`enum_value`).
-
-    Parameters
-    ----------
-    cls : IntEnum subclass
-        One of the enums of this module.
-    value : str, int or enum member
-        As for :func:`enum_value`.
-    field : str
-        Config field name, quoted in the error.
-
-    Returns
-    -------
-    str
-        The lower-case member name.
-
-    Raises
-    ------
-    IjcConfigError
-        Naming ``field`` when ``value`` is no member.
-    """
-    return cls(enum_value(cls, value, field)).name

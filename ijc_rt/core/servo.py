@@ -201,16 +201,6 @@ class ServoBank:
         """Latched fault bits per servo."""
         return np.array([int(self._servos[i].st.fault) for i in range(self.n)], dtype=np.uint32)
 
-    def integrators(self) -> np.ndarray:
-        """Integrator state of every servo's PI.
-
-        Returns
-        -------
-        numpy.ndarray
-            (n,) integrator states I [V].
-        """
-        return np.array([float(self._servos[i].st.pi.I) for i in range(self.n)])
-
     def state_snapshot(self, i: int = 0) -> dict[str, float]:
         """Internal state of servo ``i``, for tests and debugging.
 
@@ -264,18 +254,3 @@ class ServoBank:
                 "a1_crude": float(s.ad.a1), "b0_crude": float(s.ad.b0),
                 "b0_min": float(s.ad.rls.cfg.b0_min), "b0_max": float(s.ad.rls.cfg.b0_max),
                 "learn_n": int(s.ad.learn_n)}
-
-    def adaptive_theta(self) -> np.ndarray:
-        """Parameter estimates theta^ of every servo (all adaptive, with the same model size).
-
-        Returns
-        -------
-        numpy.ndarray
-            (n, np) estimates, one row per servo.
-
-        Raises
-        ------
-        ValueError
-            When a servo is not adaptive.
-        """
-        return np.stack([self.adaptive_state(i)["theta"] for i in range(self.n)])

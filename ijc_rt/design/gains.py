@@ -413,12 +413,23 @@ def predict(g: Gains, drive: Drive | None = None) -> Prediction:
 
 
 def bandwidth(num: np.ndarray, den: np.ndarray, poles: np.ndarray | None = None) -> float:
-    """The -3 dB frequency [rad/s] of ``num(s)/den(s)``: the first ``w`` with
-    ``|H(jw)| < |H(0)|/sqrt(2)``, to a relative 1e-9.
+    """The -3 dB frequency of ``num(s)/den(s)``: the first ``w`` with ``|H(jw)| < |H(0)|/sqrt(2)``.
 
     The scan covers 1e-3 to 1e3 times the slowest and fastest pole magnitudes (a fixed range
-    would floor a slow loop's bandwidth at its lower end), then bisects the crossing on log w.
-    Returns inf when ``|H|`` stays above the level over that range.
+    would floor a slow loop's bandwidth at its lower end), then bisects the crossing on log w
+    to a relative 1e-9.
+
+    Parameters
+    ----------
+    num, den : numpy.ndarray
+        Coefficients in descending powers of s.
+    poles : numpy.ndarray, optional
+        The roots of ``den`` when already known [rad/s].
+
+    Returns
+    -------
+    float
+        The bandwidth [rad/s]; inf when ``|H|`` stays above the level over the scanned range.
     """
     pl = np.abs(np.roots(den) if poles is None else np.asarray(poles))
     pl = pl[pl > 0]

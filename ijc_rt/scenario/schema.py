@@ -58,8 +58,6 @@ class Key:
         Allowed strings.
     size : int
         Length of a ``vec``.
-    nullable : bool
-        A ``joint`` key whose absence (``None``) has a meaning.
     integer : bool
         A number that must be integer-valued (``encoder_cpr``); ``zero_ok``: 0 is allowed too
         (meaning "ideal") although below ``lo``.
@@ -78,7 +76,6 @@ class Key:
     hi: float | None = None
     choices: tuple[str, ...] = ()
     size: int = 0
-    nullable: bool = False
     default_doc: str = ""
     hi_open: bool = False
     integer: bool = False
@@ -123,7 +120,7 @@ KEYS: tuple[Key, ...] = (
        "or `vsa` (single antagonistic variable-stiffness joint bench, table `[vsa]`)",
        choices=("rigid", "elastic", "vsa")),
     _k("plant", "stiffness", "joint", "N m/rad (N/m)", None, "elastic: joint spring stiffness K (0 = rigid "
-       "joint)", nullable=True, default_doc="1e4, 1e4, 0 (docs/decisions.md)", **NONNEG, hi=1e9),
+       "joint)", default_doc="1e4, 1e4, 0 (docs/decisions.md)", **NONNEG, hi=1e9),
     _k("plant", "spring_damping", "joint", "N m s/rad (N s/m)", 0.0, "elastic: spring damping D (0 on rigid "
        "joints)", **NONNEG, hi=1e6),
     _k("plant", "motor_reference", "str", "-", "full", "elastic: motor references `link` (θ_d = q_d), "
@@ -196,14 +193,14 @@ KEYS: tuple[Key, ...] = (
        default_doc="required (10 with `[controller.gains]`)", **POS, hi=1e4),
     _k("controller", "zeta", "joint", "-", D.ZETA, "design damping per joint", **POS, hi=100.0),
     _k("controller", "X_R", "joint", "-", None, "scheme 3: disturbance rejection factor",
-       nullable=True, default_doc="(1 + accel_gain) ω_n²/k_m", **POS, hi=1e12),
+       default_doc="(1 + accel_gain) ω_n²/k_m", **POS, hi=1e12),
     _k("controller", "accel_gain", "joint", "-", D.ACCEL_GAIN, "scheme 3: k_m K_A k_TA (X_R = (1+g) ω_n²/k_m)",
        **POS, hi=1e6),
     _k("controller", "k_tp", "joint", "-", 1.0, "position transducer constant", **POS, hi=1e6),
     _k("controller", "k_tv", "joint", "-", 1.0, "velocity transducer constant", **POS, hi=1e6),
     _k("controller", "k_ta", "joint", "-", 1.0, "acceleration transducer constant", **POS, hi=1e6),
     _k("controller", "svf_wn", "joint", "rad/s", None, "state variable filter natural frequency",
-       nullable=True, default_doc="min(10 ω_n, 0.8π/T)", **POS, hi=1e6),
+       default_doc="min(10 ω_n, 0.8π/T)", **POS, hi=1e6),
     _k("controller", "svf_zeta", "num", "-", D.SVF_ZETA, "state variable filter damping", **POS,
        hi=100.0),
     _k("controller", "svf_disc", "str", "-", "tustin", "state variable filter discretization: or `zoh`",
@@ -219,12 +216,12 @@ KEYS: tuple[Key, ...] = (
        "designs unstable or badly damped in discrete time", choices=("error", "warn", "off")),
     _k("controller", "min_damping", "num", "-", D.MIN_DAMPING, "least discrete damping the check accepts", lo=0.0,
        hi=1.0, hi_open=True),
-    _k("controller", "sat_u", "joint", "V", None, "voltage limit per joint", nullable=True,
+    _k("controller", "sat_u", "joint", "V", None, "voltage limit per joint",
        default_doc="the supply (centralized: 150)", **POS, hi=1e4),
     _k("controller", "sat_v", "joint", "rad/s (m/s)", None, "joint-side velocity reference limit (schemes "
-       "2, 3, adaptive)", nullable=True, default_doc="off", **POS, hi=1e6),
+       "2, 3, adaptive)", default_doc="off", **POS, hi=1e6),
     _k("controller", "sat_a", "joint", "rad/s² (m/s²)", None, "joint-side acceleration reference limit "
-       "(scheme 3)", nullable=True, default_doc="off", **POS, hi=1e8),
+       "(scheme 3)", default_doc="off", **POS, hi=1e8),
     _k("controller", "precision", "str", "-", "double", "host build of the C core: or `float`",
        choices=("double", "float")),
     _k("controller", "target", "str", "-", "host", "where the servo runs: or `pil` (emulated Cortex-M4F)",
@@ -241,7 +238,7 @@ KEYS: tuple[Key, ...] = (
     _k("controller", "design_inertia_scale", "joint", "-", 1.0, "the design uses b̄_ii times this (1 = "
        "the true average; model-error studies)", **POS, hi=100.0),
     # [controller.gains]: any subset, per joint
-    *(_k("controller.gains", g, "joint", u, None, d, nullable=True, default_doc="the design", **NONNEG,
+    *(_k("controller.gains", g, "joint", u, None, d, default_doc="the design", **NONNEG,
          hi=1e9)
       for g, u, d in (("K_P", "-", "position gain"), ("T_P", "s", "position integral time"),
                       ("K_V", "-", "velocity gain"), ("T_V", "s", "velocity integral time"),
