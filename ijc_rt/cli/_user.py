@@ -7,13 +7,14 @@ checked for writability up front) and :class:`WarningLog` (one clean line per wa
 """
 from __future__ import annotations
 
+import argparse
 import importlib.util
 import os
 import tempfile
 import sys
 import warnings
 from pathlib import Path
-from typing import Any
+from typing import Any, Callable
 
 #: optional module -> the extra of ``pyproject.toml`` that installs it
 EXTRAS: dict[str, str] = {"matplotlib": "plot", "control": "control", "scipy": "test", "sympy": "test",
@@ -153,3 +154,24 @@ class WarningLog:
         warnings.simplefilter("always")
         warnings.showwarning = self.showwarning  # type: ignore[assignment]
         return self
+
+
+def add_report_options(p: argparse.ArgumentParser, out: str, quiet_help: str) -> None:
+    """The options of a report command (``compare``, ``adaptive-report``): ``--out``, ``--no-plots``,
+    ``--quiet``."""
+    p.add_argument("--out", default=out, help=f"output folder (default {out})")
+    p.add_argument("--no-plots", action="store_true", help="no PNGs (the report then links none)")
+    p.add_argument("--quiet", action="store_true", help=quiet_help)
+
+
+def write_report(a: argparse.Namespace, command: str, run: Callable[[], str]) -> int:
+    """A report command: check matplotlib (unless ``--no-plots``) and ``--out`` before anything
+    runs, run ``run() -> Markdown text``, print it (unless ``--quiet``), say where it went; exit 0."""
+    if not a.no_plots:
+        require_extra("matplotlib", f"{command} (its plots)", "or run with --no-plots")
+    output_dir(a.out, "--out")
+    text = run()
+    if not a.quiet:
+        print(text)
+    print(f"report written to {a.out}/report.md", file=sys.stderr)
+    return 0

@@ -17,7 +17,7 @@ from dataclasses import dataclass
 from typing import Callable, Sequence
 
 from ..core.config import ServoConfig
-from .sampled import max_omega_n, sampled_loop
+from .sampled import loop_passes, max_omega_n
 
 #: ``make(omega_n=..., svf_zeta=..., zeta=...) -> ServoConfig`` (the failing design with the given
 #: settings changed, every other kept); a ValueError (an infeasible design) counts as failing
@@ -55,11 +55,7 @@ class Knob:
 def passes(make: Maker, settings: dict[str, float], k_m: float, T_m: float, delay: bool,
            min_damping: float) -> bool:
     """Whether ``make(**settings)`` is stable with every relevant mode damped >= min_damping."""
-    try:
-        loop = sampled_loop(make(**settings), k_m, T_m, delay)
-    except ValueError:
-        return False
-    return loop.stable and loop.min_damping >= min_damping
+    return loop_passes(lambda: make(**settings), k_m, T_m, delay, min_damping)
 
 
 def _round(x: float, up: bool, digits: int) -> float:

@@ -16,7 +16,7 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass
-from typing import Any
+from typing import Any, Callable
 
 import numpy as np
 
@@ -348,6 +348,34 @@ def check(cfg: ServoConfig, k_m: float, T_m: float, delay: bool = False,
     return v
 
 
+def loop_passes(make_cfg: Callable[[], ServoConfig], k_m: float, T_m: float, delay: bool = False,
+                min_damping: float = 0.0) -> bool:
+    """Whether the config ``make_cfg()`` builds is stable in discrete time with every relevant mode
+    damped at least ``min_damping``; a ValueError while building it (an infeasible design)
+    counts as failing.  The verdict of :func:`check` without its message.
+
+    Parameters
+    ----------
+    make_cfg : callable
+        ``() -> ServoConfig``.
+    k_m, T_m : float
+        Drive gain [rad/(V s)] and time constant [s].
+    delay : bool
+        Model a one-sample computation delay.
+    min_damping : float
+        Required least damping ratio [-]; 0: stability only.
+
+    Returns
+    -------
+    bool
+    """
+    try:
+        loop = sampled_loop(make_cfg(), k_m, T_m, delay)
+    except ValueError:
+        return False
+    return loop.stable and loop.min_damping >= min_damping
+
+
 def max_omega_n(make_cfg: Any, k_m: float, T_m: float, delay: bool = False,
                 min_damping: float = 0.0, lo: float = 0.1, hi: float = 2000.0,
                 tol: float = 1e-3) -> float:
@@ -380,11 +408,7 @@ def max_omega_n(make_cfg: Any, k_m: float, T_m: float, delay: bool = False,
         below it fails.
     """
     def ok(w: float) -> bool:
-        try:
-            loop = sampled_loop(make_cfg(w), k_m, T_m, delay)
-        except ValueError:
-            return False
-        return loop.stable and loop.min_damping >= min_damping
+        return loop_passes(lambda: make_cfg(w), k_m, T_m, delay, min_damping)
 
     if not ok(lo):
         return 0.0
