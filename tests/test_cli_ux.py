@@ -21,24 +21,12 @@ import pytest
 import ijc_rt.cli as cli
 from ijc_rt import scenario as S
 from ijc_rt.scenario import progress as P
+from test_cli_boundary import _one_error_line, _run     # the same in-process runner and one-line check
 
 ROOT = Path(__file__).resolve().parents[1]
 SHIPPED = ROOT / "firmware_sim" / "scenarios"
 B = importlib.import_module("ijc_rt.scenario.build")      # the module (``S.build`` is the function)
 runner = importlib.import_module("ijc_rt.scenario.runner")
-
-
-def _run(capsys: pytest.CaptureFixture[str], *argv: str) -> tuple[int, str, str]:
-    rc = cli.main(list(argv))
-    out, err = capsys.readouterr()
-    return rc, out, err
-
-
-def _one_error_line(err: str) -> str:
-    lines = [ln for ln in err.splitlines() if ln.strip()]
-    assert len(lines) == 1, err
-    assert lines[0].startswith("ijc-rt: error: ") and "Traceback" not in err, err
-    return lines[0]
 
 
 def _no_run(monkeypatch: pytest.MonkeyPatch) -> None:
