@@ -495,7 +495,7 @@ def targets(res: dict[str, Any]) -> list[dict[str, Any]]:
          "measured": ratio(rtb, single["wall_s"]), "goal": 1.0, "kind": ">"},
         {"target": f"Stanford 5.2 batch of {bmax['batch']}: >= 2000 simulated s per wall s",
          "measured": bmax["sim_s_per_wall_s"], "goal": 2000.0, "kind": ">="},
-        {"target": f"  same, issue 15 goal: >= 6000 simulated s per wall s (batch {bmax['batch']})",
+        {"target": f"  same, the sweep goal: >= 6000 simulated s per wall s (batch {bmax['batch']})",
          "measured": bmax["sim_s_per_wall_s"], "goal": 6000.0, "kind": ">=", "informational": True},
         {"target": f"  same, per CPU second (load-independent): >= 6000 simulated s per CPU s (batch {bmax['batch']})",
          "measured": bmax["sim_s_per_cpu_s"], "goal": 6000.0, "kind": ">=", "informational": True},

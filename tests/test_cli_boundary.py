@@ -1,4 +1,4 @@
-"""The user boundary of ``ijc-rt`` (issue 12 part A): names, exit codes, one-line errors,
+"""The user boundary of ``ijc-rt``: names, exit codes, one-line errors,
 warnings, memory refusal, output checks.  In-process through :func:`ijc_rt.cli.main`."""
 from __future__ import annotations
 

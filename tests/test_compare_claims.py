@@ -1,4 +1,4 @@
-"""The paper's §3-§5 claims in ``ijc-rt compare`` (issue 13 item 5): the saturation study, the
+"""The paper's §3-§5 claims in ``ijc-rt compare``: the saturation study, the
 recovery with T_A < T_m, the ideal linear tracking case, the explained sample-period rows, and the
 verdicts computed from the numbers by each claim's criterion."""
 from __future__ import annotations

@@ -1,4 +1,4 @@
-"""``ijc-rt export-c``: the generated joint_config.h (issue 11, "Generated firmware configuration").
+"""``ijc-rt export-c``: the generated joint_config.h (docs/porting.md §8, "Generated joint configuration").
 
 * every leaf of the cffi ``ijc_servo_cfg_t`` appears in each joint's initializer;
 * the header compiles with the strict flags and a host C program including it validates each

@@ -1,4 +1,4 @@
-"""The installed tool (issue 12): build the wheel, install it into a fresh venv, run the README's
+"""The installed tool: build the wheel, install it into a fresh venv, run the README's
 commands from an empty folder.  The venv sees the system site-packages (numpy, cffi) but not the
 checkout nor the test venv, so a missing optional extra (matplotlib) is exercised for real; a
 second pass adds the test venv's site-packages to ``PYTHONPATH`` for the plotting commands."""

@@ -1,4 +1,4 @@
-"""Plots a controls engineer can read (issue 12): on every panel a unit on the y axis, a legend
+"""Plots a controls engineer can read: on every panel a unit on the y axis, a legend
 when it has more than one line, no empty panel; reference and actual share the position axes;
 events labelled.  The figures are captured at ``plt.close``."""
 from __future__ import annotations

@@ -1,4 +1,4 @@
-"""Issue 12 part B: every scenario key and `ijc-rt design` option has a documented domain checked
+"""Every scenario key and `ijc-rt design` option has a documented domain checked
 up front; values that make a run meaningless are refused naming the key; the design defaults
 pass the project's own sampled-data check, and a failing check names a value that passes."""
 from __future__ import annotations

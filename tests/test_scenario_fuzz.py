@@ -1,4 +1,4 @@
-"""Issue 12 part B: mutated shipped scenario files (keys deleted or renamed, wrong types, NaN/inf,
+"""Mutated shipped scenario files (keys deleted or renamed, wrong types, NaN/inf,
 huge and tiny numbers, long integers, unicode) either run meaningfully or are refused naming a
 key: exit 2 with one line from the CLI, a ScenarioError from Python; never a traceback."""
 from __future__ import annotations

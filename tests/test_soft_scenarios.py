@@ -1,4 +1,4 @@
-"""Soft-joint scenarios, motor references and the sampled-data check with the link mode (issue 14)."""
+"""Soft-joint scenarios, motor references and the sampled-data check with the link mode."""
 from __future__ import annotations
 
 import subprocess

@@ -1,5 +1,5 @@
 """ijc-rt sweep on the real engine: Dask LocalCluster (2 worker processes) vs in process,
-a killed worker, resume, error rows, the up-front check (issue 15)."""
+a killed worker, resume, error rows, the up-front check."""
 from __future__ import annotations
 
 import math

@@ -1,4 +1,4 @@
-"""Thesis chapter 5 claims (issue 13): the verdicts follow from the measured numbers, the
+"""Thesis chapter 5 claims: the verdicts follow from the measured numbers, the
 runs are exactly the shipped files and variants, and the variant mechanism is checked."""
 from __future__ import annotations
 

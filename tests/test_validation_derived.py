@@ -1,4 +1,4 @@
-"""Issue 11, defects 1-3: validation checks the DERIVED coefficients ("whatever
+"""Validation checks the DERIVED coefficients ("whatever
 validates must step"), a faulting adaptive step is transactional, and the
 covariance trace bound holds exactly."""
 from __future__ import annotations

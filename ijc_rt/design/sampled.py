@@ -1,4 +1,4 @@
-"""Sampled-data check of a joint servo on the linear drive (issue 4).
+"""Sampled-data check of a joint servo on the linear drive (docs/theory.md §10).
 
 The exact discrete closed loop at the control period T -- zero-order-hold drive
 k_m/(s(1+sT_m)), the servo's own discretization (Tustin or backward-Euler

@@ -1,4 +1,4 @@
-"""Sampled-data check of a motor servo on an ELASTIC joint (issue 14): the link mode.
+"""Sampled-data check of a motor servo on an ELASTIC joint: the link mode.
 
 The rigid drive of :mod:`ijc_rt.design.sampled` is ``T_m ω̇ + ω = k_m v`` (motor side, link
 inertia included).  With a spring between the gearbox and the link, split that inertia

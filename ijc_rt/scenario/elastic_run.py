@@ -1,4 +1,4 @@
-"""Elastic-joint scenarios (``plant.type = "elastic"``, issue 14): the Stanford arm with
+"""Elastic-joint scenarios (``plant.type = "elastic"``): the Stanford arm with
 series-elastic joints, its motors servoed by the same joint servos as the rigid arm.
 
 Motor references (``plant.motor_reference``), per elastic joint, from the desired link path::

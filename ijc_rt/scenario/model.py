@@ -54,7 +54,7 @@ class PlantSpec(_Replace):
     stroke: np.ndarray = spec("plant.stroke")
     gravity: bool = spec("plant.gravity")
     tool_offset: float = spec("plant.tool_offset")
-    # soft joints (issue 14)
+    # soft joints: plant.type elastic or vsa (soft_parse reads the keys below)
     type: str = spec("plant.type")
     stiffness: np.ndarray | None = spec("plant.stiffness")
     spring_damping: np.ndarray = spec("plant.spring_damping")

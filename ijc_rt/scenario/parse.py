@@ -170,7 +170,7 @@ def from_dict(raw: dict[str, Any], source: str = "<dict>", variant: str | None =
 
     pl = Table(raw.get("plant", {}), "plant", src)
     plant = PlantSpec(**pl.read())
-    if plant.type == "vsa" or "vsa" in raw:   # soft joints (issue 14): the VSA bench
+    if plant.type == "vsa" or "vsa" in raw:   # soft joints: the VSA bench has its own reader
         from .soft_parse import vsa_scenario
         return vsa_scenario(raw, v, plant, src, sc.get("name", Path(source).stem))
     if not (0 <= plant.stroke[0] < plant.stroke[1]):

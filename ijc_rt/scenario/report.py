@@ -13,7 +13,7 @@ from .schema import N_JOINTS
 
 def format_metrics(r: Result) -> str:
     """The per-joint metrics of ``r`` as a text table with a one-line header."""
-    if hasattr(r, "format"):          # soft-joint results (issue 14) format themselves
+    if hasattr(r, "format"):          # soft-joint results format themselves
         return str(r.format())
     s = r.scenario
     c = s.controller
@@ -86,7 +86,7 @@ def plot(r: Result, path: str) -> None:
     """Write a PNG of ``r`` to ``path``: per joint (columns), the reference and the actual
     position on the same axes, the tracking error, and the applied voltage with the samples
     where a limit was active shaded; events (grasp, disturbances) marked and labelled."""
-    if hasattr(r, "plot"):            # soft-joint results (issue 14) plot themselves
+    if hasattr(r, "plot"):            # soft-joint results plot themselves
         r.plot(path)
         return
     import matplotlib

@@ -115,7 +115,7 @@ KEYS: tuple[Key, ...] = (
        "warns, never clips)", size=2, lo=0.0, hi=10.0),
     _k("plant", "gravity", "bool", "-", True, "gravity on (-9.81 m/s² along z0)"),
     _k("plant", "tool_offset", "num", "m", 0.0, "gripper point beyond the boom tip", lo=-10.0, hi=10.0),
-    # [plant] soft joints (issue 14): plant type and spring parameters; [vsa]: the VSA bench studies
+    # [plant] soft joints: plant type and spring parameters; [vsa]: the VSA bench studies
     _k("plant", "type", "str", "-", "rigid", "`rigid` arm, `elastic` (series-elastic joints, Spong's model) "
        "or `vsa` (single antagonistic variable-stiffness joint bench, table `[vsa]`)",
        choices=("rigid", "elastic", "vsa")),
@@ -234,7 +234,7 @@ KEYS: tuple[Key, ...] = (
        default_doc="the design"),
     _k("controller", "adaptive", "table", "-", None, "the adaptive velocity loop (THEORY §7)",
        default_doc="the defaults below"),
-    # [controller] model error of the design (issue 15: inertia-error sweeps)
+    # [controller] model error of the design (the inertia-error sweeps vary it)
     _k("controller", "design_inertia_scale", "joint", "-", 1.0, "the design uses b̄_ii times this (1 = "
        "the true average; model-error studies)", **POS, hi=100.0),
     # [controller.gains]: any subset, per joint

@@ -1,4 +1,4 @@
-"""Soft-joint scenario files (issue 14): the ``[plant]`` elastic keys and the ``[vsa]`` bench.
+"""Soft-joint scenario files: the ``[plant]`` elastic keys and the ``[vsa]`` bench.
 
 ``plant.type = "elastic"`` is a Stanford-arm scenario whose joints with ``stiffness > 0``
 are series-elastic (:class:`firmware_sim.elastic.ElasticJointPlant`); the rest of the file

@@ -1,4 +1,4 @@
-"""Plots of the soft-joint scenarios (issue 14): elastic arm and VSA bench studies."""
+"""Plots of the soft-joint scenarios: elastic arm and VSA bench studies."""
 from __future__ import annotations
 
 import textwrap

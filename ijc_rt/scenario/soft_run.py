@@ -1,4 +1,4 @@
-"""Dispatch of the soft-joint scenarios (issue 14) from :func:`ijc_rt.scenario.run`."""
+"""Dispatch of the soft-joint scenarios (elastic arm, VSA bench) from :func:`ijc_rt.scenario.run`."""
 from __future__ import annotations
 
 from typing import Any, Callable

@@ -1,4 +1,4 @@
-"""VSA bench scenarios (``plant.type = "vsa"``, issue 14): static characteristics, a
+"""VSA bench scenarios (``plant.type = "vsa"``): static characteristics, a
 position step and an external torque pulse, one batch of scenarios per study.
 
 The VSA joint is two joint servos (scheme 2 on the motor positions,

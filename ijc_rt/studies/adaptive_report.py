@@ -41,7 +41,7 @@ SENSITIVITY: tuple[tuple[str, dict[str, Any]], ...] = (
     ("learning off", {"controller": {"adaptive": {"learn_amp": 0.0}}}),
     ("ideal sensors", {"sensors": {"encoder_cpr": 0.0, "tach_bits": 24, "dac_bits": 0}}),
 )
-#: the lead for 5.2 (issue 13): the line passes 0.17 m from the shoulder axis; the same line
+#: why 5.2's adaptive runs lead: the line passes 0.17 m from the shoulder axis; the same line
 #: moved away from it, and the same line in twice the time (smoother accelerations)
 LINES_5_2: tuple[tuple[str, dict[str, Any]], ...] = (
     ("line +0.3 m in x (0.45 m from the axis)",

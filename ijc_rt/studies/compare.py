@@ -1,4 +1,4 @@
-"""The scheme comparison study (issue 4): the ten controllers of the lecture's
+"""The scheme comparison study: the ten controllers of the lecture's
 overview table on one linear joint drive and on the Stanford arm, under the
 same reference and disturbance, with measured-vs-predicted X_R and T_R, the
 effect of feedforward, saturation, sample period and quantisation, and the
