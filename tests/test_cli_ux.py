@@ -404,3 +404,18 @@ def test_saturation_plot_labels_carry_units(monkeypatch: pytest.MonkeyPatch, tmp
     labels = [ln.get_label() for a in figs[0].axes for ln in a.get_lines()]
     assert "scheme 1, sat_u ±0.289 V" in labels and "scheme 2, sat_V ±3 rad/s" in labels
     assert LIMIT_UNIT == {"sat_V": "rad/s", "sat_A": "rad/s²", "sat_u": "V"}
+
+
+# ------------------------------------------------------------------ 12. the house: docs that list files
+def test_tests_readme_lists_every_test_file() -> None:
+    readme = (ROOT / "tests" / "README.md").read_text(encoding="utf-8")
+    files = [p.relative_to(ROOT / "tests").as_posix() for p in sorted((ROOT / "tests").glob("test_*.py"))]
+    files += [p.relative_to(ROOT / "tests").as_posix() for d in ("c", "fuzz")
+              for p in sorted((ROOT / "tests" / d).glob("*.c"))]
+    assert [f for f in files if f"`{f}`" not in readme] == []
+
+
+def test_scenario_package_docstring_names_every_module() -> None:
+    doc = S.__doc__ or ""
+    mods = sorted(p.stem for p in (ROOT / "ijc_rt" / "scenario").glob("*.py") if p.stem != "__init__")
+    assert [m for m in mods if f":mod:`.{m}`" not in doc] == []

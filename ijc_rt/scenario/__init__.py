@@ -1,11 +1,20 @@
 """Scenario files (TOML): plant, drives, sensors, controller, trajectory, payload,
 disturbances, duration -- loaded, validated, built, predicted and run.
 
-One module per job: :mod:`.schema` (every key, unit, default and domain in one table),
-:mod:`.reader` and :mod:`.parse` (TOML -> typed dataclasses of :mod:`.model`),
-:mod:`.build` (design glue: scenario -> servo configs, plant, references),
-:mod:`.predict` (linear sampled-data prediction), :mod:`.runner` (run and metrics),
-:mod:`.report` (text and plots), :mod:`.joint_models` (per-joint drive models of an arm).
+One module per job:
+
+* reading a file: :mod:`.schema` (every key, unit, default and domain in one table),
+  :mod:`.reader` (one table against the schema), :mod:`.parse` (TOML -> the typed dataclasses
+  of :mod:`.model`, every variant validated), :mod:`.meaning` (in-domain values that still make
+  no sense: refused), :mod:`.shipped` (the shipped files by name);
+* building and running: :mod:`.build` (design glue: scenario -> servo configs, plant,
+  references), :mod:`.joint_models` (per-joint drive models of an arm), :mod:`.resources` (the
+  memory a run will record, refused up front), :mod:`.runner` (run and metrics),
+  :mod:`.progress` (the progress line from the build on), :mod:`.predict` (linear sampled-data
+  prediction), :mod:`.report` (text, faults and plots);
+* soft joints: :mod:`.soft_parse` (their keys), :mod:`.soft_run` (dispatch),
+  :mod:`.elastic_run` (the elastic Stanford arm), :mod:`.vsa_run` (the VSA bench studies),
+  :mod:`.vsa_bench` (the closed-loop stiffness measurement behind them), :mod:`.soft_plots`.
 
 >>> from ijc_rt.scenario import load, run, format_metrics     # doctest: +SKIP
 >>> print(format_metrics(run(load("firmware_sim/scenarios/default.toml"))))
