@@ -189,7 +189,7 @@ void       ijc_sat_run(ijc_sat_t *s, const real_t *x, real_t *y, uint32_t *flags
 /*     limited and dI pushes further into the limit;                          */
 /*   back-calculation: I(k) = I(k-1) + dI(k) + (T/Tt) (u_sat(k) - u(k)).      */
 /* In both the integrator is kept inside [u_min, u_max] when limits are on.   */
-/* Proven bound (tests/test_block_properties.py): with limits on, once the    */
+/* Proven bound (test_pi_recovery_bound, tests/test_pi.py): once the          */
 /* error has the sign that leaves the limit, the output is strictly inside    */
 /* the limit after at most 2 samples (Tustin) or 1 sample (backward Euler)    */
 /* (strictly: by at least K T |e|, which must exceed the rounding of u_max).  */
