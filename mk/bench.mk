@@ -18,7 +18,7 @@ bench-smoke: $(STAMP)  ## the benchmark suite at tiny sizes (checks it runs; tim
 	$(PY) bench/run.py --smoke --out $(OUT)/bench_smoke.json
 
 # the sweep throughput benchmark: the 10 000-scenario Stanford sweep, in process / 1 / 2 Dask workers at three chunk sizes
-# (about 5 minutes on 2 idle cores); rewrites the generated region of bench/README.md.
+# (the figures and the load averages go to bench/sweep_dask.json); rewrites the generated region of bench/README.md.
 SWEEP_BENCH_N ?= 10000
 SWEEP_BENCH_CHUNKS ?= 250 500 1000
 .PHONY: bench-sweep
