@@ -419,3 +419,14 @@ def test_scenario_package_docstring_names_every_module() -> None:
     doc = S.__doc__ or ""
     mods = sorted(p.stem for p in (ROOT / "ijc_rt" / "scenario").glob("*.py") if p.stem != "__init__")
     assert [m for m in mods if f":mod:`.{m}`" not in doc] == []
+
+
+def test_sweep_report_says_why_a_metric_is_nan() -> None:
+    from ijc_rt.sweep.report import nan_notes
+
+    rows = [{"status": "ok", "cart_max_err": math.nan, "max_err_j1": 0.1, "x_r_meas_j2": math.nan},
+            {"status": "error", "cart_max_err": 1.0, "max_err_j1": math.nan, "x_r_meas_j2": 3.0}]
+    notes = nan_notes(["cart_max_err", "max_err_j1", "x_r_meas_j2"], rows)
+    assert len(notes) == 2 and notes[0].startswith("- `cart_max_err` is nan: the base scenario's path is in joint")
+    assert notes[1].startswith("- `x_r_meas_j2` is nan: a joint without a [[disturbance]]")
+    assert nan_notes(["cart_max_err"], [{"status": "ok", "cart_max_err": 0.002}]) == []

@@ -22,6 +22,23 @@ import pyarrow as pa
 from .spec import SweepSpec
 
 
+#: why a metric column can be nan in every ok row (said under the table instead of a bare "nan")
+NAN_WHY = {"cart_max_err": "the base scenario's path is in joint space: there is no gripper target to "
+                           "measure the Cartesian error against",
+           "x_r_meas": "a joint without a [[disturbance]] step has no measured disturbance rejection"}
+
+
+def nan_notes(cols: list[str], rows: list[dict[str, Any]]) -> list[str]:
+    """One line per metric column that is nan in every ok row, saying why (:data:`NAN_WHY`)."""
+    ok = [r for r in rows if r.get("status") == "ok"]
+    out = []
+    for c in cols:
+        fam = c.rsplit("_j", 1)[0] if c not in NAN_WHY else c
+        if ok and fam in NAN_WHY and all(isinstance(r[c], float) and math.isnan(r[c]) for r in ok):
+            out.append(f"- `{c}` is nan: {NAN_WHY[fam]}.")
+    return out
+
+
 def _fmt(v: Any) -> str:
     if v is None:
         return "-"
@@ -91,6 +108,9 @@ def text(spec: SweepSpec, tab: pa.Table, stats: Any = None) -> str:
     else:
         lines += ["## Results", "", md_table([[r[a] for a in ax] + [r["status"]] + [r[c] for c in cols]
                                               for r in rows], [*ax, "status", *cols]), ""]
+    notes = nan_notes(cols, rows)
+    if notes:
+        lines += notes + [""]
     big = largest(spec, rows)
     if big:
         lines += [big]
