@@ -430,3 +430,12 @@ def test_sweep_report_says_why_a_metric_is_nan() -> None:
     assert len(notes) == 2 and notes[0].startswith("- `cart_max_err` is nan: the base scenario's path is in joint")
     assert notes[1].startswith("- `x_r_meas_j2` is nan: a joint without a [[disturbance]]")
     assert nan_notes(["cart_max_err"], [{"status": "ok", "cart_max_err": 0.002}]) == []
+
+
+def test_an_interrupted_run_does_not_say_done() -> None:
+    buf, clk = io.StringIO(), Clock()
+    with pytest.raises(KeyboardInterrupt):
+        with P.RunProgress("x", stream=buf, min_time=0.0, clock=clk) as bar:
+            bar.phase("running", 10)
+            raise KeyboardInterrupt
+    assert "done" not in buf.getvalue() and buf.getvalue().endswith("\n")

@@ -71,7 +71,7 @@ def nearest_passing(ok: Callable[[float], bool], x: float, lo: float, hi: float,
     The scan multiplies (or divides) by a factor that starts at 1.05 and grows by 1.5 after every
     fifth failing step, up to 2 (about 80 evaluations across 16 decades), stopping at the domain
     bound or :data:`SCAN_RATIO` from ``x``; the crossing found is bisected to :data:`REL_TOL` and
-    rounded to 3 significant digits away from the failing side when that value still passes.
+    rounded away from the failing side to the fewest significant digits (3 to 6) that still pass.
     None when nothing passes on that side.
     """
     if not (x > 0 and math.isfinite(x)):
@@ -92,8 +92,11 @@ def nearest_passing(ok: Callable[[float], bool], x: float, lo: float, hi: float,
     while abs(b - a) > REL_TOL * abs(b):          # a fails, b passes
         m = 0.5 * (a + b)
         a, b = (a, m) if ok(m) else (m, b)
-    r = _round(b, up, 3)
-    return r if lo < r <= hi and ok(r) else b
+    for digits in (3, 4, 5, 6):               # the shortest rounding that still passes
+        r = _round(b, up, digits)
+        if lo < r <= hi and ok(r):
+            return r
+    return b
 
 
 def omega_n_below(make: Maker, omega_n: float, k_m: float, T_m: float, delay: bool, min_damping: float,

@@ -100,9 +100,14 @@ class RunProgress:
         warnings.showwarning = show  # type: ignore[assignment]
         return self
 
-    def __exit__(self, *exc: object) -> None:
+    def __exit__(self, exc_type: object, *exc: object) -> None:
         warnings.showwarning = self._shown_before  # type: ignore[assignment]
-        self.close()
+        if exc_type is None:
+            self.close()
+        elif self.shown:                  # interrupted or failed: keep where it was, end the line
+            self.stream.write("\n")
+            self.stream.flush()
+            self.shown = False
 
     def clear(self) -> None:
         """Blank the line drawn so far (before something else prints); the next draw redraws it."""
