@@ -119,9 +119,11 @@ def cmd(a: argparse.Namespace) -> int:
         print(f"   sampled: {v.message}")
         if not v.ok:
             print(f"   to pass: {fix or nothing_passes(kn)}")
-        print(f"   largest omega_n at T = {a.T} s: {out['max_omega_n_stable']:.4g} rad/s stable, "
-              f"{out['max_omega_n_damped']:.4g} rad/s with damping >= {a.min_damping} "
-              f"(SVF damping {a.svf_zeta:g})")
+        def w(x: float) -> str:    # max_omega_n's 0: nothing from 0.1 rad/s up passes
+            return f"{x:.4g} rad/s" if x > 0 else "none from 0.1 rad/s up"
+        print(f"   largest omega_n at T = {a.T} s: {w(out['max_omega_n_stable'])} stable, "
+              f"{w(out['max_omega_n_damped'])} with damping >= {a.min_damping} "
+              f"(SVF damping {a.svf_zeta:g}, zeta {a.zeta:g})")
     return 0 if v.ok else 1
 
 
