@@ -1,4 +1,4 @@
-"""The user boundary of ``ijc-rt`` (issue 12 part A): names, exit codes, one-line errors,
+"""The user boundary of ``ijc-rt``: names, exit codes, one-line errors,
 warnings, memory refusal, output checks.  In-process through :func:`ijc_rt.cli.main`."""
 from __future__ import annotations
 
@@ -186,8 +186,8 @@ def test_fault_latched_exit_3_names_joint_time_bits(monkeypatch: pytest.MonkeyPa
 
     real_build = runner.build
 
-    def tight(s, batch, factory):  # type: ignore[no-untyped-def]
-        return real_build(s, batch, lambda cfgs: ServoBank([c.replace(input_max=1.0) for c in cfgs]))
+    def tight(s, batch, factory, **kw):  # type: ignore[no-untyped-def]
+        return real_build(s, batch, lambda cfgs: ServoBank([c.replace(input_max=1.0) for c in cfgs]), **kw)
 
     monkeypatch.setattr(runner, "build", tight)
     rc, out, _ = _run(capsys, "run", "thesis_5_2", "--json")

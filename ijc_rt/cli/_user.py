@@ -7,13 +7,14 @@ checked for writability up front) and :class:`WarningLog` (one clean line per wa
 """
 from __future__ import annotations
 
+import argparse
 import importlib.util
 import os
 import tempfile
 import sys
 import warnings
 from pathlib import Path
-from typing import Any
+from typing import Any, Callable
 
 #: optional module -> the extra of ``pyproject.toml`` that installs it
 EXTRAS: dict[str, str] = {"matplotlib": "plot", "control": "control", "scipy": "test", "sympy": "test",
@@ -73,6 +74,37 @@ def output_file(path: str, option: str) -> str:
     if p.exists() and not os.access(p, os.W_OK):
         raise UserError(f"{option} {path}: the file exists and is not writable")
     return path
+
+
+def plot_formats() -> dict[str, str]:
+    """Extension -> description of every format matplotlib's non-interactive canvas saves."""
+    from matplotlib.backend_bases import FigureCanvasBase
+
+    return dict(FigureCanvasBase.get_supported_filetypes())
+
+
+def plot_file(path: str, option: str = "--plot") -> str:
+    """Check a ``--plot`` file name before the run and return the name the plot will have.
+
+    An empty name is refused; a name without an extension gets ``.png`` (what matplotlib would
+    write, said up front so that the message names the real file); an extension matplotlib
+    cannot write is refused with the list of those it can; then :func:`output_file`.
+    Needs matplotlib (:func:`require_extra` names the extra when it is missing).
+    """
+    if not path.strip():
+        raise UserError(f"{option} {path!r}: expected a file name such as out/plot.png")
+    require_extra("matplotlib", option)
+    if path.endswith(("/", os.sep)) or Path(path).name in ("", ".", "..") or Path(path).is_dir():
+        raise UserError(f"{option} {path}: is a folder, expected a file name such as out/plot.png")
+    suffix = Path(path).suffix
+    if not suffix or suffix == ".":
+        path = path.rstrip(".") + ".png"
+        suffix = ".png"
+    fmts = plot_formats()
+    if suffix[1:].lower() not in fmts:
+        raise UserError(f"{option} {path}: matplotlib cannot write '{suffix}' files "
+                        f"(it writes {', '.join('.' + k for k in sorted(fmts))})")
+    return output_file(path, option)
 
 
 def output_dir(path: str, option: str) -> str:
@@ -147,9 +179,10 @@ class WarningLog:
             fresh_line()
             print(f"warning: {msg}", file=sys.stderr)
 
-    def showwarning(self, message: Warning | str, category: type[Warning], filename: str, lineno: int,
-                    file: Any = None, line: str | None = None) -> None:
-        """A drop-in for :func:`warnings.showwarning`."""
+    def showwarning(self, message: Warning | str, category: type[Warning], _filename: str, _lineno: int,
+                    _file: Any = None, _line: str | None = None) -> None:
+        """A drop-in for :func:`warnings.showwarning` (called positionally; where the warning
+        came from is not shown: one clean line)."""
         self.add(message, category)
 
     def install(self) -> "WarningLog":
@@ -167,3 +200,23 @@ class WarningLog:
     def __exit__(self, *exc: object) -> None:
         fresh_line()
         sys.stderr = self._stderr
+
+def add_report_options(p: argparse.ArgumentParser, out: str, quiet_help: str) -> None:
+    """The options of a report command (``compare``, ``adaptive-report``): ``--out``, ``--no-plots``,
+    ``--quiet``."""
+    p.add_argument("--out", default=out, help=f"output folder (default {out})")
+    p.add_argument("--no-plots", action="store_true", help="no PNGs (the report then links none)")
+    p.add_argument("--quiet", action="store_true", help=quiet_help)
+
+
+def write_report(a: argparse.Namespace, command: str, run: Callable[[], str]) -> int:
+    """A report command: check matplotlib (unless ``--no-plots``) and ``--out`` before anything
+    runs, run ``run() -> Markdown text``, print it (unless ``--quiet``), say where it went; exit 0."""
+    if not a.no_plots:
+        require_extra("matplotlib", f"{command} (its plots)", "or run with --no-plots")
+    output_dir(a.out, "--out")
+    text = run()
+    if not a.quiet:
+        print(text)
+    print(f"report written to {a.out}/report.md", file=sys.stderr)
+    return 0

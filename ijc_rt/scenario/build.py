@@ -15,12 +15,12 @@ from ..core.config import Limit, ServoConfig, SVFConfig, scheme_base
 from ..control.centralized import CentralizedController
 from ..control.feedforward import computed_torque_voltage
 from ..design.gains import DesignError, Drive, Gains, design
-from ..design.remedy import suggest
+from ..design.remedy import Knob, nothing_passes, suggest
 from ..core.errors import IjcConfigError
 from .joint_models import effective_inertia as _inertia
 from .model import Scenario
 from .reader import ScenarioError
-from .schema import N_JOINTS
+from .schema import N_JOINTS, keys
 
 
 @dataclass
@@ -54,12 +54,41 @@ class Built:
     batch: int
 
 
-def effective_inertia(s: Scenario, q_d: np.ndarray) -> np.ndarray:
+#: samples per chunk of the per-sample work of :func:`build` (the progress line moves per chunk,
+#: and the arm dynamics' temporaries stay a few MB instead of growing with the run)
+CHUNK = 16384
+
+
+def _per_sample(fn: Callable[..., np.ndarray], arrays: tuple[np.ndarray, ...], progress: Any) -> np.ndarray:
+    """``fn(*arrays)`` evaluated over the leading (sample) axis in chunks of :data:`CHUNK`; ``fn``
+    must act on each sample alone (the result is then the one of a single call, bit for bit)."""
+    n = arrays[0].shape[0]
+    out: np.ndarray | None = None
+    for i in range(0, n, CHUNK):
+        part = fn(*(a[i:i + CHUNK] for a in arrays))
+        if out is None:
+            out = np.empty((n,) + part.shape[1:], part.dtype)
+        out[i:i + CHUNK] = part
+        if progress is not None:
+            progress.advance(part.shape[0])
+    assert out is not None
+    return out
+
+
+def effective_inertia(s: Scenario, q_d: np.ndarray, progress: Any = None) -> np.ndarray:
     """b_ii per joint [kg m^2 or kg] for the design: ``controller.inertia_average`` of ``s``
-    over the desired joint path ``q_d`` (steps, joints), times ``controller.design_inertia_scale``."""
+    over the desired joint path ``q_d`` (steps, joints), times ``controller.design_inertia_scale``.
+    ``progress`` (a :class:`~ijc_rt.scenario.progress.RunProgress`) counts the samples done."""
     mode = s.controller.inertia_average
     if mode == "start":
         b = _inertia(s.arm, q=q_d[0])
+    elif mode == "trajectory":
+        if progress is not None:
+            progress.phase("inertia along the path", q_d.shape[0])
+        diag = _per_sample(lambda q: np.diagonal(s.arm.mass_matrix(q), axis1=-2, axis2=-1), (q_d,), progress)
+        # mean along each joint's own contiguous row: numpy then sums pairwise along the path, as it
+        # does for the strided diagonal of one big mass-matrix call (same bits as joint_models)
+        b = np.ascontiguousarray(diag.T).mean(axis=1)
     else:
         b = _inertia(s.arm, average=mode, q_traj=q_d)
     return b * s.controller.design_inertia_scale
@@ -160,12 +189,12 @@ def _fixed_config(s: Scenario, j: int, k_m: float, T_m: float) -> tuple[ServoCon
             check(cfg, drv.k_m, drv.T_m, delay=s.sensors.delay if s.sensors else False,
                   min_damping=c.min_damping, on_fail="raise" if c.sampled_check == "error" else "warn")
         except UnstableDesignError as exc:
-            fix = suggest(_maker(s, j, k_m, T_m), wn, c.svf_zeta, drv.k_m, drv.T_m,
-                          s.sensors.delay if s.sensors else False, c.min_damping,
-                          "controller.svf_zeta", f"controller.omega_n (joint {j + 1})")
+            kn = _knobs(s, j)
+            fix = suggest(_maker(s, j, k_m, T_m), kn, drv.k_m, drv.T_m, s.sensors.delay if s.sensors else False,
+                          c.min_damping)
             raise ScenarioError(f"controller (joint {j + 1})", {"scheme": scheme, "omega_n": wn},
                                 f"sampled-data check failed: {exc}; "
-                                f"{fix + ' to pass' if fix else 'neither a larger svf_zeta nor a lower omega_n passes'}"
+                                f"{fix + ' to pass' if fix else nothing_passes(kn)}"
                                 f" (or set controller.sampled_check = 'warn' to run anyway)", s.source) from None
     return cfg, g
 
@@ -177,12 +206,30 @@ def fixed_config(s: Scenario, j: int, k_m: float, T_m: float) -> tuple[ServoConf
     return _fixed_config(s, j, k_m, T_m)
 
 
-def _maker(s: Scenario, j: int, k_m: float, T_m: float) -> Callable[[float, float], ServoConfig]:
-    """``(omega_n, svf_zeta) -> ServoConfig`` of joint j with those two changed (for :func:`suggest`)."""
-    def make(w: float, z: float) -> ServoConfig:
-        om = np.array(s.controller.omega_n, float)
-        om[j] = w
-        c2 = s.controller.replace(omega_n=om, svf_zeta=z, sampled_check="off")
+def _knobs(s: Scenario, j: int) -> list[Knob]:
+    """The settings of joint j a refusal may suggest changing, with their schema domains."""
+    def kn(key: str, name: str, value: float) -> Knob:
+        k = keys("controller")[key]
+        return Knob(key, name, value, float(k.lo), float(k.hi))   # (lo, hi]: every one of them is POS
+    c = s.controller
+    assert c.omega_n is not None
+    return [kn("svf_zeta", "controller.svf_zeta", float(c.svf_zeta)),
+            kn("omega_n", f"controller.omega_n (joint {j + 1})", float(c.omega_n[j])),
+            kn("zeta", f"controller.zeta (joint {j + 1})", float(c.zeta[j]))]
+
+
+def _maker(s: Scenario, j: int, k_m: float, T_m: float) -> Callable[..., ServoConfig]:
+    """``make(omega_n=, svf_zeta=, zeta=) -> ServoConfig`` of joint j with those changed (for
+    :func:`~ijc_rt.design.remedy.suggest`)."""
+    def make(omega_n: float | None = None, svf_zeta: float | None = None, zeta: float | None = None) -> ServoConfig:
+        c = s.controller
+        om, ze = np.array(c.omega_n, float), np.array(c.zeta, float)
+        if omega_n is not None:
+            om[j] = omega_n
+        if zeta is not None:
+            ze[j] = zeta
+        c2 = c.replace(omega_n=om, zeta=ze, svf_zeta=c.svf_zeta if svf_zeta is None else svf_zeta,
+                       sampled_check="off")
         return _fixed_config(s.replace(controller=c2), j, k_m, T_m)[0]
     return make
 
@@ -211,7 +258,8 @@ def servo_configs(s: Scenario, b_bar: np.ndarray) -> tuple[list[ServoConfig], li
     return cfgs, gains
 
 
-def build(s: Scenario, batch: int = 1, servo_factory: Callable[..., Any] | None = None) -> Built:
+def build(s: Scenario, batch: int = 1, servo_factory: Callable[..., Any] | None = None,
+          progress: Any = None) -> Built:
     """Instantiate plant, servos, references and feedforward for ``batch`` copies of ``s``.
 
     Parameters
@@ -221,13 +269,19 @@ def build(s: Scenario, batch: int = 1, servo_factory: Callable[..., Any] | None 
         Copies run side by side.
     servo_factory : callable, optional
         ``factory(configs) -> bank`` (e.g. the PIL bank); default :class:`ijc_rt.core.servo.ServoBank`.
+    progress : RunProgress, optional
+        Told each phase of the build (:mod:`ijc_rt.scenario.progress`).
     """
     assert s.drives is not None and s.trajectory is not None and s.sensors is not None
     N = s.steps
     t = np.arange(N) * s.T
-    q_d, qd_d, qdd_d, jerk_d = s.trajectory.sample(t)
+    if progress is not None:
+        progress.phase("desired path")
+    q_d, qd_d, qdd_d, jerk_d = s.trajectory.sample(t)   # one call: a Cartesian path is unwrapped along it
     gear = np.asarray(s.drives.gear, float)
-    b_bar = effective_inertia(s, q_d)
+    b_bar = effective_inertia(s, q_d, progress)
+    if progress is not None:
+        progress.phase("plant and servos")
     try:
         plant = ManipulatorPlant(s.arm, s.drives, batch=batch, dt_control=s.T, substep=s.substep,
                                  q0=q_d[0], warn_limits=True)
@@ -254,8 +308,14 @@ def build(s: Scenario, batch: int = 1, servo_factory: Callable[..., Any] | None 
     def tile(x: np.ndarray) -> np.ndarray:
         return np.repeat((x * gear)[:, None, :], batch, axis=1)
 
+    if progress is not None:
+        progress.phase("feedforward", N)
+    drives, mode = s.drives, c.computed_torque
+    v_ff = _per_sample(lambda q, qd, qdd: computed_torque_voltage(s.arm, drives, b_bar, q, qd, qdd, mode),
+                       (q_d, qd_d, qdd_d), progress)
+    if progress is not None:
+        progress.phase("allocating")
     ref = Reference(tile(q_d), tile(qd_d), tile(qdd_d), tile(jerk_d))
-    v_ff = computed_torque_voltage(s.arm, s.drives, b_bar, q_d, qd_d, qdd_d, c.computed_torque)
     v_ff = np.repeat(v_ff[:, None, :], batch, axis=1)
     dist = None
     if s.disturbances:
@@ -264,3 +324,19 @@ def build(s: Scenario, batch: int = 1, servo_factory: Callable[..., Any] | None 
             on = (t >= d.time) & (t < d.until)
             dist[on, :, d.joint] += -d.torque / gear[d.joint]   # joint torque -> motor load
     return Built(s, plant, servos, ref, q_d, qd_d, qdd_d, v_ff, dist, gains, b_bar, cfgs, batch)
+
+
+def largest_omega_n(s: Scenario, j: int, hi: float = 1e3) -> float:
+    """The largest ``controller.omega_n`` of joint ``j`` (0-based) that passes the sampled-data
+    check of ``s`` with every other setting kept (:func:`ijc_rt.design.sampled.max_omega_n` on
+    this joint's drive model, scanned from 0.1 rad/s up to ``hi``) [rad/s]; 0 when none does.
+    ``docs/scenarios.md`` tabulates it for the defaults (``docs/gen_scenarios_md.py``)."""
+    from ..design.sampled import max_omega_n
+
+    assert s.drives is not None and s.trajectory is not None
+    q_d = s.trajectory.sample(np.arange(s.steps) * s.T)[0] if s.controller.inertia_average == "trajectory" \
+        else np.asarray(s.trajectory.q_start, float)[None, :]
+    k_m, T_m = drive_model(s.drives, effective_inertia(s, q_d))
+    make = _maker(s, j, float(k_m[j]), float(T_m[j]))
+    return max_omega_n(lambda w: make(omega_n=w), float(k_m[j]), float(T_m[j]),
+                       bool(s.sensors.delay) if s.sensors else False, min_damping=s.controller.min_damping, hi=hi)

@@ -22,7 +22,7 @@ from firmware_sim.trajectory import CartesianLine, JointAccelProfile, JointQuint
 from .model import (AdaptiveSpec, Controller, Disturbance, DrivesSpec, ExplicitGains, Payload, PlantSpec,
                     Scenario, SegmentSpec, SensorsSpec, TrajectorySpec)
 from . import meaning
-from .reader import ScenarioError, Table, _finite
+from .reader import ScenarioError, Table, finite_number
 from .schema import N_JOINTS, SCHEMES, TABLES
 
 TOP = {t for t in TABLES if "." not in t}
@@ -64,7 +64,43 @@ def load(path: str | Path, variant: str | None = None) -> Scenario:
         raise ScenarioError("file", str(p), f"cannot be read: {exc.strerror or exc}") from None
     except tomllib.TOMLDecodeError as exc:
         raise ScenarioError("file", str(p), f"not valid TOML: {exc}") from None
-    return from_dict(raw, source=str(p), variant=variant)
+    s = from_dict(raw, source=str(p), variant=variant)
+    check_variants(raw, str(p), skip=s.variant)
+    return s
+
+
+def _in_table(doc: Any, dotted: str) -> bool:
+    """Whether the dotted key ``a.b.c`` is written in the nested table ``doc``."""
+    for part in dotted.split("."):
+        if not isinstance(doc, dict) or part not in doc:
+            return False
+        doc = doc[part]
+    return True
+
+
+def check_variants(raw: dict[str, Any], source: str = "<dict>", skip: str | None = None) -> None:
+    """Validate every ``[variants.NAME]`` of the document merged over it (all but ``skip``), so
+    that a bad value in a variant nobody selected is refused when the file is read, not when
+    someone first runs that variant.
+
+    Raises
+    ------
+    ScenarioError
+        The first variant that does not validate: the key is ``variants.NAME.<key>`` when the
+        variant writes the offending key, else the merged key with the variant named in the reason.
+    """
+    vs = raw.get("variants", {})
+    if not isinstance(vs, dict):
+        return                                # from_dict has refused it already
+    for name, over in vs.items():
+        if name == skip:
+            continue
+        try:
+            from_dict(raw, source=source, variant=name)
+        except ScenarioError as exc:
+            if _in_table(over, exc.key):
+                raise ScenarioError(f"variants.{name}.{exc.key}", exc.value, exc.why, source) from None
+            raise ScenarioError(exc.key, exc.value, f"{exc.why} (with [variants.{name}] merged)", source) from None
 
 
 def deep_merge(base: dict[str, Any], over: dict[str, Any]) -> dict[str, Any]:
@@ -134,7 +170,7 @@ def from_dict(raw: dict[str, Any], source: str = "<dict>", variant: str | None =
 
     pl = Table(raw.get("plant", {}), "plant", src)
     plant = PlantSpec(**pl.read())
-    if plant.type == "vsa" or "vsa" in raw:   # soft joints (issue 14): the VSA bench
+    if plant.type == "vsa" or "vsa" in raw:   # soft joints: the VSA bench has its own reader
         from .soft_parse import vsa_scenario
         return vsa_scenario(raw, v, plant, src, sc.get("name", Path(source).stem))
     if not (0 <= plant.stroke[0] < plant.stroke[1]):
@@ -226,7 +262,7 @@ def _trajectory(raw: Any, arm: Any, duration: float, src: str) -> tuple[Trajecto
             pieces = s.get("pieces")
             if not isinstance(pieces, list) or not pieces:
                 raise st.err("pieces", "must be a list of [t_start, t_end, acceleration]")
-            if not all(isinstance(p, list) and len(p) == 3 and all(_finite(x) and abs(x) <= PIECE_MAX for x in p)
+            if not all(isinstance(p, list) and len(p) == 3 and all(finite_number(x) and abs(x) <= PIECE_MAX for x in p)
                        for p in pieces):
                 raise st.err("pieces", f"must be a list of [t_start, t_end, acceleration], each a finite number "
                                        f"of magnitude <= {PIECE_MAX:g} (s, s, rad/s² or m/s²)")
@@ -273,6 +309,11 @@ def _trajectory(raw: Any, arm: Any, duration: float, src: str) -> tuple[Trajecto
 def _controller(raw: Any, src: str) -> Controller:
     ct = Table(raw, "controller", src)
     head = ct.read("type", "target", "precision", "computed_torque")
+    if head["target"] == "pil":
+        if ct.has("precision") and head["precision"] != "float":
+            raise ct.err("precision", "the emulated Cortex-M4F (target = 'pil') runs the float build of the "
+                                      "C core: use 'float' or leave it out")
+        head["precision"] = "float"
     if head["type"] != "decentralized":
         return Controller(**head, Kp=ct.get("Kp"), Kd=ct.get("Kd"), sat_u=ct.get("sat_u", 150.0))
     sch = raw.get("scheme", "scheme3")
