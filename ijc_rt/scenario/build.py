@@ -9,6 +9,7 @@ import numpy as np
 from firmware_sim.drives import DriveParams
 from firmware_sim.plant import ManipulatorPlant
 from firmware_sim.rig import Reference
+from firmware_sim.timing import sample_window
 
 from .. import design_defaults
 from ..config import Limit, ServoConfig, SVFConfig, scheme_base
@@ -254,6 +255,6 @@ def build(s: Scenario, batch: int = 1, servo_factory: Callable[..., Any] | None 
     if s.disturbances:
         dist = np.zeros((N, batch, N_JOINTS))
         for d in s.disturbances:
-            on = (t >= d.time) & (t < d.until)
+            on = sample_window(d.time, d.until, s.T)            # integer sample indices
             dist[on, :, d.joint] += -d.torque / gear[d.joint]   # joint torque -> motor load
     return Built(s, plant, servos, ref, q_d, qd_d, qdd_d, v_ff, dist, gains, b_bar, cfgs, batch)

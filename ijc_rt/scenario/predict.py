@@ -7,6 +7,7 @@ import numpy as np
 
 from firmware_sim.plant import motor_side_disturbance
 from firmware_sim.stanford import stanford_cube_payload
+from firmware_sim.timing import sample_index
 
 from ..sampled import sampled_loop
 from .build import Built, drive_model
@@ -30,7 +31,7 @@ def linear_prediction(b: Built) -> np.ndarray:
     gear = np.asarray(d.gear, float)
     dist = motor_side_disturbance(s.arm, gear, b.q_d, b.qd_d, b.qdd_d, b.b_bar)
     if s.payload is not None:
-        k = int(math.ceil(s.payload.time / s.T - 1e-9))
+        k = sample_index(s.payload.time, s.T)
         loaded = stanford_cube_payload(s.arm, s.payload.mass, s.payload.side)
         dist[k:] = motor_side_disturbance(loaded, gear, b.q_d[k:], b.qd_d[k:], b.qdd_d[k:], b.b_bar)
     v_dist = np.asarray(d.R_a, float) / np.asarray(d.K_t, float) * dist / np.asarray(d.G_v, float)

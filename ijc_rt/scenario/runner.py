@@ -1,7 +1,6 @@
 """Running a scenario: build, step the rig loop, metrics."""
 from __future__ import annotations
 
-import math
 import warnings
 from dataclasses import dataclass
 from typing import Any, Callable
@@ -11,6 +10,7 @@ import numpy as np
 from firmware_sim.plant import PlantLimitWarning
 from firmware_sim.rig import RunLog, run_loop
 from firmware_sim.stanford import stanford_cube_payload
+from firmware_sim.timing import sample_index
 
 from ..metrics import tracking_metrics
 from .build import Built, build
@@ -72,7 +72,7 @@ def run(s: Scenario, batch: int = 1, progress: bool = True,
     gear = np.asarray(s.drives.gear, float)
     on_tick = None
     if s.payload is not None:
-        k_pay = int(math.ceil(s.payload.time / s.T - 1e-9))
+        k_pay = sample_index(s.payload.time, s.T)
         loaded = stanford_cube_payload(s.arm, s.payload.mass, s.payload.side)
 
         def on_tick(k: int) -> None:

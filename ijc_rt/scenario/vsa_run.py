@@ -27,6 +27,7 @@ from typing import Any, Callable
 import numpy as np
 
 from firmware_sim.rig import Reference, RunLog, run_loop
+from firmware_sim.timing import sample_count, sample_index
 from firmware_sim.vsa import ExpSpring, SinhSpring, VsaJointPlant, vsa_bench_drives
 
 from ..servo import ServoBank
@@ -157,15 +158,15 @@ def _command(v: VsaSpec, qbar: np.ndarray, p: np.ndarray, precision: str,
     return cmd, np.stack((m1, m2), axis=-1).reshape(shape + (2,))
 
 
-def _settling(t: np.ndarray, dev: np.ndarray, tol: np.ndarray, t0: float) -> np.ndarray:
-    """Time after t0 from which |dev| (steps, B) stays within tol (B,) [s] (nan: never)."""
+def _settling(T: float, dev: np.ndarray, tol: np.ndarray, k0: int) -> np.ndarray:
+    """Time after sample k0 from which |dev| (steps, B) stays within tol (B,) [s] (nan: never)."""
     out = np.full(dev.shape[1], np.nan)
     for b in range(dev.shape[1]):
         bad = np.flatnonzero(np.abs(dev[:, b]) > tol[b])
         if bad.size == 0:
             out[b] = 0.0
         elif bad[-1] < dev.shape[0] - 1:
-            out[b] = max(t[bad[-1] + 1] - t0, 0.0)
+            out[b] = max(bad[-1] + 1 - k0, 0) * T
     return out
 
 
@@ -196,12 +197,14 @@ def run_vsa(s: Scenario, batch: int = 1, progress: bool = True,
 def _dynamic(s: Scenario, v: VsaSpec, p: np.ndarray, N: int, t: np.ndarray, gear: float, prec: str,
              progress: bool, bank: Any) -> VsaResult:
     """The step and impact studies."""
-    t_on = t >= v.time
+    k_on = sample_index(v.time, s.T)                  # integer sample indices (docs/theory.md §10)
+    t_on = np.arange(N) >= k_on
     qbar = np.where(t_on, v.step, 0.0)[:, None] if v.study == "step" else np.zeros((N, 1))
     cmd, ref = _command(v, qbar, p[None, :], prec, bank)
     ext = None
     if v.study == "impact":
-        pulse = (t >= v.time) & (t < v.time + v.width)
+        pulse = np.zeros(N, bool)
+        pulse[k_on:k_on + sample_count(v.width, s.T)] = True     # a 20 ms pulse at 1 ms is 20 samples
 
         def ext(k: int) -> np.ndarray:
             return np.full(p.size, v.torque if pulse[k] else 0.0)
@@ -214,7 +217,7 @@ def _dynamic(s: Scenario, v: VsaSpec, p: np.ndarray, N: int, t: np.ndarray, gear
     rows: list[dict[str, Any]] = []
     if v.study == "step":
         dev = q - v.step
-        settle = _settling(t, np.where(t_on[:, None], dev, 0.0), np.full(p.size, v.band * v.step), v.time)
+        settle = _settling(s.T, np.where(t_on[:, None], dev, 0.0), np.full(p.size, v.band * v.step), k_on)
         for i in range(p.size):
             rows.append({"preset_rad": float(p[i]), "sigma_Nm_rad": float(sigma_cmd[i]),
                          "overshoot_pct": float(100 * max(q[:, i].max() - v.step, 0.0) / v.step),
@@ -223,7 +226,7 @@ def _dynamic(s: Scenario, v: VsaSpec, p: np.ndarray, N: int, t: np.ndarray, gear
                          "peak_defl_rad": float(defl[:, i].max())})
     else:
         peak = np.abs(q).max(axis=0)
-        settle = _settling(t, np.where(t[:, None] >= v.time, q, 0.0), v.band * peak, v.time)
+        settle = _settling(s.T, np.where(t_on[:, None], q, 0.0), v.band * peak, k_on)
         for i in range(p.size):
             rows.append({"preset_rad": float(p[i]), "sigma_Nm_rad": float(sigma_cmd[i]),
                          "peak_link_defl_rad": float(peak[i]),

@@ -10,6 +10,7 @@ import numpy as np
 from firmware_sim.plant import ManipulatorPlant
 from firmware_sim.rig import Reference, run_loop
 from firmware_sim.stanford import stanford_drives
+from firmware_sim.timing import sample_count, sample_index
 
 from .. import scenario as S
 from ..metrics import SAT_MASK
@@ -67,7 +68,7 @@ def _gripper_err(builts: list[Any], log: Any, i: int) -> float:
     """Max Cartesian gripper error [m] of batch column ``i`` before the step torque."""
     sc0, b0 = builts[0].scenario, builts[0]
     gear = np.asarray(sc0.drives.gear)
-    move = log.t < T_DIST_ARM
+    move = np.arange(log.t.size) < sample_index(T_DIST_ARM, sc0.T)
     p = sc0.arm.fkine(log.pos[:, i, :] / gear)
     return float(np.max(np.linalg.norm(p[move] - sc0.arm.fkine(b0.q_d[move]), axis=-1)))
 
@@ -104,13 +105,14 @@ def arm_study(progress: bool = False) -> tuple[str, dict[str, Any], Any]:
     t = log.t
     err = (log.pos_d - log.pos) / gear
     rows, data = [], {}
-    move = t < T_DIST_ARM
+    k, kd = np.arange(t.size), sample_index(T_DIST_ARM, sc0.T)
+    move = k < kd
     R_a = np.broadcast_to(np.asarray(sc0.drives.R_a, float), (3,))
     K_t = np.broadcast_to(np.asarray(sc0.drives.K_t, float), (3,))
     V = R_a[1] / K_t[1] * 10.0 / gear[1]      # disturbance voltage of the 10 N m joint torque
     for i, (lab, sch, ff, ct) in enumerate(CONTROLLERS):
         e = err[:, i, :]
-        pre = np.mean(e[(t >= T_DIST_ARM - 0.2) & move, 1])
+        pre = np.mean(e[(k >= kd - sample_count(0.2, sc0.T)) & move, 1])
         ed = (e[~move, 1] - pre) * gear[1]
         Xm = V / abs(sc0.T * float(np.sum(ed))) if abs(np.sum(ed)) > 0 else float("inf")
         g = builts[i].gains[1]

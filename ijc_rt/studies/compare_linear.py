@@ -12,6 +12,7 @@ import numpy as np
 from firmware_sim.linear_joint import LinearDrive, LinearJointPlant
 from firmware_sim.rig import Reference, SensorSuite, run_loop
 from firmware_sim.sensors import Quantizer
+from firmware_sim.timing import sample_count, sample_index
 
 from ..config import Limit, SVFConfig, ServoConfig, scheme_base
 from ..design import Drive, Gains, design
@@ -85,7 +86,8 @@ def config_for(s: Setup, scheme: str, ff: bool, sat_u: float | None = None, aw: 
 def _reference(s: Setup, n: int) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     t = np.arange(n) * s.T
     u = np.clip((t - 0.1) / 1.0, 0, 1)
-    on = ((t >= 0.1) & (t <= 1.1)).astype(float)
+    on = np.zeros(n)
+    on[sample_index(0.1, s.T):sample_index(1.1, s.T) + 1] = 1.0   # the move, samples k(0.1 s)..k(1.1 s)
     pos = s.move * (10 * u**3 - 15 * u**4 + 6 * u**5)
     vel = s.move * (30 * u**2 - 60 * u**3 + 30 * u**4) * on
     acc = s.move * (60 * u - 180 * u**2 + 120 * u**3) * on
@@ -120,7 +122,7 @@ def run_linear(s: Setup, cases: list[tuple[str, ServoConfig, bool]]) -> dict[str
     bank.reset(0.0)
     inv = np.array([c[2] for c in cases], float)[None, :, None]
     v_ff = s.drive.Ra_over_kt * s.load * np.sin(tile(pos)) * inv
-    step = np.where(t >= s.dist_time, s.dist, 0.0)
+    step = np.where(np.arange(n) >= sample_index(s.dist_time, s.T), s.dist, 0.0)
 
     def dist(k: int) -> np.ndarray:
         return s.load * np.sin(plant.theta) + step[k]
@@ -135,9 +137,10 @@ def linear_metrics(s: Setup, res: dict[str, Any], b: int) -> dict[str, float]:
     error [rad] and time in saturation [s] of batch column ``b`` of :func:`run_linear`."""
     t, log = res["t"], res["log"]
     e = log.err[:, b, 0]
-    move = t < s.dist_time
-    after = t >= s.dist_time
-    pre = (t >= s.dist_time - 0.2) & move
+    k, kd = np.arange(t.size), sample_index(s.dist_time, s.T)
+    move = k < kd
+    after = k >= kd
+    pre = (k >= kd - sample_count(0.2, s.T)) & move
     ed = e[after] - (np.mean(e[pre]) if pre.any() else 0.0)
     V = s.drive.Ra_over_kt * s.dist
     peak = float(np.max(np.abs(ed)))
@@ -231,7 +234,7 @@ def effects(s: Setup) -> dict[str, str]:
         t = r["t"]
         for b, c in enumerate(cases):
             m = linear_metrics(s3, r, b)
-            tail = t > s3.duration - 0.5
+            tail = np.arange(t.size) >= t.size - sample_count(0.5, s3.T)
             ripple = float(np.std(r["log"].u_cmd[tail, b, 0]))
             rows.append([c[0], m["rms_track_err"], dr[b]["X_R_meas"], ripple])
     out["quantisation"] = md_table(rows, ["case", "rms track err [rad]", "X_R meas", "voltage ripple std [V]"])

@@ -17,6 +17,8 @@ from typing import Any
 
 import numpy as np
 
+from firmware_sim.timing import sample_count
+
 from ..config import Limit
 from ..constants import St
 from .compare_ideal import ideal_config, ideal_setup
@@ -62,7 +64,7 @@ def saturation_study(s: Setup | None = None, fraction: float = 0.7, after: float
         idx = np.nonzero(on)[0]
         e_sat = float(e[on].max()) if idx.size else 0.0
         e0_sat = float(e0[on].max()) if idx.size else 0.0
-        tail = t > (t[idx[-1]] + after if idx.size else 0.0)
+        tail = np.arange(t.size) > (idx[-1] + sample_count(after, s.T) if idx.size else 0)   # sample indices
         d = {"scheme": k, "limit": lim, "value": val, "t_sat": float(on.sum() * s.T),
              "t_other": float(other.sum() * s.T), "e_sat": e_sat, "e0_sat": e0_sat,
              "ratio": e_sat / e0_sat if e0_sat > 0 else float("inf"),

@@ -11,6 +11,7 @@ import numpy as np
 from firmware_sim.linear_joint import LinearDrive, LinearJointPlant
 from firmware_sim.rig import Reference, RunLog, SensorSuite, run_loop
 from firmware_sim.sensors import Quantizer
+from firmware_sim.timing import sample_count, sample_index
 
 from ..config import Limit, ServoConfig, SVFConfig
 from ..design import Drive, Gains, design
@@ -79,10 +80,12 @@ def run_demo(s: DemoSetup | None = None) -> tuple[list[dict[str, Any]], RunLog, 
     B = len(cases)
     N = int(round(s.duration / s.T))
     t = np.arange(N) * s.T
-    pos_d = np.where(t >= s.step_time, s.step, 0.0)[:, None, None] * np.ones((1, B, 1))
+    k = np.arange(N)                               # windows as integer sample indices (docs/theory.md §10)
+    k_step, k_dist = sample_index(s.step_time, s.T), sample_index(s.dist_time, s.T)
+    pos_d = np.where(k >= k_step, s.step, 0.0)[:, None, None] * np.ones((1, B, 1))
     zeros = np.zeros_like(pos_d)
     ref = Reference(pos_d, zeros, zeros)
-    dist = np.where(t >= s.dist_time, s.dist, 0.0)[:, None, None] * np.ones((1, B, 1))
+    dist = np.where(k >= k_dist, s.dist, 0.0)[:, None, None] * np.ones((1, B, 1))
     bank = ServoBank([c[1] for c in cases], precision=s.precision)
     bank.reset(0.0)
     plant = LinearJointPlant(s.drive, T=s.T, batch=B)
@@ -92,9 +95,9 @@ def run_demo(s: DemoSetup | None = None) -> tuple[list[dict[str, Any]], RunLog, 
     for b, (name, cfg, g) in enumerate(cases):
         y = log.pos[:, b, 0]
         sm = step_metrics(t, y, s.step, s.step_time, s.dist_time)
-        after = t >= s.dist_time
+        after = k >= k_dist
         e = s.step - y
-        tail = t >= s.duration - 0.2
+        tail = k >= N - sample_count(0.2, s.T)
         loop = sampled_loop(cfg, s.drive.k_m, s.drive.T_m, delay=s.delay)
         rows.append({
             "controller": name,
