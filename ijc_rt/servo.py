@@ -265,6 +265,35 @@ class ServoBank:
                 "b0_min": float(s.ad.rls.cfg.b0_min), "b0_max": float(s.ad.rls.cfg.b0_max),
                 "learn_n": int(s.ad.learn_n)}
 
+    def set_adaptive_theta(self, i: int, theta: Any) -> None:
+        """Overwrite the parameter estimate θ̂ of adaptive servo ``i`` (after :meth:`reset`): a
+        run that starts from a vector an earlier run has learned (thesis Fig. 5.10).
+
+        Parameters
+        ----------
+        i : int
+            Servo index, 0..n-1; its scheme must be 'adaptive'.
+        theta : array_like of shape (np,)
+            Finite estimates; ``theta[0]`` (b̂0) within the servo's ``[b0_min, b0_max]``.
+
+        Raises
+        ------
+        ValueError
+            When servo ``i`` is not adaptive, or ``theta`` has the wrong size, a non-finite
+            entry or b̂0 outside its interval (naming the value).
+        """
+        st = self.adaptive_state(i)
+        th = np.asarray(theta, float).ravel()
+        if th.size != st["theta"].size:
+            raise ValueError(f"theta has {th.size} entries, servo {i} estimates {st['theta'].size}")
+        if not np.all(np.isfinite(th)):
+            raise ValueError(f"theta = {th.tolist()!r}: every entry must be finite")
+        if not st["b0_min"] <= th[0] <= st["b0_max"]:
+            raise ValueError(f"theta[0] (b0) = {th[0]!r}: must be within [{st['b0_min']}, {st['b0_max']}]")
+        dst = self._servos[i].ad.rls.st.theta
+        for k, x in enumerate(th):
+            dst[k] = float(x)
+
     def adaptive_theta(self) -> np.ndarray:
         """Parameter estimates theta^ of every servo (all adaptive, with the same model size).
 

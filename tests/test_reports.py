@@ -55,8 +55,11 @@ def test_adaptive_controls_learn_and_beat_the_fixed_gain_baseline_on_5_2():
         r = AR.run_experiment("5.2", model)
         assert all(m["faults"] == 0 for m in r.metrics)
         assert r.cartesian_max_err < 0.5 * base.cartesian_max_err
+        # learning: b̂0 of joint 2 leaves the crude drive-model value (2.61 rad/(s V)) by more than 10 %
+        # (measured 14-22 % at the end of the run for models 1-3) and stays inside its projection interval
         b0 = r.log.extra["b0_est"][:, 0, 1]
-        assert np.all(np.isfinite(b0)) and AR.learning_time(r.log.t, b0) < 1.5
+        assert np.all(np.isfinite(b0)) and abs(b0[-1] / b0[0] - 1) > 0.10, (model, b0[0], b0[-1])
+        assert 0.1 * b0[0] <= b0.min() and b0.max() <= 10 * b0[0]
         th = r.log.extra["theta_j2"]
         assert th.shape[1] == {1: 11, 2: 3, 3: 7}[model]
 

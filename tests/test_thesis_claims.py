@@ -1,6 +1,10 @@
-"""Thesis chapter 5 claims (issue 13): the verdicts follow from the measured numbers, the
-runs are exactly the shipped files and variants, and the variant mechanism is checked."""
+"""Thesis chapter 5 claims (issues 13, 18, 20): the expected verdict table is pinned (claim ->
+verdict, plus the measured numbers), the criteria are checked on synthetic runs with known
+answers (strict orderings, ties give no verdict), the runs are exactly the shipped files and
+variants, and Fig. 5.10's runs start from the learned vector."""
 from __future__ import annotations
+
+import math
 
 import numpy as np
 import pytest
@@ -10,6 +14,7 @@ from ijc_rt.cli import main
 from ijc_rt.studies import adaptive_report as AR
 from ijc_rt.studies import thesis_claims as TC
 from ijc_rt.studies import thesis_runs as R
+from ijc_rt.studies.thesis_runs import Errors
 
 pytestmark = pytest.mark.filterwarnings("ignore::Warning")
 
@@ -35,7 +40,7 @@ def test_thesis_files_carry_the_controllers_and_durations():
             assert S.load(S.SCENARIO_DIR / f).duration == want[exp]
 
 
-def test_runs_A_B_perturb_only_joint_3_initial_estimate():
+def test_crude_runs_A_B_perturb_only_joint_3_initial_estimate():
     a = S.load(S.SCENARIO_DIR / R.FILES["5.4.1"], variant="control1_runA").controller.adaptive
     b = S.load(S.SCENARIO_DIR / R.FILES["5.4.1"], variant="control1_runB").controller.adaptive
     assert a.model == b.model == 1
@@ -73,74 +78,230 @@ def test_cli_variant_runs_the_adaptive_loop(capsys):
     assert out["variant"] == "control3" and out["controller"]["scheme"] == ["adaptive"] * 3
 
 
-def _mx(exp, variant, joint, t0, t1):
-    """Independent recomputation of max |e| from the raw log."""
-    r = R.run(exp, variant)
-    g = np.asarray(r.scenario.drives.gear, float)
-    e = (r.log.pos_d[:, 0, joint - 1] - r.log.pos[:, 0, joint - 1]) / g[joint - 1]
-    m = (r.log.t >= t0 - 1e-9) & (r.log.t <= t1 + 1e-9)
-    return float(np.max(np.abs(e[m])))
+# ---------------------------------------------------------------------------- the pinned verdict table
+#: The expected verdicts of ``ijc-rt adaptive-report`` (double build, the files as shipped) and the measured
+#: numbers behind them.  A change of any verdict or number fails here and must be reviewed (issue 18 item 2).
+#: Tolerance of the numbers: re-running is bit-identical (spread 0, and the sweep's batched runs equal these
+#: sample for sample: tests/test_claim_map.py); perturbing λ by 1e-12 .. 1e-9 (relative) moves the Fig. 5.10
+#: errors by up to 0.56 % (quantised sensors: a threshold crossing), everything else by 0.  REL = 2 % is 3.5x
+#: that spread and below every margin that decides a verdict here except 5.4.1-runsAB's (B is 2.8 % above A).
+#: Learning / recovery times are whole samples: pinned exactly (inf = does not settle in its window).
+REL = 0.02
+PINNED = {
+    "5.2-best": ("NOT confirmed", {"max": {"control1": [3.4226e-3, 1.65495e-3, 1.72096e-3],
+                                           "control2": [9.9349e-3, 3.0276e-3, 1.83048e-3],
+                                           "control3": [3.10073e-3, 1.54195e-3, 2.11502e-3]}, "wins": 0}),
+    "5.2-general": ("NOT confirmed", {"out": {"wins": 0}, "return": {"wins": 0}}),
+    "5.3-recovery": ("NOT confirmed", {"recovery": [0.23, 0.45, 0.62, 0.44],
+                                       "droop": [8.86373e-3, 2.47687e-3, 7.39809e-3, 2.34754e-3]}),
+    "5.4.1-disc": ("confirmed", {"max": [2.84887e-4, 4.88631e-4, 2.57372e-4]}),
+    "5.4.1-runsAB": ("confirmed", {"early": [4.07367e-4, 4.18798e-4], "disc": [3.83339e-4, 3.99348e-4, 4.88631e-4]}),
+    "5.4.1-runsAB-crude": ("NOT confirmed", {"early": [4.60086e-4, 4.52835e-4],
+                                             "disc": [2.70643e-4, 2.96392e-4, 4.88631e-4]}),
+    "5.4.1-learn": ("NOT confirmed", {"lt": [0.03, 0.18, 0.13]}),
+    "5.4.2-best": ("NOT confirmed", {"max": [6.22775e-4, 9.47940e-4, 7.93548e-4]}),
+    "5.4.2-learn": ("confirmed", {"lt": [math.inf, 0.81, 0.83]}),
+    "5.5-order": ("NOT confirmed", {"5.4.1": [0.03, 0.18, 0.13], "5.4.2": [math.inf, 0.81, 0.83]}),
+    "5.5-model3": ("NOT confirmed", {"worst": {"5.2": "control2", "5.3": "control2", "5.4.1": "control3",
+                                               "5.4.2": "control2"}}),
+}
+#: the float build (the microcontroller's): the same claims, verdicts only -- its numbers differ from the double
+#: build's by up to a factor 38 (the adaptive loop amplifies rounding through the quantised sensors), and two
+#: verdicts differ: 5.4.1-runsAB-crude is confirmed and 5.4.2-learn is not (docs/decisions.md, issue 20).
+PINNED_FLOAT = {**{k: v[0] for k, v in PINNED.items()},
+                "5.4.1-runsAB-crude": "confirmed", "5.4.2-learn": "NOT confirmed"}
 
 
-def test_5_4_1_discontinuity_verdict_follows_the_numbers(claims):
-    c = claims["5.4.1-disc"]
-    mx = [_mx("5.4.1", v, 3, 0.4, 0.6) for v in TC.C123]
-    assert c.values["max"] == pytest.approx(mx, rel=1e-12)
-    assert c.ok == (mx[0] < mx[1] and mx[2] < mx[1])
+def _close(got, want, where):
+    if isinstance(want, dict):
+        for k, w in want.items():
+            _close(got[k], w, f"{where}.{k}")
+    elif isinstance(want, (list, tuple)):
+        assert len(got) == len(want), where
+        for i, (g, w) in enumerate(zip(got, want)):
+            _close(g, w, f"{where}[{i}]")
+    elif isinstance(want, str) or isinstance(want, int):
+        assert got == want, where
+    elif math.isinf(want) or where.split(".")[1] in ("lt", "recovery", "5.4.1", "5.4.2"):
+        assert got == pytest.approx(want, abs=1e-9), where        # whole samples
+    else:
+        assert got == pytest.approx(want, rel=REL), where
 
 
-def test_5_4_2_verdict_follows_the_numbers(claims):
-    mx = [_mx("5.4.2", v, 1, 0.2, 1.2) for v in TC.C123]
-    assert claims["5.4.2-best"].ok == (mx[1] < mx[0] and mx[2] < mx[0])
+def test_the_verdict_table_is_pinned(claims):
+    assert set(claims) == set(PINNED)
+    for k, (verdict, numbers) in PINNED.items():
+        c = claims[k]
+        assert c.verdict == verdict, (k, c.measured)
+        _close(c.values, numbers, k)
+        assert (c.reason != "") == (c.ok is None), k
 
 
-def test_5_2_verdict_follows_the_numbers(claims):
-    mx = {v: [_mx("5.2", v, j, 0.2, 1.5) for j in (1, 2, 3)] for v in TC.C123}
-    wins = sum(1 for j in range(3) if mx["control2"][j] == min(mx[v][j] for v in TC.C123))
-    assert claims["5.2-best"].ok == (wins >= 2)
-    assert claims["5.2-best"].values["max"] == mx
-
-
-def test_runs_AB_and_recovery_verdicts_follow_the_numbers(claims):
-    ea, eb = _mx("5.4.1", "control1_runA", 3, 0.0, 0.3), _mx("5.4.1", "control1_runB", 3, 0.0, 0.3)
-    db, d2 = _mx("5.4.1", "control1_runB", 3, 0.4, 0.6), _mx("5.4.1", "control2", 3, 0.4, 0.6)
-    assert claims["5.4.1-runsAB"].ok == (eb > ea and db < d2)
-    v = claims["5.3-recovery"].values
-    assert v["peak"] == pytest.approx(_mx("5.3", "control2", 2, 0.75, 0.85))
-    assert claims["5.3-recovery"].ok == (v["end"] - v["before"] <= 0.5 * (v["peak"] - v["before"]))
-
-
-def test_learning_time_verdicts_follow_the_numbers(claims):
-    def lt(exp, v, j):
-        r = R.run(exp, v)
-        b = r.log.extra["b0_est"][:, 0, j - 1]
-        bad = np.nonzero(np.abs(b - b[-1]) > 0.1 * abs(b[-1]))[0]
-        return float(r.log.t[bad[-1] + 1]) if bad.size else 0.0
-    a = [lt("5.4.1", v, 3) for v in TC.C123]
-    b = [lt("5.4.2", v, 1) for v in TC.C123]
-    assert claims["5.4.1-learn"].ok == (a[0] > a[1] and a[2] > a[1])
-    assert claims["5.4.2-learn"].ok == (b[0] > b[1])
-    assert claims["5.5-order"].ok == all(x[1] <= x[2] <= x[0] for x in (a, b))
+def test_the_float_build_verdict_table_is_pinned():
+    got = {c.key: c.verdict for c in TC.all_claims({"controller": {"precision": "float"}})}
+    assert got == PINNED_FLOAT
 
 
 def test_every_claim_has_a_verdict_line_in_the_quick_report(tmp_path, claims):
     text = AR.run_report(str(tmp_path), plots=False, quick=True)
-    for k, c in claims.items():
+    for k, (verdict, _) in PINNED.items():
         row = next(line for line in text.splitlines() if line.startswith(f"| {k} |"))
-        assert row.endswith(f"**{c.verdict}** |")
+        assert f"**{verdict}**" in row, k
     assert text.count("## Experiment") == 4
+    assert "learned θ̂, b̂0 / 4" in text                     # Fig. 5.10's runs in the 5.4.1 table
 
 
-def test_sensitivity_rows_recompute_the_claims_under_the_override():
-    base = TC.all_claims()
-    tab = AR.sensitivity(base, cases=(("learning off", {"controller": {"adaptive": {"learn_amp": 0.0}}}),))
-    off = {c.key: c for c in TC.all_claims({"controller": {"adaptive": {"learn_amp": 0.0}}})}
-    row = tab.splitlines()[-1].split("|")[3:-1]
-    failed = [c.key for c in base if not c.ok]
-    assert [x.strip() for x in row] == ["✓" if off[k].ok else "✗" for k in failed]
-    s = R.scenario("5.4.1", "control2", {"controller": {"adaptive": {"learn_amp": 0.0}}})
-    assert s.controller.adaptive.learn_amp.tolist() == [0.0, 0.0, 0.0] and s.controller.adaptive.model == 2
-    assert R.scenario("5.4.1", "fixed", {"controller": {"adaptive": {"lam": 0.9}}}).controller.adaptive is None
+# ---------------------------------------------------------------------------- windows on the raw log
+def _mx(exp, variant, joint, t0, t1):
+    """Independent recomputation of max |e| from the raw log, windows as integer sample indices."""
+    r = R.run(exp, variant)
+    g = np.asarray(r.scenario.drives.gear, float)
+    e = (r.log.pos_d[:, 0, joint - 1] - r.log.pos[:, 0, joint - 1]) / g[joint - 1]
+    k0, k1 = round(t0 / r.scenario.T), round(t1 / r.scenario.T)
+    return float(np.max(np.abs(e[k0:k1 + 1])))
+
+
+def test_windowed_errors_equal_the_raw_log(claims):
+    assert claims["5.4.1-disc"].values["max"] == [_mx("5.4.1", v, 3, 0.4, 0.6) for v in TC.C123]
+    assert claims["5.4.2-best"].values["max"] == [_mx("5.4.2", v, 1, 0.2, 1.2) for v in TC.C123]
+    assert claims["5.2-best"].values["max"]["control2"] == [_mx("5.2", "control2", j, 0.2, 1.5) for j in (1, 2, 3)]
+
+
+# ---------------------------------------------------------------------------- criteria on synthetic runs
+class Fake:
+    """A claim source with given error traces: ``traces[(exp, variant)]`` = (n, 3) array, T = 10 ms."""
+
+    def __init__(self, traces):
+        self.traces = traces
+
+    def errors(self, exp, variant):
+        e = np.asarray(self.traces[(exp, variant)], float)
+        return Errors(np.arange(e.shape[0]) * 0.01, e, 0.01)
+
+
+def _flat(n, levels):
+    """(n, 3) traces, joint j constant at levels[j]."""
+    return np.tile(np.asarray(levels, float), (n, 1))
+
+
+def test_strict_order_and_ties():
+    assert TC.less(1.0, 2.0) is True and TC.less(2.0, 1.0) is False
+    assert TC.less(1.0, 1.0) is None and TC.less(math.inf, math.inf) is None and TC.less(math.nan, 1.0) is None
+    assert TC.less(0.5, math.inf) is True
+    assert TC.all_of(True, None) is None and TC.all_of(None, False) is False and TC.all_of(True, True) is True
+
+
+def _disc_source(c1, c2, c3):
+    return Fake({("5.4.1", c): _flat(61, [0, 0, v]) for c, v in zip(TC.C123, (c1, c2, c3))})
+
+
+def test_5_4_1_disc_criterion_is_strict():
+    assert TC.c_5_4_1_disc(_disc_source(1, 2, 1)).ok is True
+    assert TC.c_5_4_1_disc(_disc_source(1, 2, 3)).ok is False
+    tie = TC.c_5_4_1_disc(_disc_source(2, 2, 1))
+    assert tie.ok is None and tie.verdict == "no verdict" and tie.reason
+
+
+def _best_source(exp, n, per_control):
+    return Fake({(exp, c): _flat(n, per_control[c]) for c in TC.C123})
+
+
+def test_5_2_general_needs_control_2_best_on_both_phases():
+    """The claim that had no test (issue 18): 5.3 out 0.2-0.65 s and loaded return 0.85-1.5 s."""
+    best = {"control1": [2, 2, 2], "control2": [1, 1, 1], "control3": [3, 3, 3]}
+    assert TC.c_5_3_other(_best_source("5.3", 181, best)).ok is True
+    # control 2 best on the out line only: the return phase (0.85-1.5 s) has control 1 best
+    e = {c: _flat(181, v) for c, v in best.items()}
+    e["control1"][85:151] = 0.5
+    assert TC.c_5_3_other(Fake({("5.3", c): x for c, x in e.items()})).ok is False
+    # a tie for the smallest error on two joints leaves the verdict open
+    tie = {"control1": [1, 1, 2], "control2": [1, 1, 1], "control3": [3, 3, 3]}
+    assert TC.c_5_3_other(_best_source("5.3", 181, tie)).ok is None
+
+
+def test_5_5_model3_is_not_the_worst_anywhere():
+    """The other claim that had no test: control 3 never strictly the worst of the three."""
+    sizes = {"5.2": 151, "5.3": 181, "5.4.1": 61, "5.4.2": 121}
+    good = {"control1": [3, 3, 3], "control2": [1, 1, 1], "control3": [2, 2, 2]}
+
+    def src(per_exp):
+        return Fake({(x, c): _flat(n, per_exp.get(x, good)[c]) for x, n in sizes.items() for c in TC.C123})
+
+    c = TC.c_5_5_model3(src({}))
+    assert c.ok is True and c.values["worst"] == {x: "control1" for x in sizes}
+    worst3 = {"control1": [1, 1, 1], "control2": [2, 2, 2], "control3": [3, 3, 3]}
+    c = TC.c_5_5_model3(src({"5.4.2": worst3}))
+    assert c.ok is False and c.values["worst"]["5.4.2"] == "control3"
+    tied = {"control1": [3, 3, 3], "control2": [1, 1, 1], "control3": [3, 3, 3]}
+    assert TC.c_5_5_model3(src({"5.4.1": tied})).ok is None
+
+
+def _decay(n, k0, tau_samples, floor=0.0):
+    """|e| = 1 up to k0, then exp(-(k - k0)/tau) + floor (every joint)."""
+    k = np.arange(n)
+    e = np.where(k < k0, 1.0, np.exp(-(k - k0) / tau_samples) + floor)
+    return np.repeat(e[:, None], 3, axis=1)
+
+
+def test_learning_order_claims_on_known_decays():
+    """Learning time = samples until exp(-k/tau) < 1/2, i.e. k = floor(tau ln 2) + 1 after the window start."""
+    taus = {"control1": 12.0, "control2": 3.0, "control3": 7.0}     # more parameters, slower (the thesis's order)
+    want = {c: (math.floor(t * math.log(2)) + 1) * 0.01 for c, t in taus.items()}
+    src = Fake({(x, c): _decay({"5.4.1": 61, "5.4.2": 121}[x], 20, t) for x in ("5.4.1", "5.4.2")
+                for c, t in taus.items()})
+    lt = TC.c_5_4_1_learn(src)
+    assert lt.values["lt"] == pytest.approx([want[c] for c in TC.C123], abs=1e-12) and lt.ok is True
+    assert TC.c_5_4_2_learn(src).ok is True and TC.c_5_5_order(src).ok is True
+    same = Fake({(x, c): _decay({"5.4.1": 61, "5.4.2": 121}[x], 20, 5.0) for x in ("5.4.1", "5.4.2")
+                 for c in TC.C123})
+    o = TC.c_5_5_order(same)
+    assert o.ok is None and "equal" in o.reason                       # 0 / 0 / 0-like ties do not confirm
+
+
+def test_recovery_claim_on_a_known_droop():
+    """Droop peak 1 at 0.80 s decaying with tau samples: recovery to 1/2 in floor(tau ln 2) + 1 samples."""
+    def droop(tau):
+        k = np.arange(181)
+        d = np.where(k < 75, 0.0, np.where(k < 80, (k - 74) / 7.0, np.exp(-(k - 80) / tau)))
+        return np.repeat(d[:, None], 3, axis=1)
+    src = Fake({("5.3", "fixed"): droop(20.0), ("5.3", "control1"): droop(5.0), ("5.3", "control2"): droop(4.0),
+                ("5.3", "control3"): droop(9.0)})
+    c = TC.c_5_3_recovery(src)
+    assert c.values["recovery"] == pytest.approx([(math.floor(t * math.log(2)) + 1) * 0.01 for t in (20, 5, 4, 9)])
+    assert c.ok is True
+    src.traces[("5.3", "control2")] = droop(20.0)
+    assert TC.c_5_3_recovery(src).ok is None
+
+
+# ---------------------------------------------------------------------------- Fig. 5.10 from the learned vector
+def test_runs_A_B_start_from_the_learned_vector():
+    learned = R.run("5.4.1", "control1").log.extra["theta_j3"][-1]
+    for name, f in R.LEARNED_PERTURBATION.items():
+        r = R.run_learned(name)
+        th0 = r.log.extra["theta0_j3"]
+        assert th0[1:].tolist() == learned[1:].tolist()
+        assert th0[0] == pytest.approx(learned[0] / f, rel=1e-15)
+        assert r.log.extra["b0_est"][0, 0, 2] == pytest.approx(th0[0], rel=1e-12)   # the servo starts from it
+        assert r.log.extra["b0_est"][0, 0, 1] == R.run("5.4.1", "control1").log.extra["b0_est"][0, 0, 1]
+    with pytest.raises(ValueError, match="learned_A"):
+        R.run_learned("runC")
+
+
+def test_set_adaptive_theta_refuses_bad_vectors():
+    from ijc_rt.scenario import build
+    b = build(R.scenario("5.4.1", "control1"))
+    st = b.servos.adaptive_state(2)
+    with pytest.raises(ValueError, match="entries"):
+        b.servos.set_adaptive_theta(2, st["theta"][:3])
+    with pytest.raises(ValueError, match="finite"):
+        b.servos.set_adaptive_theta(2, np.full(st["theta"].size, np.nan))
+    bad = st["theta"].copy()
+    bad[0] = 10 * st["b0_max"]
+    with pytest.raises(ValueError, match="b0"):
+        b.servos.set_adaptive_theta(2, bad)
+    ok = st["theta"] * 1.01
+    b.servos.set_adaptive_theta(2, ok)
+    assert b.servos.adaptive_state(2)["theta"].tolist() == ok.tolist()
 
 
 def test_learning_signal_open_loop_lets_the_arm_fall():

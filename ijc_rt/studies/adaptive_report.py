@@ -4,10 +4,12 @@ Fig. 5.10's runs A/B, 5.4.2 and the conclusions of 5.5) run from the shipped fil
 (``ijc-rt adaptive-report``, ``make adaptive-report``).
 
 Every claim is measured by :mod:`.thesis_claims` on the signal, joint and window the thesis
-uses and printed with its verdict; each claim not confirmed gets a sensitivity study (the
-modelling choices the thesis leaves open, one at a time, as override documents merged over
-the files and printed in the report).  Measurement is here and in :mod:`.thesis_claims`;
-plotting is in :func:`plot_experiment` only.
+uses and printed with its verdict (confirmed / NOT confirmed / no verdict, with the reason).
+Where the claims hold is the claim map (:mod:`.claim_map`, the shipped sweep
+``thesis_claim_map``: λ × σ); the structural alternatives that were tried and did not move
+the verdicts are rows of :func:`structural` (override documents merged over the files and
+printed in the report).  Measurement is here and in :mod:`.thesis_claims`; plotting is in
+:func:`plot_experiment` and :mod:`.claim_map` only.
 """
 from __future__ import annotations
 
@@ -16,9 +18,10 @@ from typing import Any
 
 import numpy as np
 
+from . import claim_map as CM
 from . import thesis_runs as R
 from .tables import md_table
-from .thesis_claims import Claim, all_claims, c_5_2_best
+from .thesis_claims import LEARN_WINDOW, RECOVERY_WINDOW, Claim, all_claims, c_5_2_best
 
 EXPERIMENTS = tuple(R.FILES)
 VARIANTS = {"5.2": R.CONTROLS, "5.3": R.CONTROLS, "5.4.1": R.CONTROLS + ("control1_runA", "control1_runB"),
@@ -26,21 +29,20 @@ VARIANTS = {"5.2": R.CONTROLS, "5.3": R.CONTROLS, "5.4.1": R.CONTROLS + ("contro
 #: the identified joint and the window of interest of each experiment (thesis 5.2-5.4.2)
 WINDOW = {"5.2": (None, 0.2, 1.5), "5.3": (2, 0.75, 1.8), "5.4.1": (3, 0.2, 0.6), "5.4.2": (1, 0.2, 1.2)}
 
-#: sensitivity cases: (label, override document merged over every file and variant)
-SENSITIVITY: tuple[tuple[str, dict[str, Any]], ...] = (
-    ("λ 0.95", {"controller": {"adaptive": {"lam": 0.95}}}),
-    ("λ 1", {"controller": {"adaptive": {"lam": 1.0}}}),
-    ("σ 10", {"controller": {"adaptive": {"sigma": 10.0, "reset_sigma": 10.0}}}),
-    ("σ 1000", {"controller": {"adaptive": {"sigma": 1000.0, "reset_sigma": 1000.0, "trace_max": 1e5}}}),
-    ("c 5 1/s", {"controller": {"adaptive": {"c": 5.0}}}),
-    ("c 20 1/s", {"controller": {"adaptive": {"c": 20.0}}}),
-    ("initial J x 2", {"controller": {"adaptive": {"init_J_scale": 2.0}}}),
-    ("learning 0.1 V", {"controller": {"adaptive": {"learn_amp": 0.1}}}),
-    ("learning 1 V", {"controller": {"adaptive": {"learn_amp": 1.0}}}),
-    ("learning open loop", {"controller": {"adaptive": {"learn_closed": False}}}),
-    ("learning off", {"controller": {"adaptive": {"learn_amp": 0.0}}}),
+#: structural alternatives (issue 20): modelling choices the thesis leaves open, one at a time, as override
+#: documents merged over every file and variant; none moves the verdicts at the files' λ, σ (the report's table)
+STRUCTURAL: tuple[tuple[str, dict[str, Any]], ...] = (
+    ("C_R = 1 - 0.5 z⁻¹ (c_R1 -0.5)", {"controller": {"adaptive": {"c_R1": -0.5}}}),
+    ("b̂0 bounds x/÷ 2 (b0_range 2)", {"controller": {"adaptive": {"b0_range": 2.0}}}),
+    ("b̂0 bounds x/÷ 100 (b0_range 100)", {"controller": {"adaptive": {"b0_range": 100.0}}}),
+    ("R_a 0.5 Ω", {"drives": {"R_a": 0.5}}),
+    ("R_a 2 Ω", {"drives": {"R_a": 2.0}}),
     ("ideal sensors", {"sensors": {"encoder_cpr": 0.0, "tach_bits": 24, "dac_bits": 0}}),
+    ("initial J x 2", {"controller": {"adaptive": {"init_J_scale": 2.0}}}),
+    ("learning signal off", {"controller": {"adaptive": {"learn_amp": 0.0}}}),
 )
+#: alternatives the audit of issue 20 tried that have no scenario key here (not re-run by the report)
+NOT_RERUN = ("joint-side coordinates for the regressors", "bus signals delayed one sample", "noisy bus signals")
 #: the lead for 5.2 (issue 13): the line passes 0.17 m from the shoulder axis; the same line
 #: moved away from it, and the same line in twice the time (smoother accelerations)
 LINES_5_2: tuple[tuple[str, dict[str, Any]], ...] = (
@@ -75,44 +77,56 @@ def run_experiment(name: str, control: int | None, learn: bool = True, **overrid
                  {"controller": {"adaptive": ad}} if ad else None)
 
 
-def learning_time(t: np.ndarray, b0: np.ndarray, tol: float = 0.1) -> float:
-    """First time after which ``b0`` stays within ``tol`` of its final value."""
-    out = np.nonzero(np.abs(b0 - b0[-1]) > tol * abs(b0[-1]))[0]
-    return float(t[out[-1] + 1]) if out.size else 0.0
-
-
 def experiment_table(exp: str) -> tuple[str, dict[str, Any]]:
     """Markdown table of every variant of ``exp``: max/RMS joint errors on the thesis window, gripper
-    max error, learning time of the identified joint, faults; and the runs by variant."""
+    max error, learning time (5.4.1, 5.4.2) or recovery time (5.3) of the identified joint, faults;
+    and the runs by variant."""
     joint, t0, t1 = WINDOW[exp]
     res = {v: R.run(exp, v) for v in VARIANTS[exp]}
+    if exp == "5.4.1":
+        res.update({n: R.run_learned(n) for n in R.LEARNED_PERTURBATION})
     rows = []
     for v, r in res.items():
         E = R.errors(r)
-        m = (E.t >= t0 - 1e-9) & (E.t <= t1 + 1e-9)
-        rms = np.sqrt(np.mean(E.e[m] ** 2, axis=0))
+        w = E.e[E.k(t0):E.k(t1) + 1]
+        rms = np.sqrt(np.mean(w ** 2, axis=0))
+        if exp in LEARN_WINDOW:
+            lj, l0, l1 = LEARN_WINDOW[exp]
+            extra = E.learning_time(lj, l0, l1) if r.scenario.controller.adaptive is not None else float("nan")
+        elif exp == "5.3":
+            extra = E.recovery(*RECOVERY_WINDOW)[0]
+        else:
+            extra = float("nan")
         rows.append([R.LABELS[v]] + [x for j in range(3) for x in (E.max(j + 1, t0, t1), rms[j])] +
-                    [R.gripper_max(r, t0) if r.scenario.cartesian else float("nan"),
-                     R.learning_time(r, joint or 2), R.faults(r)])
+                    [R.gripper_max(r, t0) if r.scenario.cartesian else float("nan"), extra, R.faults(r)])
+    what = {"5.4.1": "learning time j3 (0.2-0.4 s)", "5.4.2": "learning time j1 (0.2-1.2 s)",
+            "5.3": "recovery time j2"}.get(exp, "learning time")
     head = ["controller", "max e1", "rms e1", "max e2", "rms e2", "max e3", "rms e3", "gripper max [m]",
-            f"learning time j{joint or 2} [s]", "faults"]
+            f"{what} [s]", "faults"]
     return md_table(rows, head, ".3g"), res
 
 
 def claims_table(claims: list[Claim]) -> str:
-    """Markdown table: claim, source, criterion, measured, verdict."""
-    return md_table([[c.key, c.claim, c.source, c.criterion, c.measured, f"**{c.verdict}**"] for c in claims],
+    """Markdown table: claim, source, criterion, measured, verdict (with the reason of a no verdict)."""
+    return md_table([[c.key, c.claim, c.source, c.criterion, c.measured,
+                      f"**{c.verdict}**" + (f" ({c.reason})" if c.reason else "")] for c in claims],
                     ["claim", "the source says", "where", "criterion (measured)", "measured", "verdict"])
 
 
-def sensitivity(base: list[Claim], cases: tuple[tuple[str, dict[str, Any]], ...] = SENSITIVITY) -> str:
-    """For each claim not confirmed in ``base``: its verdict under each case (✓ confirmed, ✗ not)."""
-    failed = [c.key for c in base if not c.ok]
+SYMBOL = {True: "✓", False: "✗", None: "–"}
+
+
+def structural(base: list[Claim], cases: tuple[tuple[str, dict[str, Any]], ...] = STRUCTURAL) -> str:
+    """Every claim's verdict under each structural alternative (✓ confirmed, ✗ not, – no verdict), with the
+    5.2 joint-1 max errors of controls 1 / 2 / 3 as the row's numbers; the first row is the files as shipped."""
+    keys = [c.key for c in base]
     rows = []
-    for lab, ov in cases:
-        got = {c.key: c for c in all_claims(ov)}
-        rows.append([lab, f"`{ov}`"] + ["✓" if got[k].ok else "✗" for k in failed])
-    return md_table(rows, ["case", "override (merged over every file and variant)"] + failed)
+    for lab, ov in (("the files as shipped", {}),) + cases:
+        got = {c.key: c for c in (base if not ov else all_claims(ov))}
+        e1 = " / ".join(f"{1e3 * got['5.2-best'].values['max'][c][0]:.3g}" for c in ("control1", "control2", "control3"))
+        rows.append([lab, f"`{ov}`" if ov else "-", e1] + [SYMBOL[got[k].ok] for k in keys])
+    return md_table(rows, ["case", "override (merged over every file and variant)",
+                           "5.2 max abs(e1) controls 1 / 2 / 3 [mrad]"] + keys)
 
 
 def lines_5_2() -> str:
@@ -210,15 +224,19 @@ def lambda_table(out: str) -> str:
 
 def run_report(outdir: str = "out/adaptive", plots: bool = True, quick: bool = False) -> str:
     """Run every experiment; write ``outdir/report.md`` (+ PNGs with ``plots``); return the text.
-    ``quick`` leaves out the sensitivity studies (the claims and their verdicts are the same code)."""
+    ``quick`` leaves out the claim map and the sensitivity studies (the claims and their verdicts are the
+    same code)."""
     os.makedirs(outdir, exist_ok=True)
     lines = ["# Adaptive velocity loop: thesis chapter 5, claim by claim", "",
              "Generated by `ijc-rt adaptive-report`. Every run is a shipped file "
              "`firmware_sim/scenarios/thesis_*.toml` with one of its variants (`fixed`: fixed-gain scheme 3; "
-             "`control1/2/3`: the adaptive loop of THEORY §7 on models 1/2/3; 5.4.1 also `control1_runA/B`, "
-             "Fig. 5.10) -- `ijc-rt run FILE --variant NAME` runs the same. Errors are joint side (rad, rad, m) "
-             "on the thesis's window; the learning time is when b̂0 of the identified joint stays within 10 % "
-             "of its final value.", ""]
+             "`control1/2/3`: the adaptive loop of THEORY §7 on models 1/2/3; 5.4.1 also Fig. 5.10's runs A/B, "
+             "from the vector control 1 learned) -- `ijc-rt run FILE --variant NAME` runs the same. Errors are "
+             "joint side (rad, rad, m) on the thesis's window. The learning time is read on the tracking error, "
+             "as the thesis reads it from its position-error plots: on the first motion phase after the learning "
+             f"signal, the time after which abs(e) stays below {R.LEARN_FRACTION:g} of its peak on that window "
+             "(docs/theory.md §7); the 5.3 recovery time runs from the droop peak until the droop stays below "
+             f"{R.RECOVERY_BAND:g} of it. Orderings are strict: a tie gives no verdict, with the reason.", ""]
     for exp in EXPERIMENTS:
         tab, res = experiment_table(exp)
         joint, t0, t1 = WINDOW[exp]
@@ -229,9 +247,16 @@ def run_report(outdir: str = "out/adaptive", plots: bool = True, quick: bool = F
     base = all_claims()
     lines += ["## The thesis's conclusions, checked", "", claims_table(base), ""]
     if not quick:
-        lines += ["## Sensitivity of the claims not confirmed", "",
+        lines += ["## Where the claims hold: the claim map (λ × σ)", "",
+                  "Every claim re-judged at each point of the shipped sweep `thesis_claim_map` (`ijc-rt sweep "
+                  "thesis_claim_map`; forgetting factor λ 0.5-1 by initial covariance F(0) = σ I, σ 1e-4-1e6), "
+                  f"results in `{os.path.join(outdir, 'claim_map')}`; ★ marks the files' point.", "",
+                  CM.section(os.path.join(outdir, "claim_map"), plots=plots, plot_dir=outdir), "",
+                  "## Structural alternatives that do not move the verdicts", "",
                   "Each row changes one modelling choice the thesis leaves open (docs/decisions.md) on every "
-                  "run; ✓ = the claim is confirmed under it.", "", sensitivity(base), "",
+                  "run at the files' λ, σ; ✓ confirmed, ✗ not, – no verdict.", "", structural(base), "",
+                  "Tried in the audit of issue 20 and not re-run here (no scenario key): "
+                  + "; ".join(NOT_RERUN) + " (the last two: control 2 still worst on 5.2).", "",
                   "### 5.2: the path near the shoulder", "",
                   "The thesis expects model 1 to win where accelerations vary rapidly (5.5). The 5.2 line passes "
                   "0.17 m from the shoulder axis; moved away from it, or run in twice the time:", "",
