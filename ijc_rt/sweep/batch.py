@@ -18,6 +18,7 @@ import numpy as np
 from firmware_sim.plant import ManipulatorPlant
 from firmware_sim.rig import Reference, run_loop
 from firmware_sim.stanford import stanford_cube_payload
+from firmware_sim.timing import sample_count, sample_index, sample_window
 
 from ..control.feedforward import computed_torque_voltage
 from ..metrics import FAULT_MASK, SAT_MASK
@@ -85,15 +86,17 @@ def metric_table(s0: Scenario, scs: list[Scenario], log: Any, q_d: np.ndarray, t
     for d in s0.disturbances:
         j = d.joint
         V = R_a[j] / K_t[j] * d.torque / gear[j]           # disturbance voltage (THEORY 2: (R_a/k_t) d)
-        before = (t >= d.time - 0.2) & (t < d.time)
-        on = (t >= d.time) & (t < d.until)
-        if not before.any() or not on.any():
+        k0 = sample_index(d.time, s0.T)
+        before = slice(max(k0 - sample_count(0.2, s0.T), 0), k0)
+        on = sample_window(d.time, d.until, s0.T)
+        if len(t[before]) == 0 or len(t[on]) == 0:
             continue
         pre = err[before, :, j].mean(axis=0)
         area = s0.T * ((err[on, :, j] - pre) * gear[j]).sum(axis=0)
         with np.errstate(divide="ignore"):
             xr[:, j] = np.where(area != 0, np.abs(V) / np.abs(area), math.inf)
     out["x_r_meas"] = xr
+    out["err_trace"] = err.transpose(1, 2, 0)             # (B, J, steps): every sample, from t = 0
     return out
 
 
@@ -114,13 +117,18 @@ def _finish(task: Task, pts: list[Point], mt: dict[str, np.ndarray], status: np.
             if name in mt:
                 v = mt[name][b]
                 if np.ndim(v):
-                    r.update({f"{name}_j{i + 1}": float(x) for i, x in enumerate(v)})
+                    r.update({f"{name}_j{i + 1}": _value(x) for i, x in enumerate(v)})
                 else:
                     r[name] = float(v)
             else:
-                r[name] = float(mt[fam][b, int(jj) - 1])
+                r[name] = _value(mt[fam][b, int(jj) - 1])
         rows.append(r)
     return rows
+
+
+def _value(x: Any) -> float | list[float]:
+    """A metric value of one row: a float, or a list of floats (``err_trace``)."""
+    return [float(y) for y in x] if np.ndim(x) else float(x)
 
 
 def _t_from(task: Task, s: Scenario) -> float:
@@ -216,11 +224,11 @@ def run_group(task: Task, pts: list[Point]) -> list[dict[str, Any]]:
     if s0.disturbances:
         dist = np.zeros((N, B, N_JOINTS))
         for d in s0.disturbances:
-            on = (t >= d.time) & (t < d.until)
+            on = sample_window(d.time, d.until, s0.T)           # integer sample indices
             dist[on, :, d.joint] += -d.torque / gear[d.joint]
     on_tick = None
     if s0.payload is not None:
-        k_pay = int(math.ceil(s0.payload.time / s0.T - 1e-9))
+        k_pay = sample_index(s0.payload.time, s0.T)
         masses = np.array([s.payload.mass for _, s in ok])
         loaded = stanford_cube_payload(s0.arm, masses if B > 1 else masses[0], s0.payload.side)
 

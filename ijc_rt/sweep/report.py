@@ -19,7 +19,7 @@ from typing import Any
 import numpy as np
 import pyarrow as pa
 
-from .spec import SweepSpec
+from .spec import LIST_METRICS, SweepSpec
 
 
 def _fmt(v: Any) -> str:
@@ -35,6 +35,11 @@ def md_table(rows: list[list[Any]], head: list[str]) -> str:
     out = ["| " + " | ".join(head) + " |", "|" + "---|" * len(head)]
     out += ["| " + " | ".join(_fmt(v) for v in r) + " |" for r in rows]
     return "\n".join(out)
+
+
+def _scalar(spec: SweepSpec) -> list[str]:
+    """The metric columns holding one float per row (list metrics such as ``err_trace`` stay in the table)."""
+    return [c for c in spec.columns if c.rsplit("_j", 1)[0] not in LIST_METRICS]
 
 
 def largest(spec: SweepSpec, rows: list[dict[str, Any]]) -> str:
@@ -66,7 +71,7 @@ def text(spec: SweepSpec, tab: pa.Table, stats: Any = None) -> str:
     rows = tab.to_pylist()
     st = Counter(r["status"] for r in rows)
     ax = [a.name for a in spec.axes]
-    cols = spec.columns
+    cols = _scalar(spec)
     lines = [f"# Sweep `{spec.name}`", "", spec.description, "",
              f"Base scenario `{spec.base}`; {len(rows)} scenarios; status: "
              + ", ".join(f"{k} {v}" for k, v in sorted(st.items())) + ".", ""]
@@ -111,7 +116,9 @@ def plots(spec: SweepSpec, tab: pa.Table, out: Path) -> list[Path]:
     import matplotlib.pyplot as plt
 
     rows = tab.to_pylist()
-    metric = spec.report.get("metric", spec.columns[0])
+    if not _scalar(spec):
+        return []                                          # list metrics only (err_trace): nothing to draw
+    metric = spec.report.get("metric", _scalar(spec)[0])
     by = spec.report.get("by")
     grid = [a for a in spec.axes if a.kind == "grid" and a.name != by]
     vals_by = sorted({r[by] for r in rows}, key=str) if by else [None]

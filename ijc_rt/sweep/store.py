@@ -20,7 +20,7 @@ import pyarrow as pa
 import pyarrow.parquet as pq
 
 from .plan import Chunk, Point
-from .spec import Axis, SweepSpec
+from .spec import LIST_METRICS, Axis, SweepSpec
 
 FIXED = [("point", pa.int64()), ("chunk", pa.int64()), ("seed", pa.int64()), ("sample", pa.int64()),
          ("status", pa.string()), ("reason", pa.string()), ("fault_joint", pa.int64()),
@@ -46,7 +46,8 @@ def schema(spec: SweepSpec) -> pa.Schema:
     """Columns: point, chunk, one per axis (variant axes: the variant's name; list values as
     JSON text), seed, sample, status, reason, fault_joint, fault_time, then the metrics."""
     f = FIXED[:2] + [(a.name, _axis_type(a)) for a in spec.axes] + FIXED[2:]
-    f += [(m, pa.float64()) for m in spec.columns]
+    f += [(m, pa.list_(pa.float64()) if m.rsplit("_j", 1)[0] in LIST_METRICS else pa.float64())
+          for m in spec.columns]
     return pa.schema(f)
 
 
