@@ -19,8 +19,8 @@ import numpy as np
 
 from firmware_sim.timing import sample_count
 
-from ..config import Limit
-from ..constants import St
+from ..core.config import Limit
+from ..core.constants import St
 from .compare_ideal import ideal_config, ideal_setup
 from .compare_linear import Setup, run_linear
 from .tables import md_table

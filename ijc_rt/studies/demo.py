@@ -13,11 +13,11 @@ from firmware_sim.rig import Reference, RunLog, SensorSuite, run_loop
 from firmware_sim.sensors import Quantizer
 from firmware_sim.timing import sample_count, sample_index
 
-from ..config import Limit, ServoConfig, SVFConfig
-from ..design import Drive, Gains, design
-from ..metrics import FAULT_MASK, SAT_MASK, step_metrics
-from ..sampled import sampled_loop
-from ..servo import ServoBank
+from ..core.config import Limit, ServoConfig, SVFConfig
+from ..design.gains import Drive, Gains, design
+from ..design.metrics import FAULT_MASK, SAT_MASK, step_metrics
+from ..design.sampled import sampled_loop
+from ..core.servo import ServoBank
 
 
 @dataclass
