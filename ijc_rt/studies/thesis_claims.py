@@ -8,9 +8,9 @@ shipped files and their variants only) through a :class:`Runs` source, or from t
 ``thesis_claim_map`` (:mod:`.claim_map`) through the same interface.
 
 Measures (docs/theory.md §7): the learning time is read on the tracking error
-(:func:`ijc_rt.metrics.learning_time`) on the first motion phase after the learning signal
+(:func:`ijc_rt.design.metrics.learning_time`) on the first motion phase after the learning signal
 (:data:`LEARN_WINDOW`); the recovery time of 5.3 is from the droop peak back within
-:data:`ijc_rt.metrics.RECOVERY_BAND` of the droop (:func:`ijc_rt.metrics.recovery_time`).
+:data:`ijc_rt.design.metrics.RECOVERY_BAND` of the droop (:func:`ijc_rt.design.metrics.recovery_time`).
 """
 from __future__ import annotations
 
@@ -18,7 +18,7 @@ import math
 from dataclasses import dataclass, field
 from typing import Any, Callable
 
-from ..metrics import LEARN_FRACTION, RECOVERY_BAND
+from ..design.metrics import LEARN_FRACTION, RECOVERY_BAND
 from .thesis_runs import Errors, errors, run, run_learned
 
 C123 = ("control1", "control2", "control3")

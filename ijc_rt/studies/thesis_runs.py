@@ -21,9 +21,9 @@ import numpy as np
 from firmware_sim.timing import sample_index
 
 from .. import scenario as S
-from ..metrics import LEARN_FRACTION, RECOVERY_BAND
-from ..metrics import learning_time as _learning_time
-from ..metrics import recovery_time as _recovery_time
+from ..design.metrics import LEARN_FRACTION, RECOVERY_BAND
+from ..design.metrics import learning_time as _learning_time
+from ..design.metrics import recovery_time as _recovery_time
 
 FILES = {"5.2": "thesis_5_2.toml", "5.3": "thesis_5_3.toml", "5.4.1": "thesis_5_4_1.toml",
          "5.4.2": "thesis_5_4_2.toml"}
@@ -88,13 +88,13 @@ class Errors:
         return float(abs(self.e[self.k(t), joint - 1]))
 
     def learning_time(self, joint: int, t0: float, t1: float, fraction: float = LEARN_FRACTION) -> float:
-        """Learning time [s] of ``joint`` on the window [t0, t1) (:func:`ijc_rt.metrics.learning_time`)."""
+        """Learning time [s] of ``joint`` on the window [t0, t1) (:func:`ijc_rt.design.metrics.learning_time`)."""
         return float(_learning_time(self.e[:, joint - 1], self.T, self.k(t0), self.k(t1), fraction))
 
     def recovery(self, joint: int, t_event: float, t_peak: float, t_end: float,
                  band: float = RECOVERY_BAND) -> tuple[float, float]:
         """(recovery time [s], droop [joint unit]) of ``joint`` after the event at ``t_event``
-        (:func:`ijc_rt.metrics.recovery_time`)."""
+        (:func:`ijc_rt.design.metrics.recovery_time`)."""
         rec, pk = _recovery_time(self.e[:, joint - 1], self.T, self.k(t_event), self.k(t_peak), self.k(t_end), band)
         return float(rec), float(pk)
 
@@ -116,7 +116,7 @@ def gripper_max(r: Any, t0: float = 0.0) -> float:
 
 @lru_cache(maxsize=64)
 def _run_learned(name: str, frozen: str) -> Any:
-    from ..servo import ServoBank
+    from ..core.servo import ServoBank
 
     override = json.loads(frozen)
     learned = run("5.4.1", "control1", override or None).log.extra["theta_j3"][-1].copy()
