@@ -383,9 +383,10 @@ class ReducedElasticPlant:
 
 # ---------------------------------------------------------------------- reduction
 #: the reduced model is declared valid when the motor-loop bandwidth is at least this
-#: multiple of the link anti-resonance √(K/B) (docs/decisions.md, measured by
-#: tests/test_elastic.py::test_reduced_model_converges_to_full_as_the_motor_loop_gets_fast).
-REDUCTION_RATIO = 5.0
+#: multiple of the link anti-resonance √(K/B): the smallest tested ratio whose step-converged
+#: gap is within 2 % of the motion (10 ω_a: 1.04 %; 5 ω_a: 2.09 %) -- docs/decisions.md, measured
+#: by tests/test_elastic.py::test_reduced_model_converges_to_full_as_the_motor_loop_gets_fast.
+REDUCTION_RATIO = 10.0
 
 
 def reduction_check(arm: SerialArm, q: ArrayLike, elastic: ElasticParams, motor_inertia: ArrayLike,
@@ -406,13 +407,20 @@ def reduction_check(arm: SerialArm, q: ArrayLike, elastic: ElasticParams, motor_
 
 def reduction_error(arm: SerialArm, elastic: ElasticParams, motor_bandwidths: Sequence[float],
                     u_of_t: Callable[[float], NDArray], duration: float, q0: ArrayLike,
-                    step: float = 5e-4, zeta: float = 1.0) -> NDArray:
+                    step: float = 5e-4, zeta: float = 1.0,
+                    ud_of_t: Callable[[float], NDArray] | None = None) -> NDArray:
     """Measured: max link-position difference ((B, n), one row per bandwidth) between
     the full model, its motor units held by a PD position loop of bandwidth ω_m
     (``τ = J(ω_m² (u − θ) − 2ζ ω_m θ̇)``, one sample per ``step``, torque input), and the
-    reduced model driven by the same ``u(t)``.  ``motor_bandwidths``: (B,) rad/s for every
-    joint, or (B, n) per joint.  All joints must be elastic; ``motor_inertia`` must be set.
-    One scenario per bandwidth row, in one batch; the motor units start at ``u(0)``."""
+    reduced model ``K (u − q) + D (u̇ − q̇)`` driven by the same ``u(t)`` and ``u̇(t)``
+    (``ud_of_t``; required when the spring damping D is not zero, since without u̇ the
+    reduced model would run ``K (u − q) − D q̇``).  ``motor_bandwidths``: (B,) rad/s for
+    every joint, or (B, n) per joint.  All joints must be elastic; ``motor_inertia`` must be
+    set.  One scenario per bandwidth row, in one batch; the motor units start at ``u(0)``.
+    Both models hold the inputs over ``step`` (ZOH), so the result depends on ``step``:
+    halve it until the entries stop moving (``tests/test_elastic.py``)."""
+    if ud_of_t is None and np.any(np.asarray(elastic.damping, float) != 0.0):
+        raise ValueError("reduction_error needs ud_of_t (the motor speed u̇) when the spring damping is not zero")
     if not np.all(elastic.elastic):
         raise ValueError("reduction_error needs every joint elastic (stiffness finite)")
     if elastic.motor_inertia is None:
@@ -430,6 +438,7 @@ def reduction_error(arm: SerialArm, elastic: ElasticParams, motor_bandwidths: Se
         u = np.asarray(u_of_t(i * step), float)
         tau = J * (w**2 * (u - full.theta) - 2.0 * zeta * w * full.thetad)
         full.step(tau)
-        red.step(np.broadcast_to(u, (B, arm.n)))
+        ud = np.zeros(arm.n) if ud_of_t is None else np.asarray(ud_of_t(i * step), float)
+        red.step(np.broadcast_to(u, (B, arm.n)), np.broadcast_to(ud, (B, arm.n)))
         worst = np.maximum(worst, np.abs(full.q - red.q))
     return worst

@@ -104,20 +104,29 @@ def _reduction_setup():
     amp = np.array([0.2, 0.2, 0.05])
     wu = 0.1 * wa.min()
     u0 = Q0 + ARM.gravity(Q0) / K
-    return el, wa, amp, (lambda t: u0 + amp * (1.0 - np.cos(wu * t)))
+    return el, wa, amp, (lambda t: u0 + amp * (1.0 - np.cos(wu * t))), (lambda t: amp * wu * np.sin(wu * t))
+
+
+#: The corrected reduced-vs-full table (issue 20 item 7): max link gap / motion (2 amp) at motor-loop bandwidths
+#: 1, 2, 5, 10, 20 ω_a, the step-converged limit.  Both models hold their inputs over the step, so the entries
+#: move at first order in it (halving 2.5e-4 -> 1.25e-4 -> 6.25e-5 -> 3.125e-5 s: 0.4482, 0.4817, 0.4985,
+#: 0.5069 % at 20 ω_a, each step moving half the previous); Richardson's limit 2 x(h/2) - x(h) from the pair
+#: (2.5e-4, 1.25e-4) equals the one from (6.25e-5, 3.125e-5) within 1e-6 (as a fraction): tolerance 5e-6.
+REDUCTION_TABLE = [0.101949, 0.052012, 0.020883, 0.010375, 0.005152]
 
 
 def test_reduced_model_converges_to_full_as_the_motor_loop_gets_fast():
-    el, wa, amp, u = _reduction_setup()
+    el, wa, amp, u, ud = _reduction_setup()
     ratios = np.array([1.0, 2.0, 5.0, 10.0, 20.0])
-    err = reduction_error(ARM, el, ratios[:, None] * wa, u, 0.3, Q0, step=2.5e-4)
-    rel = (err / (2 * amp)).max(axis=1)
-    assert np.all(np.diff(rel) < 0), rel
-    assert rel[-1] < rel[0] / 30, rel
-    # the analytic criterion separates the measured regimes: >= REDUCTION_RATIO -> within 2 %
-    assert rel[ratios == REDUCTION_RATIO][0] < 0.02 < rel[0], rel
-    # the values quoted in docs/decisions.md "Soft joints"
-    assert [round(100 * r, 2) for r in rel[[0, 2, 4]]] == [9.62, 1.52, 0.07], rel
+    rel = {h: (reduction_error(ARM, el, ratios[:, None] * wa, u, 0.3, Q0, step=h, ud_of_t=ud) / (2 * amp)).max(axis=1)
+           for h in (2.5e-4, 1.25e-4)}
+    lim = 2 * rel[1.25e-4] - rel[2.5e-4]
+    assert lim == pytest.approx(REDUCTION_TABLE, abs=5e-6), lim
+    assert np.all(np.diff(lim) < 0) and lim[-1] < lim[0] / 15, lim
+    # the criterion (docs/decisions.md): the reduced model holds within 2 % from REDUCTION_RATIO x ω_a on
+    assert lim[ratios == REDUCTION_RATIO][0] < 0.02 < lim[ratios == REDUCTION_RATIO / 2][0], lim
+    with pytest.raises(ValueError, match="ud_of_t"):             # with spring damping u̇ is required
+        reduction_error(ARM, el, wa[None, :], u, 0.01, Q0)
     chk = reduction_check(ARM, Q0, el, J_REFL, REDUCTION_RATIO * wa)
     assert np.all(chk["holds"]) and not np.any(reduction_check(ARM, Q0, el, J_REFL, wa)["holds"])
     np.testing.assert_allclose(chk["omega_r"], wa * np.sqrt(1 + np.diagonal(ARM.mass_matrix(Q0)) / J_REFL))
