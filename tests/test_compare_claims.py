@@ -1,6 +1,7 @@
-"""The paper's §3-§5 claims in ``ijc-rt compare`` (issue 13 item 5): the saturation study, the
-recovery with T_A < T_m, the ideal linear tracking case, the explained sample-period rows, and the
-verdicts computed from the numbers by each claim's criterion."""
+"""The paper's §3-§5 claims in ``ijc-rt compare`` (issues 13 item 5, 18 item 2): the expected verdict
+table is pinned (claim -> verdict, plus the measured numbers), the saturation study, the recovery
+with T_A < T_m, the ideal linear tracking case, the explained sample-period rows, and each
+criterion checked on altered study results."""
 from __future__ import annotations
 
 import copy
@@ -133,14 +134,75 @@ def test_the_minus_33_row_is_encoder_noise_through_the_svf():
     assert out[(300.0, 4096)]["X_R_meas"] == pytest.approx(X, rel=0.1)
 
 
-def test_report_prints_every_computed_verdict(tmp_path, sat, ideal, rec):
-    text = run_compare(str(tmp_path), plots=False, arm=False)
+#: The expected verdicts of ``ijc-rt compare`` (the full studies, with the arm) and the numbers behind them.
+#: A change of any verdict or number fails here and must be reviewed (issue 18 item 2).  Tolerance: a re-run
+#: is bit-identical (spread 0); REL = 1e-3 is 5x below the report's 3 printed digits and leaves room for a
+#: platform's libm moving a quantisation threshold.  Recovery and saturation times are whole samples.
+REL = 1e-3
+PINNED = {
+    "P-XR": ("confirmed", {"pred.0": 0.711111, "pred.1": 40.404, "pred.2": 80.8081, "meas.0": 0.711111,
+        "meas.1": 40.404, "meas.2": 80.8081}),
+    "P-reject": ("confirmed", {"X_R.0": 0.711581, "X_R.1": 39.7124, "X_R.2": 88.7214, "peak.0": 1.99044,
+        "peak.1": 0.13083, "peak.2": 0.060977}),
+    "P-rec21": ("confirmed", {"tr.0.01.0": 1.34, "tr.0.01.1": 0.44, "tr.0.001.0": 1.357, "tr.0.001.1": 0.428}),
+    "P-rec3-eq-10ms": ("NOT confirmed", {"tr.0": 1.34, "tr.1": 0.44, "tr.2": 0.48}),
+    "P-rec3-lt-10ms": ("confirmed", {"tr.0": 1.34, "tr.1": 0.44, "tr.2": 0.37}),
+    "P-rec3-eq-1ms": ("NOT confirmed", {"tr.0": 1.357, "tr.1": 0.428, "tr.2": 0.454}),
+    "P-rec3-lt-1ms": ("confirmed", {"tr.0": 1.357, "tr.1": 0.428, "tr.2": 0.289}),
+    "P-perfect": ("confirmed", {"order.1.0": 1.00923, "order.1.1": 1.00093, "order.2.0": 0.99629,
+        "order.2.1": 0.999827, "order.3.0": 1.02211, "order.3.1": 1.00168, "flat.1": 0.0134669, "flat.2": 0.002642,
+        "flat.3": 0.00120866}),
+    "P-ff": ("confirmed", {"imp.0.0": 0.893091, "imp.0.1": 0.654032, "imp.1.0": 0.283454, "imp.1.1": 0.0221284,
+        "imp.2.0": 0.268279, "imp.2.1": 0.0172317}),
+    "P-sat": ("confirmed", {"rows.0.t_sat": 0.48, "rows.0.ratio": 25.7676, "rows.1.t_sat": 0.6,
+        "rows.1.ratio": 407.704, "rows.2.t_sat": 0.62, "rows.2.ratio": 384.679, "rows.3.t_sat": 0.6,
+        "rows.3.ratio": 624.032, "rows.4.t_sat": 1.91, "rows.4.ratio": 963.142, "rows.5.t_sat": 0.63,
+        "rows.5.ratio": 591.796}),
+    "P-equiv": ("confirmed", {"eq.0": 0.0, "eq.1": 0.00767438, "eq.2": 0.0238409}),
+    "P-arm-ff": ("confirmed", {"no": 0.145708, "ff": 0.0192534}),
+    "P-arm-pid": ("confirmed", {"pid": 0.0267517, "ff": 0.0192534}),
+    "P-arm-ct": ("NOT confirmed", {"ff": 0.0192534, "ct": 0.00271483}),
+}
+
+
+def _flat(v, pre=""):
+    out = {}
+    if isinstance(v, dict):
+        for k, x in v.items():
+            out.update(_flat(x, f"{pre}{k}."))
+    elif isinstance(v, (list, tuple)):
+        for i, x in enumerate(v):
+            out.update(_flat(x, f"{pre}{i}."))
+    elif isinstance(v, (int, float)) and not isinstance(v, bool):
+        out[pre[:-1]] = float(v)
+    return out
+
+
+@pytest.fixture(scope="module")
+def paper():
+    from ijc_rt.studies.compare_arm import arm_study
     _, lin = linear_study(Setup())
-    full_ideal = ideal_tracking_study()
-    claims = CC.all_claims(lin, rec, full_ideal, sat)
-    assert len(claims) == 11                               # 3 + 2 x 2 recovery + 4 (no arm)
-    for c in claims:
-        assert f"| {c.measured} | **{c.verdict}** |" in text, c.key
+    _, arm, _ = arm_study()
+    return CC.all_claims(lin, recovery_study(), ideal_tracking_study(), saturation_study(), arm)
+
+
+def test_the_paper_verdict_table_is_pinned(paper):
+    assert [c.key for c in paper] == list(PINNED)
+    for c in paper:
+        verdict, numbers = PINNED[c.key]
+        assert c.verdict == verdict, (c.key, c.measured)
+        got = _flat(c.values)
+        for n, want in numbers.items():
+            tol = dict(abs=1e-9) if ("tr." in n or "t_sat" in n or want == 0.0) else dict(rel=REL)
+            assert got[n] == pytest.approx(want, **tol), (c.key, n)
+
+
+def test_report_prints_every_pinned_verdict(tmp_path, paper):
+    text = run_compare(str(tmp_path), plots=False, arm=False)
+    no_arm = [c for c in paper if not c.key.startswith("P-arm")]
+    assert len(no_arm) == 11                               # 3 + 2 x 2 recovery + 4 (no arm)
+    for c in no_arm:
+        assert f"| {c.measured} | **{PINNED[c.key][0]}** |" in text, c.key
     assert "X_R = -33" in text                             # the old row is explained, not silent
     assert "10.0 clamp" not in text                         # the identical unsaturated rows are gone
 
@@ -150,10 +212,14 @@ def test_arm_claims_and_the_model_based_gap():
     model-based scheme' verdict: the gap closes within 2 only with the gains a 1 ms period allows."""
     from ijc_rt.studies.compare_arm import arm_study, model_gap_sensitivity
     _, data, _ = arm_study()
-    ff, pid, ct = (CC.c_arm(data)[i] for i in range(3))
-    assert ff.ok == (ff.values["ff"] < ff.values["no"]) and ff.ok
-    assert pid.ok == (pid.values["ff"] < pid.values["pid"])
-    assert ct.ok == (ct.values["ff"] <= 2 * ct.values["ct"]) and not ct.ok
+    # the criteria on altered numbers (the measured verdicts are pinned above)
+    from ijc_rt.studies.compare_linear import CONTROLLERS
+    L = [c[0] for c in CONTROLLERS]
+    alt = copy.deepcopy(data)
+    alt[L[5]]["gripper_err"] = 2.0 * alt[L[2]]["gripper_err"]              # ff worse than none
+    alt[L[9]]["gripper_err"] = 0.6 * alt[L[5]]["gripper_err"]              # model-based within a factor 2
+    ff, pid, ct = CC.c_arm(alt)
+    assert not ff.ok and not pid.ok and ct.ok
     _, gap = model_gap_sensitivity(((0.01, 20.0, 0.25), (0.001, 40.0, 4.0)))
     assert gap[0]["ratio"] > 5 and gap[0]["min_damping"] > 0.3
     assert gap[1]["ratio"] < 2 and gap[1]["min_damping"] > 0.2

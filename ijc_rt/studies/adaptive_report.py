@@ -30,7 +30,8 @@ VARIANTS = {"5.2": R.CONTROLS, "5.3": R.CONTROLS, "5.4.1": R.CONTROLS + ("contro
 WINDOW = {"5.2": (None, 0.2, 1.5), "5.3": (2, 0.75, 1.8), "5.4.1": (3, 0.2, 0.6), "5.4.2": (1, 0.2, 1.2)}
 
 #: structural alternatives (issue 20): modelling choices the thesis leaves open, one at a time, as override
-#: documents merged over every file and variant; none moves the verdicts at the files' λ, σ (the report's table)
+#: documents merged over every file and variant, at the files' λ, σ (the report's table; none makes
+#: control 2 best on 5.2)
 STRUCTURAL: tuple[tuple[str, dict[str, Any]], ...] = (
     ("C_R = 1 - 0.5 z⁻¹ (c_R1 -0.5)", {"controller": {"adaptive": {"c_R1": -0.5}}}),
     ("b̂0 bounds x/÷ 2 (b0_range 2)", {"controller": {"adaptive": {"b0_range": 2.0}}}),
@@ -123,7 +124,8 @@ def structural(base: list[Claim], cases: tuple[tuple[str, dict[str, Any]], ...] 
     rows = []
     for lab, ov in (("the files as shipped", {}),) + cases:
         got = {c.key: c for c in (base if not ov else all_claims(ov))}
-        e1 = " / ".join(f"{1e3 * got['5.2-best'].values['max'][c][0]:.3g}" for c in ("control1", "control2", "control3"))
+        mx = got["5.2-best"].values["max"]
+        e1 = " / ".join(f"{1e3 * mx[c][0]:.3g}" for c in ("control1", "control2", "control3"))
         rows.append([lab, f"`{ov}`" if ov else "-", e1] + [SYMBOL[got[k].ok] for k in keys])
     return md_table(rows, ["case", "override (merged over every file and variant)",
                            "5.2 max abs(e1) controls 1 / 2 / 3 [mrad]"] + keys)
@@ -252,7 +254,7 @@ def run_report(outdir: str = "out/adaptive", plots: bool = True, quick: bool = F
                   "thesis_claim_map`; forgetting factor λ 0.5-1 by initial covariance F(0) = σ I, σ 1e-4-1e6), "
                   f"results in `{os.path.join(outdir, 'claim_map')}`; ★ marks the files' point.", "",
                   CM.section(os.path.join(outdir, "claim_map"), plots=plots, plot_dir=outdir), "",
-                  "## Structural alternatives that do not move the verdicts", "",
+                  "## Structural alternatives at the files' λ, σ", "",
                   "Each row changes one modelling choice the thesis leaves open (docs/decisions.md) on every "
                   "run at the files' λ, σ; ✓ confirmed, ✗ not, – no verdict.", "", structural(base), "",
                   "Tried in the audit of issue 20 and not re-run here (no scenario key): "

@@ -30,7 +30,8 @@ FILES = {"5.2": "thesis_5_2.toml", "5.3": "thesis_5_3.toml", "5.4.1": "thesis_5_
 CONTROLS = ("fixed", "control1", "control2", "control3")
 LABELS = {"fixed": "fixed scheme 3", "control1": "control 1", "control2": "control 2", "control3": "control 3",
           "control1_runA": "control 1 run A (inertia x 1.2)", "control1_runB": "control 1 run B (inertia x 4)",
-          "learned_A": "control 1 run A (learned θ̂, b̂0 / 1.2)", "learned_B": "control 1 run B (learned θ̂, b̂0 / 4)"}
+          "learned_A": "control 1 run A (learned θ̂, b̂0 / 1.2)",
+          "learned_B": "control 1 run B (learned θ̂, b̂0 / 4)"}
 #: Fig. 5.10 as the thesis words it: θ̂(0) of joint 3 is the vector control 1 has learned in 5.4.1
 #: (at the end of its run), with b̂0 divided by these factors (the inertia error of the file's
 #: ``control1_runA/B``, which perturb the crude inertia instead: a different experiment)

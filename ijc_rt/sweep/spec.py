@@ -40,7 +40,8 @@ METRICS: dict[str, tuple[bool, str]] = {
     "max_err": (True, "rad, rad, m"), "rms_err": (True, "rad, rad, m"), "final_err": (True, "rad, rad, m"),
     "peak_voltage": (True, "V"), "sat_time": (True, "s"), "faults": (True, "samples"),
     "x_r_meas": (True, "- (V s/rad, motor side)"), "cart_max_err": (False, "m"),
-    "err_trace": (True, "rad, rad, m: the joint-side error of every sample, a list (from t = 0, whatever metrics_from)"),
+    "err_trace": (True, "rad, rad, m: the joint-side error of every sample, a list (from t = 0, "
+                        "whatever metrics_from)"),
 }
 #: metric families stored as a list of floats per row (one per sample), not one float
 LIST_METRICS = {"err_trace"}
