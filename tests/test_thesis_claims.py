@@ -310,3 +310,17 @@ def test_learning_signal_open_loop_lets_the_arm_fall():
         op = R.errors(R.run("5.4.2", f"control{m}", {"controller": {"adaptive": {"learn_closed": False}}})).at(2, 0.2)
         cl = R.errors(R.run("5.4.2", f"control{m}")).at(2, 0.2)
         assert 0.02 < op < 0.035 and cl < 1e-3
+
+
+def test_bus_alternatives_reach_only_the_models_that_read_the_bus():
+    """The structural rows 'bus one sample late' / 'noisy bus': model 2 reads no bus signal, so its runs are
+    bit-identical; models 1 and 3 regress on the bus, so theirs change."""
+    for mode in R.BUS_ALTERNATIVES:
+        assert np.array_equal(R.errors(R.run("5.2", "control2", bus=mode)).e, R.errors(R.run("5.2", "control2")).e)
+        for v in ("control1", "control3"):
+            assert not np.array_equal(R.errors(R.run("5.2", v, bus=mode)).e, R.errors(R.run("5.2", v)).e), (mode, v)
+    with pytest.raises(ValueError, match="delay"):
+        R.run("5.2", "control1", bus="late")
+    c = TC.c_5_2_best(TC.Runs(bus="delay"))
+    assert c.verdict == "NOT confirmed"                       # pinned: control 2 is still worst on 5.2
+    assert c.values["max"]["control2"][0] == pytest.approx(PINNED["5.2-best"][1]["max"]["control2"][0], rel=REL)

@@ -21,7 +21,7 @@ import numpy as np
 from . import claim_map as CM
 from . import thesis_runs as R
 from .tables import md_table
-from .thesis_claims import LEARN_WINDOW, RECOVERY_WINDOW, Claim, all_claims, c_5_2_best
+from .thesis_claims import CLAIMS, LEARN_WINDOW, RECOVERY_WINDOW, Claim, Runs, all_claims, c_5_2_best
 
 EXPERIMENTS = tuple(R.FILES)
 VARIANTS = {"5.2": R.CONTROLS, "5.3": R.CONTROLS, "5.4.1": R.CONTROLS + ("control1_runA", "control1_runB"),
@@ -43,7 +43,7 @@ STRUCTURAL: tuple[tuple[str, dict[str, Any]], ...] = (
     ("learning signal off", {"controller": {"adaptive": {"learn_amp": 0.0}}}),
 )
 #: alternatives the audit of issue 20 tried that have no scenario key here (not re-run by the report)
-NOT_RERUN = ("joint-side coordinates for the regressors", "bus signals delayed one sample", "noisy bus signals")
+NOT_RERUN = ("joint-side coordinates for the regressors (no scenario key; control 2 still worst on 5.2 there)",)
 #: the lead for 5.2 (issue 13): the line passes 0.17 m from the shoulder axis; the same line
 #: moved away from it, and the same line in twice the time (smoother accelerations)
 LINES_5_2: tuple[tuple[str, dict[str, Any]], ...] = (
@@ -122,11 +122,24 @@ def structural(base: list[Claim], cases: tuple[tuple[str, dict[str, Any]], ...] 
     5.2 joint-1 max errors of controls 1 / 2 / 3 as the row's numbers; the first row is the files as shipped."""
     keys = [c.key for c in base]
     rows = []
-    for lab, ov in (("the files as shipped", {}),) + cases:
-        got = {c.key: c for c in (base if not ov else all_claims(ov))}
-        mx = got["5.2-best"].values["max"]
+    bus = tuple((f"{lab} (servo-side, no scenario key)", {}, mode) for mode, lab in R.BUS_ALTERNATIVES.items())
+    for lab, ov, mode in (("the files as shipped", {}, None),) + tuple((a, b, None) for a, b in cases) + bus:
+        if mode is None:
+            got: dict[str, Claim | None] = {c.key: c for c in (base if not ov else all_claims(ov))}
+        else:
+            got = {}
+            src = Runs(None, bus=mode)
+            for f, k in zip(CLAIMS, keys):
+                try:
+                    got[k] = f(src)
+                except KeyError:            # Fig. 5.10's runs: not run with a bus alternative
+                    got[k] = None
+        c52 = got["5.2-best"]
+        assert c52 is not None
+        mx = c52.values["max"]
         e1 = " / ".join(f"{1e3 * mx[c][0]:.3g}" for c in ("control1", "control2", "control3"))
-        rows.append([lab, f"`{ov}`" if ov else "-", e1] + [SYMBOL[got[k].ok] for k in keys])
+        rows.append([lab, f"`{ov}`" if ov else "-", e1] + [SYMBOL[g.ok] if g is not None else "n/a"
+                                                            for g in (got[k] for k in keys)])
     return md_table(rows, ["case", "override (merged over every file and variant)",
                            "5.2 max abs(e1) controls 1 / 2 / 3 [mrad]"] + keys)
 
@@ -257,8 +270,7 @@ def run_report(outdir: str = "out/adaptive", plots: bool = True, quick: bool = F
                   "## Structural alternatives at the files' λ, σ", "",
                   "Each row changes one modelling choice the thesis leaves open (docs/decisions.md) on every "
                   "run at the files' λ, σ; ✓ confirmed, ✗ not, – no verdict.", "", structural(base), "",
-                  "Tried in the audit of issue 20 and not re-run here (no scenario key): "
-                  + "; ".join(NOT_RERUN) + " (the last two: control 2 still worst on 5.2).", "",
+                  "Tried in the audit of issue 20 and not re-run here: " + "; ".join(NOT_RERUN) + ".", "",
                   "### 5.2: the path near the shoulder", "",
                   "The thesis expects model 1 to win where accelerations vary rapidly (5.5). The 5.2 line passes "
                   "0.17 m from the shoulder axis; moved away from it, or run in twice the time:", "",

@@ -34,14 +34,16 @@ RECOVERY_WINDOW = (2, 0.75, 0.95, 1.5)
 class Runs:
     """Where the claims read their runs: the shipped files (+ an override document)."""
 
-    def __init__(self, override: dict[str, Any] | None = None) -> None:
-        self.override = override
+    def __init__(self, override: dict[str, Any] | None = None, bus: str | None = None) -> None:
+        self.override, self.bus = override, bus
 
     def errors(self, exp: str, variant: str) -> Errors:
         """Joint-side errors of experiment ``exp`` with ``variant`` (``learned_A/B``: Fig. 5.10 runs)."""
         if variant.startswith("learned_"):
+            if self.bus is not None:
+                raise KeyError(f"{variant} with a bus alternative is not run")
             return errors(run_learned(variant, self.override))
-        return errors(run(exp, variant, self.override))
+        return errors(run(exp, variant, self.override, self.bus))
 
 
 Source = Runs

@@ -54,15 +54,51 @@ def scenario(exp: str, variant: str, override: dict[str, Any] | None = None) -> 
     return S.from_dict(raw, source=str(path), variant=variant)
 
 
+#: structural alternatives on the coupling signals the adaptive models 1/3 read (the shared bus), which
+#: no scenario key reaches: ``delay`` gives every bus column one sample late, ``noise`` adds seeded
+#: Gaussian noise of one sensor quantum rms (encoder 2π/4096 rad, tachometer 2·1000/2^14 rad/s)
+BUS_ALTERNATIVES = {"delay": "bus signals one sample late", "noise": "bus signals + 1 quantum rms noise"}
+
+
+def _bus_factory(mode: str, precision: str) -> Any:
+    from ..core.constants import MAX_JOINTS
+    from ..core.servo import BUS_POS, BUS_VEL, ServoBank
+
+    cols = np.r_[BUS_POS:BUS_POS + MAX_JOINTS, BUS_VEL:BUS_VEL + MAX_JOINTS]
+    q = np.r_[np.full(MAX_JOINTS, 2 * np.pi / 4096), np.full(MAX_JOINTS, 2 * 1000.0 / 2 ** 14)]
+
+    class _Bus(ServoBank):
+        def reset(self, pos0: Any = 0.0) -> None:
+            super().reset(pos0)
+            self._prev: np.ndarray | None = None
+            self._rng = np.random.default_rng(20)
+
+        def step(self, inputs: Any = None) -> Any:
+            a = self.inputs if inputs is None else np.array(inputs, float, copy=True)   # the rig fills in place
+            now = a[:, cols].copy()
+            if mode == "delay":
+                a[:, cols] = now if self._prev is None else self._prev
+                self._prev = now
+            else:
+                a[:, cols] = now + q * self._rng.standard_normal(now.shape)
+            return super().step(None if inputs is None else a)
+
+    return lambda cfgs: _Bus(cfgs, precision=precision)
+
+
 @lru_cache(maxsize=256)
-def _run(exp: str, variant: str, frozen: str) -> Any:
+def _run(exp: str, variant: str, frozen: str, bus: str | None = None) -> Any:
     s = scenario(exp, variant, json.loads(frozen))
-    return S.run(s, progress=False, record_theta=s.controller.adaptive is not None)
+    factory = _bus_factory(bus, s.controller.precision) if bus else None
+    return S.run(s, progress=False, record_theta=s.controller.adaptive is not None, servo_factory=factory)
 
 
-def run(exp: str, variant: str, override: dict[str, Any] | None = None) -> Any:
-    """Run (cached per process) experiment ``exp`` with ``variant`` and an override document."""
-    return _run(exp, variant, json.dumps(override or {}, sort_keys=True))
+def run(exp: str, variant: str, override: dict[str, Any] | None = None, bus: str | None = None) -> Any:
+    """Run (cached per process) experiment ``exp`` with ``variant``, an override document and optionally
+    a bus alternative (:data:`BUS_ALTERNATIVES`)."""
+    if bus is not None and bus not in BUS_ALTERNATIVES:
+        raise ValueError(f"bus = {bus!r}: one of {', '.join(BUS_ALTERNATIVES)}")
+    return _run(exp, variant, json.dumps(override or {}, sort_keys=True), bus)
 
 
 @dataclass
