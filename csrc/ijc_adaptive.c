@@ -16,11 +16,13 @@ void ijc_adapt_cfg_default(ijc_adapt_cfg_t *c)
     c->init = IJC_AD_INIT_DRIVE;
     /* linear test drive of firmware_sim/linear_joint.py (k_m = 9.9 rad/(V s),
      * T_m = 0.08 s) expressed as a DC motor: K_B = 1/k_m, K_t = K_B, R_m = 1,
-     * J = T_m K_t K_B / R_m; motor side, no friction */
-    c->K_B = R(1.0) / R(9.9);
-    c->K_t = R(1.0) / R(9.9);
+     * J = T_m K_t K_B / R_m; motor side, no friction.  Written as decimal
+     * literals (1/9.9 and 0.08/9.9^2 to 17 digits) so that both builds hold
+     * the real value correctly rounded, as Python's defaults read from here do */
+    c->K_B = R(0.10101010101010101);
+    c->K_t = R(0.10101010101010101);
     c->R_m = R(1.0);
-    c->J = R(0.08) / (R(9.9) * R(9.9));
+    c->J = R(0.0008162432404856647);
     c->B_v = R(0.0);
     c->n_gear = R(1.0);
     c->joint_side = false;

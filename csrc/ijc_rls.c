@@ -19,6 +19,11 @@ void ijc_rls_cfg_default(ijc_rls_cfg_t *c)
     c->b0_min = R(1e-6);
     c->b0_max = R(1e6);
     c->dead_zone = R(0.0);
+#ifdef IJC_REAL_FLOAT
+    c->fact = IJC_RLS_FACT_UD;      /* single precision: the factorised update (theory.md 11) */
+#else
+    c->fact = IJC_RLS_FACT_FULL;
+#endif
 }
 
 ijc_err_t ijc_rls_validate(const ijc_rls_cfg_t *c)
@@ -30,6 +35,7 @@ ijc_err_t ijc_rls_validate(const ijc_rls_cfg_t *c)
         return IJC_E_RLS_LAMBDA;
     if (!ijc_pos_finite(c->sigma)) return IJC_E_RLS_SIGMA;
     if (c->form != IJC_RLS_APRIORI && c->form != IJC_RLS_EXACT) return IJC_E_RLS_FORM;
+    if (c->fact != IJC_RLS_FACT_FULL && c->fact != IJC_RLS_FACT_UD) return IJC_E_RLS_FACT;
     if (c->bound != IJC_RLS_BOUND_NONE && c->bound != IJC_RLS_BOUND_RESET &&
         c->bound != IJC_RLS_BOUND_SCALE)
         return IJC_E_RLS_BOUND;
@@ -59,6 +65,7 @@ ijc_err_t ijc_rls_validate(const ijc_rls_cfg_t *c)
     return IJC_OK;
 }
 
+/* F = s I; for UD the same array is U = I, D = s I */
 static void set_diag(real_t *F, uint32_t n, real_t s)
 {
     uint32_t i, j;
@@ -141,13 +148,56 @@ real_t ijc_rls_predict(const ijc_rls_t *r, const real_t *phi)
     return s;
 }
 
-real_t ijc_rls_trace(const ijc_rls_t *r)
+/* trace of F = U D U^T from its factors: sum_j d_j (1 + sum_{i<j} u_ij^2),
+ * summed in exactly this order (the UD update accumulates it the same way) */
+static real_t ud_trace(const real_t *F, uint32_t n)
+{
+    uint32_t i, j;
+    real_t t = R(0.0);
+    for (j = 0; j < n; ++j) {
+        real_t cj = R(1.0);
+        for (i = 0; i < j; ++i) cj += F[i * n + j] * F[i * n + j];
+        t += F[j * n + j] * cj;
+    }
+    return t;
+}
+
+/* the trace exactly as ijc_rls_trace sums it */
+static real_t trace_of(const ijc_rls_cfg_t *c, const real_t *F, uint32_t n)
 {
     uint32_t i;
     real_t t = R(0.0);
-    if (!r) return R(0.0);
-    for (i = 0; i < r->cfg.n; ++i) t += r->st.F[i * r->cfg.n + i];
+    if (c->fact == IJC_RLS_FACT_UD) return ud_trace(F, n);
+    for (i = 0; i < n; ++i) t += F[i * n + i];
     return t;
+}
+
+real_t ijc_rls_trace(const ijc_rls_t *r)
+{
+    if (!r || r->cfg.n < 1u || r->cfg.n > (uint32_t)IJC_RLS_MAX) return R(0.0);
+    return trace_of(&r->cfg, r->st.F, r->cfg.n);
+}
+
+void ijc_rls_covariance(const ijc_rls_t *r, real_t *F)
+{
+    uint32_t i, j, k, n;
+    const real_t *S;
+    if (!r || !F) return;
+    n = r->cfg.n;
+    if (n < 1u || n > (uint32_t)IJC_RLS_MAX) return;
+    S = r->st.F;
+    if (r->cfg.fact != IJC_RLS_FACT_UD) {
+        for (i = 0; i < n * n; ++i) F[i] = S[i];
+        return;
+    }
+    /* F_ik = sum_{j >= max(i, k)} u_ij d_j u_kj, u_jj = 1 */
+    for (i = 0; i < n; ++i)
+        for (k = i; k < n; ++k) {
+            real_t a = S[k * n + k] * (i == k ? R(1.0) : S[i * n + k]);
+            for (j = k + 1u; j < n; ++j) a += S[i * n + j] * S[j * n + j] * S[k * n + j];
+            F[i * n + k] = a;
+            F[k * n + i] = a;
+        }
 }
 
 /* Positive-definiteness certificate (Rump's test): the Cholesky factorization
@@ -184,15 +234,6 @@ static bool chol_pd(const real_t *F, uint32_t n, real_t tr)
     return true;
 }
 
-/* the trace exactly as ijc_rls_trace sums it */
-static real_t trace_of(const real_t *F, uint32_t n)
-{
-    uint32_t i;
-    real_t t = R(0.0);
-    for (i = 0; i < n; ++i) t += F[i * n + i];
-    return t;
-}
-
 /* Phase 1 of an update: everything that decides the sample (a priori error,
  * dead zone, gain, new theta), computed from st without changing it.  The
  * record holds what phase 2 needs: kind, eps, theta candidate, g, den. */
@@ -223,15 +264,34 @@ uint32_t ijc_rls_prepare(const ijc_rls_t *r, const ijc_rls_state_t *st, const re
         u->eps = eps;
         return u->flags = IJC_RLS_DEADZONE;
     }
-    /* g = F phi, s = phi^T F phi */
-    for (i = 0; i < n; ++i) {
-        const real_t *Fi = st->F + i * n;
-        real_t a = R(0.0);
-        for (j = 0; j < n; ++j) a += Fi[j] * phi[j];
-        u->g[i] = a;
-        if (!ijc_finite(a)) return u->flags;
+    if (c->fact == IJC_RLS_FACT_UD) {
+        /* f = U^T phi, v = D f, s = f^T D f >= 0, g = U v = F phi (in place, i ascending:
+         * g[j > i] still holds v_j) */
+        const real_t *F = st->F;
+        for (j = 0; j < n; ++j) {
+            real_t a = phi[j];
+            for (i = 0; i < j; ++i) a += F[i * n + j] * phi[i];
+            u->f[j] = a;
+            u->g[j] = F[j * n + j] * a;
+            s += a * u->g[j];
+        }
+        for (i = 0; i < n; ++i) {
+            real_t a = u->g[i];
+            for (j = i + 1u; j < n; ++j) a += F[i * n + j] * u->g[j];
+            u->g[i] = a;
+            if (!ijc_finite(a)) return u->flags;
+        }
+    } else {
+        /* g = F phi, s = phi^T F phi */
+        for (i = 0; i < n; ++i) {
+            const real_t *Fi = st->F + i * n;
+            real_t a = R(0.0);
+            for (j = 0; j < n; ++j) a += Fi[j] * phi[j];
+            u->g[i] = a;
+            if (!ijc_finite(a)) return u->flags;
+        }
+        for (i = 0; i < n; ++i) s += phi[i] * u->g[i];
     }
-    for (i = 0; i < n; ++i) s += phi[i] * u->g[i];
     if (!ijc_finite(s)) return u->flags;
     if (s < R(0.0))              /* round-off on a near-singular F: restart the covariance */
         return u->flags = IJC_RLS_REJECTED | IJC_RLS_NOT_PD | IJC_RLS_COV_RESET;
@@ -255,12 +315,110 @@ uint32_t ijc_rls_prepare(const ijc_rls_t *r, const ijc_rls_state_t *st, const re
 /* Phase 2: commit a prepared record to st, in place (the covariance is never
  * copied).  Never produces a non-finite state: a non-finite or non-PD F is
  * replaced by reset_sigma I.  Returns the final flags of the sample. */
+/* 3-4 (FULL): symmetric covariance update in place: upper triangle, mirrored;
+ * the sum of the new entries is finite only if every entry is (an overflowing
+ * sum of finite entries counts as non-finite: conservative).  Then positive
+ * definiteness: cheap necessary checks on every update (all entries finite,
+ * diagonal > 0); the full certificate (chol_pd) when cond(F) may have doubled
+ * since the last one (the product of (lambda + s) / lambda bounds its growth)
+ * or every IJC_RLS_PD_PERIOD updates.  *tr: the new trace.  False: not PD. */
+static bool full_update(const ijc_rls_cfg_t *c, ijc_rls_state_t *st, const ijc_rls_upd_t *u,
+                        real_t il, real_t *tr)
+{
+    uint32_t i, j, n = c->n;
+    real_t acc = R(0.0);
+    bool dpos = true, pd;
+    for (i = 0; i < n; ++i) {
+        real_t gi = u->g[i] / u->den;
+        real_t *Fi = st->F + i * n;
+        for (j = i; j < n; ++j) {
+            real_t v = (Fi[j] - gi * u->g[j]) * il;
+            Fi[j] = v;
+            st->F[j * n + i] = v;
+            acc += v;
+        }
+        dpos = dpos && Fi[i] > R(0.0);
+    }
+    *tr = trace_of(c, st->F, n);
+    st->pd_growth *= u->den * il;
+    ++st->pd_age;
+    pd = ijc_finite(acc) && ijc_finite(*tr) && dpos;
+    if (pd && (st->pd_growth > pd_growth_max(n) || st->pd_age >= (uint32_t)IJC_RLS_PD_PERIOD)) {
+        pd = chol_pd(st->F, n, *tr);
+        st->pd_growth = R(1.0);
+        st->pd_age = 0u;
+    }
+    return pd;
+}
+
+/* 3-4 (UD): Bierman's rank-one update of F = U D U^T with forgetting (Bierman
+ * 1977, ch. V; in the form of Ljung and Soderstrom 1983, sec. 6.2), in place,
+ * column by column:  beta_0 = lambda,  v_j = d_j f_j,  beta_j = beta_{j-1} +
+ * f_j v_j,  d_j <- d_j beta_{j-1} / (beta_j lambda),  mu_j = -f_j / beta_{j-1},
+ * u_ij <- u_ij + k_i mu_j and k_i <- k_i + u_ij v_j (old u_ij) for i < j,
+ * k_j = v_j.  Every beta_j >= lambda > 0, so each new d_j is a product and
+ * quotient of positive numbers: F stays positive definite by construction
+ * unless a d_j underflows to 0 or an entry overflows, which the checks below
+ * catch (then reset).  The trace is accumulated as ud_trace sums it. */
+static bool ud_update(const ijc_rls_cfg_t *c, ijc_rls_state_t *st, const ijc_rls_upd_t *u,
+                      real_t il, real_t *tr)
+{
+    real_t k[IJC_RLS_MAX];
+    real_t *F = st->F;
+    real_t beta = c->lambda, rb = il, t = R(0.0);
+    uint32_t i, j, n = c->n;
+    bool dpos = true;
+    for (j = 0; j < n; ++j) {
+        real_t fj = u->f[j], dj = F[j * n + j], vj = dj * fj;
+        real_t bn = beta + fj * vj;
+        real_t r = R(1.0) / bn;
+        real_t mu = -fj * rb;
+        real_t dn = dj * beta * r * il;
+        real_t cj = R(1.0);
+        F[j * n + j] = dn;
+        for (i = 0; i < j; ++i) {
+            real_t uij = F[i * n + j];
+            real_t un = uij + k[i] * mu;
+            F[i * n + j] = un;
+            k[i] += uij * vj;
+            cj += un * un;
+        }
+        k[j] = vj;
+        t += dn * cj;
+        dpos = dpos && dn > R(0.0);
+        beta = bn;
+        rb = r;
+    }
+    *tr = t;
+    return dpos && ijc_finite(t);
+}
+
+/* F *= f (UD: D *= f, U unchanged) */
+static void scale_cov(const ijc_rls_cfg_t *c, ijc_rls_state_t *st, real_t f)
+{
+    uint32_t i, n = c->n;
+    if (c->fact == IJC_RLS_FACT_UD)
+        for (i = 0; i < n; ++i) st->F[i * n + i] *= f;
+    else
+        for (i = 0; i < n * n; ++i) st->F[i] *= f;
+}
+
+/* after a scaling: FULL re-certified; UD positive definite while every d_j > 0 */
+static bool scaled_pd(const ijc_rls_cfg_t *c, const real_t *F, uint32_t n, real_t tr)
+{
+    uint32_t j;
+    if (c->fact != IJC_RLS_FACT_UD) return chol_pd(F, n, tr);
+    for (j = 0; j < n; ++j) if (!(F[j * n + j] > R(0.0))) return false;
+    return ijc_finite(tr);
+}
+
 uint32_t ijc_rls_commit(const ijc_rls_t *r, ijc_rls_state_t *st, const ijc_rls_upd_t *u)
 {
     const ijc_rls_cfg_t *c;
-    real_t tr, il, acc;
-    uint32_t i, j, n, flags;
-    bool dpos, pd;
+    real_t tr, il;
+    uint32_t i, n, flags;
+    int tries;
+    bool pd;
     if (!r || !st || !u) return IJC_RLS_REJECTED;
     c = &r->cfg;
     n = c->n;
@@ -275,53 +433,22 @@ uint32_t ijc_rls_commit(const ijc_rls_t *r, ijc_rls_state_t *st, const ijc_rls_u
         ++st->n_rejected;
         return flags;
     }
-    /* 3. symmetric covariance update in place: upper triangle, mirrored; the
-     * sum of the new entries is finite only if every entry is (an overflowing
-     * sum of finite entries counts as non-finite: conservative) */
     il = R(1.0) / c->lambda;
-    acc = R(0.0);
-    dpos = true;
-    for (i = 0; i < n; ++i) {
-        real_t gi = u->g[i] / u->den;
-        real_t *Fi = st->F + i * n;
-        for (j = i; j < n; ++j) {
-            real_t v = (Fi[j] - gi * u->g[j]) * il;
-            Fi[j] = v;
-            st->F[j * n + i] = v;
-            acc += v;
-        }
-        dpos = dpos && Fi[i] > R(0.0);
-    }
-    tr = trace_of(st->F, n);
-    /* 4. positive definiteness: cheap necessary checks on every update (all
-     * entries finite, diagonal > 0); the full certificate (chol_pd) when
-     * cond(F) may have doubled since the last one (the product of
-     * (lambda + s) / lambda bounds its growth) or every IJC_RLS_PD_PERIOD
-     * updates, and whenever the bound scales F */
-    st->pd_growth *= u->den * il;
-    ++st->pd_age;
-    pd = ijc_finite(acc) && ijc_finite(tr) && dpos;
-    if (pd && (st->pd_growth > pd_growth_max(n) || st->pd_age >= (uint32_t)IJC_RLS_PD_PERIOD)) {
-        pd = chol_pd(st->F, n, tr);
-        st->pd_growth = R(1.0);
-        st->pd_age = 0u;
-    }
+    pd = (c->fact == IJC_RLS_FACT_UD) ? ud_update(c, st, u, il, &tr) : full_update(c, st, u, il, &tr);
     if (!pd) {
         cov_reset(st, n, c->reset_sigma);
         flags |= IJC_RLS_NOT_PD | IJC_RLS_COV_RESET;
-        tr = trace_of(st->F, n);
+        tr = trace_of(c, st->F, n);
     }
     /* 5. covariance bound: trace(F) <= trace_max holds exactly for the trace as
      * ijc_rls_trace sums it (the scale is shrunk by ulps until it does) */
     if (c->bound != IJC_RLS_BOUND_NONE && tr > c->trace_max) {
         if (c->bound == IJC_RLS_BOUND_SCALE) {
-            real_t f = c->trace_max / tr;
-            int tries;
-            for (i = 0; i < n * n; ++i) st->F[i] *= f;
-            for (tries = 0; tries < 8 && trace_of(st->F, n) > c->trace_max; ++tries)
-                for (i = 0; i < n * n; ++i) st->F[i] *= R(1.0) - R(2.0) * IJC_EPS;
-            tr = trace_of(st->F, n);
-            if (tr > c->trace_max || !chol_pd(st->F, n, tr))
+            scale_cov(c, st, c->trace_max / tr);
+            for (tries = 0; tries < 8 && trace_of(c, st->F, n) > c->trace_max; ++tries)
+                scale_cov(c, st, R(1.0) - R(2.0) * IJC_EPS);
+            tr = trace_of(c, st->F, n);
+            if (tr > c->trace_max || !scaled_pd(c, st->F, n, tr))
                 cov_reset(st, n, c->reset_sigma);
             st->pd_growth = R(1.0);   /* certified (or reset) just now */
             st->pd_age = 0u;

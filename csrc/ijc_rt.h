@@ -124,6 +124,7 @@ typedef enum {
     IJC_E_AD_LEARN_TIME = 94,/**< learn_time: must be finite and >= 0 */
     IJC_E_AD_LEARN_HOLD = 95,/**< learn_hold: must be >= 1 sample */
     IJC_E_AD_STORAGE = 96,   /**< scheme ADAPTIVE: no ijc_adapt_t attached (ijc_servo_attach_adaptive) */
+    IJC_E_RLS_FACT = 98,     /**< fact: unknown RLS covariance factorisation (FULL, UD) */
     IJC_E_COEFF = 97         /* a product or ratio of the gains (K Ti, K T, K_V K_P k_tp, 1/(k_m K_V),
                                 ...) is not finite, or a signal of the step could come within 2^24
                                 of overflow for benign inputs: the gains are out of range */
@@ -375,6 +376,12 @@ size_t    ijc_svf_run(ijc_svf_t *f, const real_t *w, real_t *y, size_t n);
 #endif
 
 typedef enum { IJC_RLS_APRIORI = 0, IJC_RLS_EXACT = 1 } ijc_rls_form_t;
+/** How the covariance is stored and updated (docs/theory.md section 11):
+ *  FULL: F itself, the update of step 3 with the certificate of step 4;
+ *  UD:   Bierman's factorisation F = U D U^T (U unit upper triangular, D
+ *        diagonal > 0) updated by his rank-one algorithm: F is positive
+ *        definite by construction, no certificate (default in float). */
+typedef enum { IJC_RLS_FACT_FULL = 0, IJC_RLS_FACT_UD = 1 } ijc_rls_fact_t;
 typedef enum { IJC_RLS_BOUND_NONE = 0, IJC_RLS_BOUND_RESET = 1, IJC_RLS_BOUND_SCALE = 2 } ijc_rls_bound_t;
 
 /* ijc_rls_update flags (bit-or of): */
@@ -399,12 +406,16 @@ typedef struct {
     real_t          b0_min;     /**< projection interval [theta unit], excludes 0 (default 1e-6) */
     real_t          b0_max;     /**< (default 1e6) */
     real_t          dead_zone;  /**< no update while |eps| <= dead_zone [target unit]; 0 = off (default) */
+    ijc_rls_fact_t  fact;       /**< covariance factorisation: UD (default in float) or FULL (default in double) */
 } ijc_rls_cfg_t;
 
 /** @brief Run-time state of the recursive least squares estimator: cleared by its reset call, never read before init. */
 typedef struct {
     real_t   theta[IJC_RLS_MAX];               /**< estimate theta^(k) */
-    real_t   F[IJC_RLS_MAX * IJC_RLS_MAX];     /**< covariance, row-major n x n (stride n), symmetric */
+    real_t   F[IJC_RLS_MAX * IJC_RLS_MAX];     /**< row-major n x n (stride n).  FULL: the covariance,
+                                                  symmetric.  UD: its factors, D on the diagonal, the
+                                                  strict upper triangle of U above it, 0 below
+                                                  (read the covariance with ijc_rls_covariance) */
     real_t   eps;          /**< last a priori error [target unit] (0 if rejected) */
     uint32_t n_updates;    /**< accepted updates */
     uint32_t n_deadzone;   /**< samples frozen by the dead zone */
@@ -445,6 +456,7 @@ typedef struct {
     real_t   eps;                 /**< a priori error [target unit] */
     real_t   den;                 /**< lambda + phi^T F phi [-] */
     real_t   g[IJC_RLS_MAX];      /**< F phi */
+    real_t   f[IJC_RLS_MAX];      /**< UD: U^T phi (unused by FULL) */
     real_t   th[IJC_RLS_MAX];     /**< the new (projected) estimate */
 } ijc_rls_upd_t;
 /** @brief Phase 1 of an update: decide the sample without changing st.
@@ -465,8 +477,10 @@ uint32_t  ijc_rls_apply(const ijc_rls_t *r, ijc_rls_state_t *st, const real_t *p
  * Returns the number of rejected samples. */
 size_t    ijc_rls_run(ijc_rls_t *r, const real_t *phi, const real_t *y, size_t m,
                       real_t *eps, uint32_t *flags, real_t *theta_hist);
-/** trace of F */
+/** trace of F (UD: sum over j of d_j (1 + sum_{i<j} u_ij^2), in that order) */
 real_t    ijc_rls_trace(const ijc_rls_t *r);
+/** The covariance F (n x n, row-major) of either factorisation (UD: U D U^T). */
+void      ijc_rls_covariance(const ijc_rls_t *r, real_t *F);
 
 /* ------------------------------------------------------------------------ */
 /* Decentralized adaptive velocity loop (THEORY section 7, thesis ch. 4)     */

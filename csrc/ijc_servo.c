@@ -611,12 +611,9 @@ uint32_t ijc_servo_step(ijc_servo_t *s, const ijc_servo_in_t *in, ijc_servo_out_
         uint32_t rf = ijc_adapt_commit(s->ad, &upd, u - vff_used);
         if (rf & IJC_RLS_COV_RESET) status |= IJC_ST_AD_COV;
         if (out) {
-            uint32_t i, np = s->ad->np;
-            real_t tr = R(0.0);
-            for (i = 0; i < np; ++i) tr += s->ad->rls.st.F[i * np + i];
             out->b0_est = s->ad->rls.st.theta[0];
             out->eps = s->ad->rls.st.eps;
-            out->trace_f = tr;
+            out->trace_f = ijc_rls_trace(&s->ad->rls);
         }
     }
     return status;

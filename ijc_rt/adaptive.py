@@ -17,9 +17,12 @@ from typing import Any
 
 
 from ._lib import Backend, backend
-from .constants import AdInit, AdModel, enum_value
-from .errors import raise_for_code
-from .rls import RLSConfig, _quoted_values, _setf, _setu
+from .constants import AdInit, AdModel, RlsBound, RlsForm, enum_value
+from .errors import quoted_values, raise_for_code, set_real, set_uint
+from .rls import RLSConfig, c_defaults
+
+_D = c_defaults("ijc_adapt_cfg_t", "ijc_adapt_cfg_default")
+
 
 @dataclass
 class AdaptiveConfig:
@@ -39,8 +42,8 @@ class AdaptiveConfig:
     joint coordinates), or ``init='zero'`` (theta = 0, b0 = b0_min).
     Learning signal: PRBS of learn_amp [V] for learn_time [s] after reset,
     a new bit every learn_hold samples, seed learn_seed, open loop unless
-    learn_closed.  The defaults describe the linear drive of
-    firmware_sim/linear_joint.py (k_m = 9.9 rad/(V s), T_m = 0.08 s).
+    learn_closed.  The defaults are the C core's (``ijc_adapt_cfg_default``): they describe
+    the linear drive of firmware_sim/linear_joint.py (k_m = 9.9 rad/(V s), T_m = 0.08 s).
 
     Parameters
     ----------
@@ -52,7 +55,7 @@ class AdaptiveConfig:
         Own joint index, < n_joints.
     c_R1 : float
         C_R = 1 + c_R1 z^-1 [-], |c_R1| < 1 (0: deadbeat).
-    lam, sigma, form, bound, trace_max, reset_sigma
+    lam, sigma, form, bound, trace_max, reset_sigma, fact
         Estimator settings as in :class:`RLSConfig`.
     dead_zone : float
         Dead zone on |eps| [rad/s], >= 0.
@@ -86,32 +89,33 @@ class AdaptiveConfig:
         Keep the loop closed while learning (default open).
     """
 
-    model: str | int = "model2"
-    n_joints: int = 1
-    joint: int = 0
-    c_R1: float = 0.0
-    lam: float = 0.98
-    sigma: float = 100.0
-    form: str = "apriori"
-    bound: str = "reset"
-    trace_max: float = 1e4
-    reset_sigma: float = 100.0
-    dead_zone: float = 0.0
-    b0_min: float = 0.0
-    b0_max: float = 0.0
-    init: str = "drive"
-    J: float = 0.08 / 9.9**2
-    B_v: float = 0.0
-    K_t: float = 1.0 / 9.9
-    K_B: float = 1.0 / 9.9
-    R_m: float = 1.0
-    n_gear: float = 1.0
-    joint_side: bool = False
-    learn_amp: float = 0.0
-    learn_time: float = 0.0
-    learn_hold: int = 1
-    learn_seed: int = 0xACE1
-    learn_closed: bool = False
+    model: str | int = AdModel(_D.model).name
+    n_joints: int = int(_D.n_joints)
+    joint: int = int(_D.joint)
+    c_R1: float = float(_D.c_R1)
+    lam: float = float(getattr(_D.rls, "lambda"))
+    sigma: float = float(_D.rls.sigma)
+    form: str = RlsForm(_D.rls.form).name
+    bound: str = RlsBound(_D.rls.bound).name
+    trace_max: float = float(_D.rls.trace_max)
+    reset_sigma: float = float(_D.rls.reset_sigma)
+    dead_zone: float = float(_D.rls.dead_zone)
+    fact: str = "auto"
+    b0_min: float = float(_D.b0_min)
+    b0_max: float = float(_D.b0_max)
+    init: str = AdInit(_D.init).name
+    J: float = float(_D.J)
+    B_v: float = float(_D.B_v)
+    K_t: float = float(_D.K_t)
+    K_B: float = float(_D.K_B)
+    R_m: float = float(_D.R_m)
+    n_gear: float = float(_D.n_gear)
+    joint_side: bool = bool(_D.joint_side)
+    learn_amp: float = float(_D.learn_amp)
+    learn_time: float = float(_D.learn_time)
+    learn_hold: int = int(_D.learn_hold)
+    learn_seed: int = int(_D.learn_seed)
+    learn_closed: bool = bool(_D.learn_closed)
 
     @classmethod
     def from_linear_drive(cls, k_m: float, T_m: float, **kw: Any) -> "AdaptiveConfig":
@@ -157,7 +161,7 @@ class AdaptiveConfig:
         -------
         dict
         """
-        return _quoted_values(self)
+        return quoted_values(self)
 
     def fill(self, c: Any) -> None:
         """Write into a ``ijc_adapt_cfg_t`` cdata.
@@ -173,20 +177,20 @@ class AdaptiveConfig:
             Naming the field whose value has the wrong type, range or an unknown name.
         """
         c.model = enum_value(AdModel, self.model, "model")
-        _setu(c, "n_joints", self.n_joints, "n_joints")
-        _setu(c, "joint", self.joint, "joint")
-        _setf(c, "c_R1", self.c_R1, "c_R1")
+        set_uint(c, "n_joints", self.n_joints, "n_joints")
+        set_uint(c, "joint", self.joint, "joint")
+        set_real(c, "c_R1", self.c_R1, "c_R1")
         RLSConfig(lam=self.lam, sigma=self.sigma, form=self.form, bound=self.bound,
                   trace_max=self.trace_max, reset_sigma=self.reset_sigma,
-                  dead_zone=self.dead_zone).fill(c.rls, keep_n_b0=True)
+                  dead_zone=self.dead_zone, fact=self.fact).fill(c.rls, keep_n_b0=True)
         for name in ("b0_min", "b0_max", "J", "B_v", "K_t", "K_B", "R_m", "n_gear",
                      "learn_amp", "learn_time"):
-            _setf(c, name, getattr(self, name), name)
+            set_real(c, name, getattr(self, name), name)
         c.init = enum_value(AdInit, self.init, "init")
         c.joint_side = bool(self.joint_side)
         c.learn_closed = bool(self.learn_closed)
-        _setu(c, "learn_hold", self.learn_hold, "learn_hold")
-        _setu(c, "learn_seed", self.learn_seed, "learn_seed")
+        set_uint(c, "learn_hold", self.learn_hold, "learn_hold")
+        set_uint(c, "learn_seed", self.learn_seed, "learn_seed")
 
     def nparams(self, precision: str = "double") -> int:
         """Number of estimated parameters of this model for n_joints/joint (``ijc_adapt_nparams``).

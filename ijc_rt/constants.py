@@ -71,6 +71,8 @@ RlsForm = _enum("RlsForm", {"apriori": "IJC_RLS_APRIORI", "exact": "IJC_RLS_EXAC
 RlsBound = _enum("RlsBound", {"none": "IJC_RLS_BOUND_NONE", "reset": "IJC_RLS_BOUND_RESET",
                               "scale": "IJC_RLS_BOUND_SCALE"},
              doc='RLS covariance bound (``ijc_rls_bound_t``).')
+RlsFact = _enum("RlsFact", {"full": "IJC_RLS_FACT_FULL", "ud": "IJC_RLS_FACT_UD"},
+             doc='RLS covariance factorisation (``ijc_rls_fact_t``).')
 AdModel = _enum("AdModel", {"model1": "IJC_AD_MODEL1", "model2": "IJC_AD_MODEL2", "model3": "IJC_AD_MODEL3"},
              doc='Adaptive-loop subsystem model (``ijc_ad_model_t``).')
 AdInit = _enum("AdInit", {"drive": "IJC_AD_INIT_DRIVE", "zero": "IJC_AD_INIT_ZERO"},
@@ -105,7 +107,7 @@ VERSION = (c_value("IJC_VERSION_MAJOR"), c_value("IJC_VERSION_MINOR"))
 
 #: Every enum/flag class above, by the C type or prefix it mirrors (used by the header check).
 ALL_ENUMS = (Scheme, Disc, AntiWindup, SvfDisc, SvfInput, VelSource, FFMode, SafeMode, RlsForm, RlsBound,
-             AdModel, AdInit, VsaLaw, VsaCmd, St, SatFlag, RlsFlag, AdFlag, VsaFlag, Err)
+             RlsFact, AdModel, AdInit, VsaLaw, VsaCmd, St, SatFlag, RlsFlag, AdFlag, VsaFlag, Err)
 #: Plain integer constants (sizes, version) mapped above.
 SIZES = ("IJC_MAX_JOINTS", "IJC_RLS_MAX", "IJC_RLS_PD_PERIOD", "IJC_SERVO_IN_N", "IJC_SERVO_OUT_N", "IJC_VERSION_MAJOR",
          "IJC_VERSION_MINOR")

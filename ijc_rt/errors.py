@@ -1,7 +1,10 @@
 """C validation codes mapped to Python exceptions that name the bad field."""
 from __future__ import annotations
 
+import dataclasses
 from typing import Any
+
+import numpy as np
 
 # ijc_err_t name (IJC_E_<name>) -> (field, requirement).  The numeric codes come from the compiled
 # core (ERRORS below); tests/test_constants.py checks that this table names every IJC_E_* of
@@ -53,6 +56,7 @@ REQUIREMENTS: dict[str, tuple[str, str]] = {
     "RLS_B0_INDEX": ("b0_index", "projected parameter index must be -1 (none) or < n"),
     "RLS_B0": ("b0_min/b0_max", "projection interval must be finite, b0_min < b0_max, and exclude 0"),
     "RLS_DEADZONE": ("dead_zone", "dead zone must be finite and >= 0"),
+    "RLS_FACT": ("fact", "unknown covariance factorisation (ud | full)"),
     "AD_MODEL": ("model", "unknown subsystem model (model1 | model2 | model3)"),
     "AD_NJOINTS": ("n_joints", "number of joints on the bus must be 1..IJC_MAX_JOINTS"),
     "AD_JOINT": ("joint", "own joint index must be < n_joints"),
@@ -201,3 +205,72 @@ def as_real(value: Any, field: str) -> float:
         return float(value)
     except (OverflowError, ValueError, TypeError) as exc:
         raise IjcConfigError(0, field, value, "must be a real number representable as a double") from exc
+
+
+def set_real(c: Any, cname: str, value: Any, field: str) -> None:
+    """Write ``value`` (checked by :func:`as_real`) into the real_t member ``cname`` of the cdata ``c``.
+
+    Parameters
+    ----------
+    c : cffi cdata
+        A C config struct.
+    cname : str
+        Its member name.
+    value : object
+        The value given.
+    field : str
+        Python field named in an error.
+
+    Raises
+    ------
+    IjcConfigError
+        Naming ``field`` when ``value`` is not a real number.
+    """
+    setattr(c, cname, as_real(value, field))
+
+
+def set_uint(c: Any, cname: str, value: Any, field: str, signed: bool = False) -> None:
+    """Write the integer ``value`` into the 32-bit member ``cname`` of the cdata ``c``.
+
+    Parameters
+    ----------
+    c : cffi cdata
+        A C config struct.
+    cname : str
+        Its member name.
+    value : object
+        The value given (a Python or numpy integer, not a bool).
+    field : str
+        Python field named in an error.
+    signed : bool
+        The member is int32_t (else uint32_t).
+
+    Raises
+    ------
+    IjcConfigError
+        Naming ``field`` when ``value`` is not an integer of the member's range.
+    """
+    if isinstance(value, bool) or not isinstance(value, (int, np.integer)):
+        raise IjcConfigError(0, field, value, "must be an integer")
+    lo, hi = (-(2**31), 2**31 - 1) if signed else (0, 2**32 - 1)
+    if not lo <= int(value) <= hi:
+        raise IjcConfigError(0, field, value, f"must be in [{lo}, {hi}]")
+    setattr(c, cname, int(value))
+
+
+def quoted_values(cfg: Any) -> dict[str, Any]:
+    """A config dataclass's field values by name, plus the combined ``b0_min/b0_max`` key that the
+    error table uses (quoted as the pair by :func:`raise_for_code`).
+
+    Parameters
+    ----------
+    cfg : dataclass instance
+        RLSConfig, AdaptiveConfig, ...
+
+    Returns
+    -------
+    dict
+    """
+    v = {f.name: getattr(cfg, f.name) for f in dataclasses.fields(cfg)}
+    v["b0_min/b0_max"] = None
+    return v

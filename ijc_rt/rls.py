@@ -12,29 +12,36 @@ from typing import Any
 import numpy as np
 
 from ._lib import backend
-from .constants import RLS_MAX, Err, RlsBound, RlsForm, enum_value
-from .errors import IjcConfigError, as_real, raise_for_code
+from .constants import RLS_MAX, Err, RlsBound, RlsFact, RlsForm, enum_value
+from .errors import IjcConfigError, quoted_values, raise_for_code, set_real, set_uint
 
 
-def _quoted_values(cfg: Any) -> dict[str, Any]:
-    """A config dataclass's field values by name, plus the combined ``b0_min/b0_max`` key that the
-    error table uses (quoted as the pair by :func:`ijc_rt.errors.raise_for_code`)."""
-    v = {f.name: getattr(cfg, f.name) for f in fields(cfg)}
-    v["b0_min/b0_max"] = None
-    return v
+def c_defaults(ctype: str, fn: str) -> Any:
+    """The C core's defaults for a config struct: ``ctype`` filled by its ``fn`` (double build).
+
+    One source of truth: the dataclass defaults of :class:`RLSConfig` and
+    :class:`~ijc_rt.adaptive.AdaptiveConfig` are read from ``ijc_rls_cfg_default`` /
+    ``ijc_adapt_cfg_default`` through this call.
+
+    Parameters
+    ----------
+    ctype : str
+        The C struct type, e.g. ``'ijc_rls_cfg_t'``.
+    fn : str
+        Its default function, e.g. ``'ijc_rls_cfg_default'``.
+
+    Returns
+    -------
+    cffi cdata
+        A pointer to the filled struct.
+    """
+    be = backend("double")
+    c = be.ffi.new(ctype + " *")
+    getattr(be.lib, fn)(c)
+    return c
 
 
-def _setf(c: Any, cname: str, val: Any, pname: str) -> None:
-    setattr(c, cname, as_real(val, pname))
-
-
-def _setu(c: Any, cname: str, val: Any, pname: str, signed: bool = False) -> None:
-    if isinstance(val, bool) or not isinstance(val, (int, np.integer)):
-        raise IjcConfigError(0, pname, val, "must be an integer")
-    lo, hi = (-(2**31), 2**31 - 1) if signed else (0, 2**32 - 1)
-    if not lo <= int(val) <= hi:
-        raise IjcConfigError(0, pname, val, f"must be in [{lo}, {hi}]")
-    setattr(c, cname, int(val))
+_D = c_defaults("ijc_rls_cfg_t", "ijc_rls_cfg_default")
 
 
 @dataclass
@@ -44,7 +51,9 @@ class RLSConfig:
     weighted LS); bound: 'reset' (F -> reset_sigma I when trace F > trace_max),
     'scale' (F scaled to trace trace_max) or 'none'; b0_index: parameter kept in
     [b0_min, b0_max] (an interval excluding 0), -1 for none; dead_zone: no
-    update while |eps| <= dead_zone [target unit] (0 = off).
+    update while |eps| <= dead_zone [target unit] (0 = off); fact: covariance factorisation
+    'ud' (Bierman) or 'full', 'auto' = the build's default.  The defaults are the C core's
+    (``ijc_rls_cfg_default``).
 
     Parameters
     ----------
@@ -68,19 +77,24 @@ class RLSConfig:
         Projection interval [parameter unit], excluding 0.
     dead_zone : float
         Dead zone on |eps| [target unit], >= 0; 0: off.
+    fact : {'auto', 'ud', 'full'}
+        Covariance factorisation (:class:`~ijc_rt.constants.RlsFact`): Bierman's U-D update or
+        the full covariance with its positive-definiteness certificate; 'auto': the build's
+        default (U-D in float, full in double; docs/theory.md section 11).
     """
 
-    n: int = 3
-    lam: float = 0.98
-    sigma: float = 100.0
-    form: str = "apriori"
-    bound: str = "reset"
-    trace_max: float = 1e4
-    reset_sigma: float = 100.0
-    b0_index: int = 0
-    b0_min: float = 1e-6
-    b0_max: float = 1e6
-    dead_zone: float = 0.0
+    n: int = int(_D.n)
+    lam: float = float(getattr(_D, "lambda"))
+    sigma: float = float(_D.sigma)
+    form: str = RlsForm(_D.form).name
+    bound: str = RlsBound(_D.bound).name
+    trace_max: float = float(_D.trace_max)
+    reset_sigma: float = float(_D.reset_sigma)
+    b0_index: int = int(_D.b0_index)
+    b0_min: float = float(_D.b0_min)
+    b0_max: float = float(_D.b0_max)
+    dead_zone: float = float(_D.dead_zone)
+    fact: str = "auto"
 
     def fill(self, c: Any, keep_n_b0: bool = False) -> None:
         """Write into an ``ijc_rls_cfg_t`` cdata.
@@ -99,17 +113,19 @@ class RLSConfig:
             Naming the field whose value has the wrong type or an unknown name.
         """
         if not keep_n_b0:
-            _setu(c, "n", self.n, "n")
-            _setu(c, "b0_index", self.b0_index, "b0_index", signed=True)
-            _setf(c, "b0_min", self.b0_min, "b0_min")
-            _setf(c, "b0_max", self.b0_max, "b0_max")
-        _setf(c, "lambda", self.lam, "lam")
-        _setf(c, "sigma", self.sigma, "sigma")
+            set_uint(c, "n", self.n, "n")
+            set_uint(c, "b0_index", self.b0_index, "b0_index", signed=True)
+            set_real(c, "b0_min", self.b0_min, "b0_min")
+            set_real(c, "b0_max", self.b0_max, "b0_max")
+        set_real(c, "lambda", self.lam, "lam")
+        set_real(c, "sigma", self.sigma, "sigma")
         c.form = enum_value(RlsForm, self.form, "form")
         c.bound = enum_value(RlsBound, self.bound, "bound")
-        _setf(c, "trace_max", self.trace_max, "trace_max")
-        _setf(c, "reset_sigma", self.reset_sigma, "reset_sigma")
-        _setf(c, "dead_zone", self.dead_zone, "dead_zone")
+        set_real(c, "trace_max", self.trace_max, "trace_max")
+        set_real(c, "reset_sigma", self.reset_sigma, "reset_sigma")
+        set_real(c, "dead_zone", self.dead_zone, "dead_zone")
+        if self.fact != "auto":       # else: the C default of the build c belongs to
+            c.fact = enum_value(RlsFact, self.fact, "fact")
 
     def values(self) -> dict[str, Any]:
         """Field values by name, for quoting a rejected value.
@@ -118,7 +134,7 @@ class RLSConfig:
         -------
         dict
         """
-        return _quoted_values(self)
+        return quoted_values(self)
 
 
 class RLS:
@@ -177,9 +193,30 @@ class RLS:
 
     @property
     def F(self) -> np.ndarray:
-        """Current covariance F (n, n)."""
+        """Current covariance F (n, n) (``ijc_rls_covariance``: U D U^T for the U-D form)."""
+        F = np.zeros((self.n, self.n), self._be.dtype)
+        self._be.lib.ijc_rls_covariance(self._r, self._be.ptr(F))
+        return F.astype(float)
+
+    @property
+    def factors(self) -> tuple[np.ndarray, np.ndarray]:
+        """The U-D factors (U (n, n) unit upper triangular, d (n,)) with F = U diag(d) U^T.
+
+        Raises
+        ------
+        ValueError
+            When the estimator stores the full covariance (``fact='full'``).
+        """
+        if self.fact != "ud":
+            raise ValueError("factors: this estimator stores the full covariance (fact='full')")
         n = self.n
-        return np.array([float(self._r.st.F[i]) for i in range(n * n)]).reshape(n, n)
+        S = np.array([float(self._r.st.F[i]) for i in range(n * n)]).reshape(n, n)
+        return np.triu(S, 1) + np.eye(n), np.diag(S).copy()
+
+    @property
+    def fact(self) -> str:
+        """Covariance factorisation in use ('ud' or 'full')."""
+        return RlsFact(int(self._r.cfg.fact)).name
 
     @property
     def trace(self) -> float:

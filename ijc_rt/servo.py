@@ -11,7 +11,7 @@ import numpy as np
 
 from ._lib import backend
 from .config import ServoConfig, config_list, scheme_code
-from .constants import MAX_JOINTS, SERVO_IN_N, SERVO_OUT_N, Scheme, St
+from .constants import MAX_JOINTS, SERVO_IN_N, SERVO_OUT_N, RlsFact, Scheme, St
 from .errors import raise_for_code
 
 IN_BASE = ("pos", "vel", "pos_d", "vel_d", "acc_d", "jerk_d", "v_ff")
@@ -241,7 +241,8 @@ class ServoBank:
         Returns
         -------
         dict
-            ``theta`` (np,) and ``F`` (np, np) of the RLS estimator, ``eps`` [rad/s], the counters
+            ``theta`` (np,) and ``F`` (np, np) of the RLS estimator, ``fact`` ('ud' or 'full') and
+            for U-D its factors ``ud`` = (U, d) (else None), ``eps`` [rad/s], the counters
             ``n_updates``, ``n_deadzone``, ``n_rejected``, ``n_projected``, ``n_resets``, the crude
             model ``a1_crude`` [-], ``b0_crude`` [rad/(s V)] it started from, the projection interval
             ``b0_min``, ``b0_max`` [rad/(s V)] and ``learn_n`` (learning samples left).
@@ -257,8 +258,12 @@ class ServoBank:
         n = int(s.ad.np)
         st = s.ad.rls.st
         theta = np.array([float(st.theta[k]) for k in range(n)])
-        F = np.array([float(st.F[k]) for k in range(n * n)]).reshape(n, n)
-        return {"theta": theta, "F": F, "eps": float(st.eps), "n_updates": int(st.n_updates),
+        F = np.zeros((n, n), self._be.dtype)
+        self._be.lib.ijc_rls_covariance(self._be.ffi.addressof(s.ad.rls), self._be.ptr(F))
+        fact = RlsFact(int(s.ad.rls.cfg.fact)).name
+        S = np.array([float(st.F[k]) for k in range(n * n)]).reshape(n, n)
+        ud = (np.triu(S, 1) + np.eye(n), np.diag(S).copy()) if fact == "ud" else None
+        return {"theta": theta, "F": F.astype(float), "fact": fact, "ud": ud, "eps": float(st.eps), "n_updates": int(st.n_updates),
                 "n_deadzone": int(st.n_deadzone), "n_rejected": int(st.n_rejected),
                 "n_projected": int(st.n_projected), "n_resets": int(st.n_resets),
                 "a1_crude": float(s.ad.a1), "b0_crude": float(s.ad.b0),

@@ -275,7 +275,11 @@ def test_servo_finite_bounded_whatever_finite_data(precision, model, seed, scale
     s = bank.adaptive_state(0)
     F = s["F"]
     assert np.array_equal(F, F.T) and np.trace(F) <= 1e4 * (1 + 1e-6)
-    np.linalg.cholesky(F)
+    if s["fact"] == "ud":       # positive definite by construction: U unit triangular, d > 0
+        U, d = s["ud"]
+        assert np.all(np.isfinite(U)) and np.all(d > 0) and np.all(np.isfinite(d))
+    else:
+        np.linalg.cholesky(F)
     assert np.all(np.isfinite(s["theta"]))
 
 

@@ -50,7 +50,7 @@ def test_every_header_constant_is_mapped_to_a_python_name():
         K.Scheme: ("IJC_SCHEME_", "IJC_REG_"), K.Disc: ("IJC_DISC_",), K.AntiWindup: ("IJC_AW_",),
         K.SvfDisc: ("IJC_SVF_TUSTIN", "IJC_SVF_ZOH"), K.SvfInput: ("IJC_SVF_POSITION", "IJC_SVF_VELOCITY"),
         K.VelSource: ("IJC_VEL_",), K.FFMode: ("IJC_FF_",), K.SafeMode: ("IJC_SAFE_",),
-        K.RlsForm: ("IJC_RLS_APRIORI", "IJC_RLS_EXACT"), K.RlsBound: ("IJC_RLS_BOUND_",),
+        K.RlsForm: ("IJC_RLS_APRIORI", "IJC_RLS_EXACT"), K.RlsBound: ("IJC_RLS_BOUND_",), K.RlsFact: ("IJC_RLS_FACT_",),
         K.AdModel: ("IJC_AD_MODEL",), K.AdInit: ("IJC_AD_INIT_",), K.St: ("IJC_ST_",),
         K.SatFlag: ("IJC_SAT_HI", "IJC_SAT_LO", "IJC_SAT_RATE", "IJC_SAT_FAULT"),
         K.RlsFlag: ("IJC_RLS_UPDATED", "IJC_RLS_DEADZONE", "IJC_RLS_REJECTED", "IJC_RLS_PROJECTED",

@@ -18,6 +18,7 @@ from pathlib import Path
 import numpy as np
 import pytest
 
+from ijc_rt.constants import RlsFact
 from ijc_rt import export as E
 from ijc_rt._lib import backend
 from ijc_rt.cli import main
@@ -146,7 +147,10 @@ def test_header_compiles_strict_and_prints_back(headers, which, precision, tmp_p
         assert set(got[j]) == set(want[j])
         for k, v in want[j].items():
             assert got[j][k] == float(v), (j, k, got[j][k], v)
-            if joints[j].config.scheme == "adaptive" or not k.startswith("adaptive."):
+            if k == "adaptive.rls.fact":
+                # 'auto' is each build's own default; the header is the float build's config: U-D
+                assert got[j][k] == float(int(RlsFact.ud)) != float(wantd[j][k])
+            elif joints[j].config.scheme == "adaptive" or not k.startswith("adaptive."):
                 # = the double config rounded to float (the unused adaptive block of a fixed-gain
                 # servo holds the C defaults, computed in each build's own precision)
                 assert got[j][k] == float(np.float32(wantd[j][k])), (j, k)

@@ -210,6 +210,15 @@ def _check_cov(r, trace_max):
     F = r.F
     assert np.array_equal(F, F.T)                                  # bitwise symmetric
     assert np.all(np.isfinite(F)) and np.all(np.isfinite(r.theta))
+    if r.fact == "ud":
+        # positive definite by construction: F = U diag(d) U^T with U unit upper
+        # triangular and every d_j > 0 (the product formed in float may be
+        # numerically singular when cond F is beyond 1/eps; the factors are not)
+        U, d = r.factors
+        assert np.all(np.isfinite(U)) and np.all(d > 0) and np.all(np.isfinite(d))
+        assert np.array_equal(np.diag(U), np.ones(r.n)) and not np.any(np.tril(U, -1))
+        assert r.trace <= trace_max                                   # exactly, as the C core sums it
+        return
     # positive definite, certified as the C core certifies it: a Cholesky
     # factorization succeeds (eigvalsh cannot resolve eigenvalues below
     # ~eps * |F|, which a legitimately converged F may have)
@@ -223,8 +232,8 @@ def _check_cov(r, trace_max):
        bound=st.sampled_from(["reset", "scale"]),
        lam=st.floats(0.5, 1.0), kind=st.sampled_from(["zero", "constant"]),
        n=st.integers(1, 12), seed=st.integers(0, 2**16),
-       level=st.floats(-1e3, 1e3, allow_nan=False))
-def test_long_non_exciting_runs_stay_symmetric_pd_bounded(precision, form, bound, lam, kind, n, seed, level):
+       level=st.floats(-1e3, 1e3, allow_nan=False), fact=st.sampled_from(["ud", "full"]))
+def test_long_non_exciting_runs_stay_symmetric_pd_bounded(precision, form, bound, lam, kind, n, seed, level, fact):
     rng = np.random.default_rng(seed)
     m = 3000
     if kind == "zero":
@@ -233,7 +242,7 @@ def test_long_non_exciting_runs_stay_symmetric_pd_bounded(precision, form, bound
         P = np.tile(rng.normal(size=n) * level, (m, 1))
     Y = rng.normal(size=m) * abs(level) + level
     cfg = RLSConfig(n=n, lam=lam, sigma=100.0, form=form, bound=bound, trace_max=1e4,
-                    reset_sigma=100.0, b0_index=0, b0_min=0.1, b0_max=10.0)
+                    reset_sigma=100.0, b0_index=0, b0_min=0.1, b0_max=10.0, fact=fact)
     r = RLS(cfg, theta0=np.ones(n), precision=precision)
     out = r.run(P, Y)
     _check_cov(r, 1e4)
@@ -247,13 +256,14 @@ finite_any = st.floats(allow_nan=False, allow_infinity=False, width=32)
 @settings(max_examples=40, deadline=None)
 @given(precision=st.sampled_from(PRECS), form=st.sampled_from(["apriori", "exact"]),
        lam=st.floats(0.5, 1.0), n=st.integers(1, 6),
-       rows=st.lists(st.lists(finite_any, min_size=7, max_size=7), min_size=1, max_size=60))
-def test_whatever_finite_data_nothing_non_finite(precision, form, lam, n, rows):
+       rows=st.lists(st.lists(finite_any, min_size=7, max_size=7), min_size=1, max_size=60),
+       fact=st.sampled_from(["ud", "full"]))
+def test_whatever_finite_data_nothing_non_finite(precision, form, lam, n, rows, fact):
     """Arbitrary finite data (up to +-3.4e38, in float too): estimates and F stay
     finite, F symmetric PD with trace <= trace_max, b0 inside its interval."""
     A = np.array(rows, dtype=float)
     P, Y = A[:, :n], A[:, 6]
-    r = RLS(RLSConfig(n=n, lam=lam, form=form, b0_min=0.01, b0_max=100.0), precision=precision)
+    r = RLS(RLSConfig(n=n, lam=lam, form=form, b0_min=0.01, b0_max=100.0, fact=fact), precision=precision)
     out = r.run(np.tile(P, (5, 1)), np.tile(Y, 5))
     _check_cov(r, 1e4)
     assert np.all(np.isfinite(out["eps"])) and np.all(np.isfinite(out["theta"]))

@@ -88,7 +88,7 @@ def _adaptive_config(s: Scenario, j: int, b_bar: np.ndarray) -> ServoConfig:
     J = _pj(d.J_m, j) + float(b_bar[j]) / gear**2
     ad = AdaptiveConfig(
         model=int(a.model), n_joints=N_JOINTS, joint=j, c_R1=a.c_R1, lam=a.lam, sigma=a.sigma,
-        form=a.form, bound=a.bound, trace_max=a.trace_max, reset_sigma=a.reset_sigma,
+        form=a.form, fact=a.fact, bound=a.bound, trace_max=a.trace_max, reset_sigma=a.reset_sigma,
         dead_zone=a.dead_zone, init=a.init, J=J, B_v=_pj(d.B_v, j), K_t=_pj(d.K_t, j), K_B=_pj(d.K_B, j),
         R_m=_pj(d.R_a, j), n_gear=gear, learn_amp=float(a.learn_amp[j]), learn_time=a.learn_time,
         learn_hold=a.learn_hold, learn_closed=a.learn_closed, learn_seed=0xACE1 + 7 * j)

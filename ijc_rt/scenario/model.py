@@ -144,6 +144,7 @@ class AdaptiveSpec(_Replace):
     c: np.ndarray = spec("controller.adaptive.c")
     c_R1: float = spec("controller.adaptive.c_R1")
     form: str = spec("controller.adaptive.form")
+    fact: str = spec("controller.adaptive.fact")
     bound: str = spec("controller.adaptive.bound")
     trace_max: float = spec("controller.adaptive.trace_max")
     reset_sigma: float = spec("controller.adaptive.reset_sigma")

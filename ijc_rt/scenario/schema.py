@@ -255,6 +255,8 @@ KEYS: tuple[Key, ...] = (
     _k("controller.adaptive", "c_R1", "num", "-", 0.0, "C_R = 1 + c_R1 z⁻¹ (0 = deadbeat)", lo=-1.0,
        lo_open=True, hi=1.0, hi_open=True),
     _k("controller.adaptive", "form", "str", "-", "apriori", "RLS form: or `exact`", choices=("apriori", "exact")),
+    _k("controller.adaptive", "fact", "str", "-", "auto", "RLS covariance factorisation: `ud` (Bierman), "
+       "`full`; `auto`: ud in float, full in double", choices=("auto", "ud", "full")),
     _k("controller.adaptive", "bound", "str", "-", "reset", "covariance bound: `none`, `reset`, `scale`",
        choices=("none", "reset", "scale")),
     _k("controller.adaptive", "trace_max", "num", "-", 1e4, "covariance trace bound", **POS, hi=1e12),

@@ -1041,10 +1041,14 @@ static void test_rls_trace(void)
     ijc_rls_cfg_t c;
     static ijc_rls_t r;
     real_t phi[IJC_RLS_MAX];
-    int k, i, over = 0, scaled = 0;
+    int k, i, fact;
     ijc_rls_cfg_default(&c);
+    CHECK(c.fact == (IJC_REAL_IS_FLOAT ? IJC_RLS_FACT_UD : IJC_RLS_FACT_FULL), "default factorisation");
+    c.fact = (ijc_rls_fact_t)2;
+    CHECK(ijc_rls_validate(&c) == IJC_E_RLS_FACT, "unknown factorisation accepted");
     c.n = 11u;
     c.bound = IJC_RLS_BOUND_NONE;
+    c.fact = IJC_RLS_FACT_FULL;
     c.sigma = (real_t)(IJC_REAL_IS_FLOAT ? 1e38 : 1e308);
     CHECK(ijc_rls_validate(&c) == IJC_E_RLS_SIGMA, "bound none: n sigma overflow rejected");
     c.sigma = 100;
@@ -1053,15 +1057,65 @@ static void test_rls_trace(void)
     c.lambda = (real_t)0.9;
     c.trace_max = (real_t)1234.567;
     c.b0_index = -1;
-    CHECK(ijc_rls_init(&r, &c, NULL) == IJC_OK, "scale init");
-    for (k = 0; k < 3000; ++k) {
-        uint32_t f;
-        for (i = 0; i < 11; ++i) phi[i] = (real_t)(k % 50 < 40 ? 1e-3 * uniform(-1, 1) : uniform(-1, 1));
-        f = ijc_rls_update(&r, phi, (real_t)uniform(-1, 1), NULL);
-        if (f & IJC_RLS_COV_RESET) ++scaled;
-        if (ijc_rls_trace(&r) > c.trace_max) ++over;
+    for (fact = 0; fact < 2; ++fact) {
+        int over = 0, scaled = 0, notpd = 0;
+        c.fact = (ijc_rls_fact_t)fact;
+        CHECK(ijc_rls_init(&r, &c, NULL) == IJC_OK, "scale init");
+        for (k = 0; k < 3000; ++k) {
+            uint32_t f;
+            for (i = 0; i < 11; ++i) phi[i] = (real_t)(k % 50 < 40 ? 1e-3 * uniform(-1, 1) : uniform(-1, 1));
+            f = ijc_rls_update(&r, phi, (real_t)uniform(-1, 1), NULL);
+            if (f & IJC_RLS_COV_RESET) ++scaled;
+            if (f & IJC_RLS_NOT_PD) ++notpd;
+            if (ijc_rls_trace(&r) > c.trace_max) ++over;
+            if (fact == IJC_RLS_FACT_UD)
+                for (i = 0; i < 11; ++i) if (!(r.st.F[i * 11 + i] > 0)) ++over;  /* D > 0 */
+        }
+        CHECK(scaled > 0 && over == 0, "fact %d scale bound: %d scalings, %d traces above trace_max",
+              fact, scaled, over);
+        CHECK(fact == IJC_RLS_FACT_FULL || notpd == 0, "UD: %d PD failures", notpd);
     }
-    CHECK(scaled > 0 && over == 0, "scale bound: %d scalings, %d traces above trace_max", scaled, over);
+}
+
+/* The U-D factors reproduce the full update over random well-conditioned
+ * regressors: in double theta and the covariance to 1e-9 (relative to the
+ * largest entry); in float theta to 1e-3 only: the two float covariances
+ * differ by up to 0.5 % of the largest entry after these 200 updates
+ * (measured), so which one is closer to the exact update is decided against a
+ * double reference in tests/test_rls_ud.py. */
+static void test_rls_ud_matches_full(void)
+{
+    ijc_rls_cfg_t c;
+    static ijc_rls_t a, b;
+    real_t phi[IJC_RLS_MAX], Fa[IJC_RLS_MAX * IJC_RLS_MAX], Fb[IJC_RLS_MAX * IJC_RLS_MAX];
+    double tol = IJC_REAL_IS_FLOAT ? 1e-3 : 1e-9, worst = 0, fmax = 0;
+    int k, i;
+    ijc_rls_cfg_default(&c);
+    c.n = 5u;
+    c.b0_index = -1;
+    c.fact = IJC_RLS_FACT_FULL;
+    CHECK(ijc_rls_init(&a, &c, NULL) == IJC_OK, "full init");
+    c.fact = IJC_RLS_FACT_UD;
+    CHECK(ijc_rls_init(&b, &c, NULL) == IJC_OK, "ud init");
+    for (k = 0; k < 200; ++k) {
+        real_t y = 0;
+        for (i = 0; i < 5; ++i) { phi[i] = (real_t)uniform(-1, 1); y += (real_t)(i + 1) * phi[i]; }
+        (void)ijc_rls_update(&a, phi, y, NULL);
+        (void)ijc_rls_update(&b, phi, y, NULL);
+        for (i = 0; i < 5; ++i) {
+            double d = fabs((double)a.st.theta[i] - (double)b.st.theta[i]);
+            if (d > worst) worst = d;
+        }
+    }
+    ijc_rls_covariance(&a, Fa);
+    ijc_rls_covariance(&b, Fb);
+    for (i = 0; i < 25; ++i) if (fabs((double)Fa[i]) > fmax) fmax = fabs((double)Fa[i]);
+    for (i = 0; i < 25 && !IJC_REAL_IS_FLOAT; ++i) {
+        double d = fabs((double)Fa[i] - (double)Fb[i]) / fmax;
+        CHECK(d <= tol, "UD covariance entry %d differs by %g relative", i, d);
+    }
+    CHECK(worst <= tol * 5.0, "UD theta differs by %g", worst);
+    CHECK(a.st.n_resets == 0u && b.st.n_resets == 0u, "no resets on a well-conditioned run");
 }
 
 /* Fuzz finding (servo target): scheme 3 with an acceleration limit pair that
@@ -1113,6 +1167,7 @@ int main(void)
     test_derived_validation();
     test_adaptive_transactional();
     test_rls_trace();
+    test_rls_ud_matches_full();
     test_limit_pair_excluding_zero();
     printf("test_core (%s): %ld checks passed, %ld failed (%ld random servo steps)\n",
            PREC_NAME, n_pass, n_fail, robust_steps);
