@@ -17,7 +17,7 @@ import tomllib
 
 import numpy as np
 
-from ijc_rt.constants import St
+from ijc_rt.core.constants import St
 from ijc_rt.studies import thesis_runs as TR
 
 

@@ -19,9 +19,9 @@ import pytest
 from hypothesis import given, settings, strategies as st
 
 from ijc_rt import IjcConfigError
-from ijc_rt.adaptive import AdaptiveConfig
-from ijc_rt.constants import RlsFact, St
-from ijc_rt.rls import RLS, RLSConfig, c_defaults
+from ijc_rt.core.adaptive import AdaptiveConfig
+from ijc_rt.core.constants import RlsFact, St
+from ijc_rt.core.rls import RLS, RLSConfig, c_defaults
 
 
 def _ill_conditioned(seed: int, n: int, m: int, cond: float) -> tuple[np.ndarray, np.ndarray]:
@@ -97,7 +97,7 @@ def test_unknown_factorisation_is_refused():
 def test_python_defaults_are_the_c_defaults(precision):
     """One source of truth: every RLSConfig / AdaptiveConfig default equals the C
     ``*_cfg_default`` value of that build, and 'auto' picks the build's factorisation."""
-    from ijc_rt._lib import backend
+    from ijc_rt.core._lib import backend
     be = backend(precision)
     for cls, ctype, fn in ((RLSConfig, "ijc_rls_cfg_t", "ijc_rls_cfg_default"),
                            (AdaptiveConfig, "ijc_adapt_cfg_t", "ijc_adapt_cfg_default")):

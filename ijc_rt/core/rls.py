@@ -6,7 +6,7 @@
 """
 from __future__ import annotations
 
-from dataclasses import dataclass, fields, replace
+from dataclasses import dataclass, replace
 from typing import Any
 
 import numpy as np
@@ -20,7 +20,7 @@ def c_defaults(ctype: str, fn: str) -> Any:
     """The C core's defaults for a config struct: ``ctype`` filled by its ``fn`` (double build).
 
     One source of truth: the dataclass defaults of :class:`RLSConfig` and
-    :class:`~ijc_rt.adaptive.AdaptiveConfig` are read from ``ijc_rls_cfg_default`` /
+    :class:`~ijc_rt.core.adaptive.AdaptiveConfig` are read from ``ijc_rls_cfg_default`` /
     ``ijc_adapt_cfg_default`` through this call.
 
     Parameters
@@ -64,9 +64,9 @@ class RLSConfig:
     sigma : float
         Initial covariance F(0) = sigma I [-], > 0.
     form : {'apriori', 'exact'}
-        Update form (:class:`~ijc_rt.constants.RlsForm`).
+        Update form (:class:`~ijc_rt.core.constants.RlsForm`).
     bound : {'reset', 'scale', 'none'}
-        Covariance bound (:class:`~ijc_rt.constants.RlsBound`).
+        Covariance bound (:class:`~ijc_rt.core.constants.RlsBound`).
     trace_max : float
         Covariance trace bound [-], >= n max(sigma, reset_sigma).
     reset_sigma : float
@@ -78,7 +78,7 @@ class RLSConfig:
     dead_zone : float
         Dead zone on |eps| [target unit], >= 0; 0: off.
     fact : {'auto', 'ud', 'full'}
-        Covariance factorisation (:class:`~ijc_rt.constants.RlsFact`): Bierman's U-D update or
+        Covariance factorisation (:class:`~ijc_rt.core.constants.RlsFact`): Bierman's U-D update or
         the full covariance with its positive-definiteness certificate; 'auto': the build's
         default (U-D in float, full in double; docs/theory.md section 11).
     """
@@ -272,7 +272,7 @@ class RLS:
         eps : float
             A priori error y - theta^T phi [target unit].
         flags : int
-            :class:`~ijc_rt.constants.RlsFlag` bits.
+            :class:`~ijc_rt.core.constants.RlsFlag` bits.
         """
         p = self._vec(phi)
         e = self._be.ffi.new("real_t *")
