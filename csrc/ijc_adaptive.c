@@ -44,11 +44,13 @@ uint32_t ijc_adapt_nparams(ijc_ad_model_t model, uint32_t N, uint32_t joint)
     }
 }
 
-/* (1 - e^{-x}) / x for x >= 0, accurate near 0 */
+/* (1 - e^{-x}) / x for x >= 0, accurate near 0.  The exponentials of the
+ * crude model use ijc_exp (+ - * / only), so that the firmware's estimate is
+ * bit-identical to the host float build's (libm expf differs in the last bit) */
 static real_t one_minus_exp_over(real_t x)
 {
     if (x < R(1e-4)) return R(1.0) - x * (R(0.5) - x / R(6.0));
-    return (R(1.0) - IJC_EXP(-x)) / x;
+    return (R(1.0) - ijc_exp(-x)) / x;
 }
 
 void ijc_adapt_crude(const ijc_adapt_cfg_t *c, real_t T, real_t *a1, real_t *b0)
@@ -58,7 +60,7 @@ void ijc_adapt_crude(const ijc_adapt_cfg_t *c, real_t T, real_t *a1, real_t *b0)
     alpha = c->K_t / (c->J * c->R_m);
     if (c->joint_side) alpha = alpha / c->n_gear;
     beta = (c->B_v + c->K_t * c->K_B / c->R_m) / c->J;
-    if (a1) *a1 = -IJC_EXP(-beta * T);
+    if (a1) *a1 = -ijc_exp(-beta * T);
     if (b0) *b0 = alpha * T * one_minus_exp_over(beta * T);
 }
 

@@ -70,6 +70,10 @@ static inline real_t ijc_clamp(real_t x, real_t lo, real_t hi)
     return x < lo ? lo : (x > hi ? hi : x);
 }
 
+/* e^x from + - * / only (ijc_math.c): bit-identical on every target; overflow
+ * gives inf and underflow 0 (callers check), a non-finite x is returned as is */
+real_t ijc_exp(real_t x);
+
 /* discretised SVF coefficients (shared by ijc_svf_validate and ijc_svf_init) */
 typedef struct {
     real_t Ad[2][2], Bd[2], Cd[3][2], Dd[3];

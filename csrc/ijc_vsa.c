@@ -31,39 +31,6 @@ static real_t vsa_log(real_t x)
     return (real_t)e * VSA_LN2 + R(2.0) * s * (R(1.0) + poly);
 }
 
-#ifdef IJC_REAL_FLOAT
-#define VSA_EXP_TERMS 9            /* |r| <= ln2/2: 0.347^10 / 10! < FLT_EPSILON / 1000 */
-#define VSA_EXP_XMAX  R(104.0)     /* e^104 overflows float; |k| <= 151 */
-#define VSA_LN2HI     R(6.9314575195e-1)   /* 0x3f317200: k * LN2HI exact for |k| < 2^9 */
-#define VSA_LN2LO     R(1.4286067653e-6)
-#else
-#define VSA_EXP_TERMS 15           /* 0.347^16 / 16! < DBL_EPSILON / 1000 */
-#define VSA_EXP_XMAX  R(750.0)     /* e^750 overflows double; |k| <= 1083 */
-#define VSA_LN2HI     R(6.93147180369123816490e-01)   /* 21 trailing zero bits */
-#define VSA_LN2LO     R(1.90821492927058770002e-10)
-#endif
-
-/* e^x from + - * / only, identical on every target (the libm expf/coshf of
- * the host and of the firmware differ in the last bit): x = k ln2 + r,
- * |r| <= ln2/2 (Cody-Waite), e^r by its Taylor series, then k exact
- * doublings/halvings (overflow -> inf, underflow -> 0, caught by the callers'
- * finiteness checks).  A non-finite x is returned as is. */
-static real_t vsa_exp(real_t x)
-{
-    real_t r, e;
-    int k, i;
-    if (!ijc_finite(x)) return x;
-    if (x > VSA_EXP_XMAX) x = VSA_EXP_XMAX;
-    if (x < -VSA_EXP_XMAX) x = -VSA_EXP_XMAX;
-    k = (int)(x / VSA_LN2 + (x >= R(0.0) ? R(0.5) : R(-0.5)));
-    r = (x - (real_t)k * VSA_LN2HI) - (real_t)k * VSA_LN2LO;
-    e = R(1.0);
-    for (i = VSA_EXP_TERMS; i >= 1; --i) e = R(1.0) + e * r / (real_t)i;
-    for (; k > 0; --k) e *= R(2.0);
-    for (; k < 0; ++k) e *= R(0.5);
-    return e;
-}
-
 /* acosh(r), r >= 1: ln(r + sqrt((r - 1)(r + 1))) (r - 1 exact near 1);
  * ln(r) + ln 2 once r > 1/eps (there r + sqrt(r^2 - 1) rounds to 2 r, and
  * (r - 1)(r + 1) would overflow for r beyond sqrt(REAL_MAX)) */
@@ -73,12 +40,12 @@ static real_t vsa_acosh(real_t r)
     return vsa_log(r + IJC_SQRT((r - R(1.0)) * (r + R(1.0))));
 }
 
-/* growth factor of the law at preset p: cosh(a p) or e^{a p} (vsa_exp: the
+/* growth factor of the law at preset p: cosh(a p) or e^{a p} (ijc_exp: the
  * command block's outputs are bit-identical between the host float build and
  * the firmware) */
 static real_t vsa_growth(const ijc_vsa_cfg_t *c, real_t p)
 {
-    real_t e = vsa_exp(c->a * p);
+    real_t e = ijc_exp(c->a * p);
     return c->law == IJC_VSA_LAW_SINH ? R(0.5) * (e + R(1.0) / e) : e;
 }
 

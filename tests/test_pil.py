@@ -284,7 +284,7 @@ def test_adaptive_config_validated_on_target():
         rec = bytearray(pil.pack_config(ok))
         no_block = bytes(rec[:120]) + struct.pack("<BBH", 0, 0, 0)
         _expect_error(b, cfg_frame(no_block), ProtoErr.FIELD)                           # adaptive without block
-        for off, val in ((0, 2), (7, 3), (9, 1)):                          # version, bool, padding
+        for off, val in ((0, 1), (7, 3), (10, 1)):                         # old version, bool, padding
             r2 = bytearray(rec); r2[pil.CFG_WIRE_BYTES + off] = val
             _expect_error(b, cfg_frame(bytes(r2)), ProtoErr.FIELD)
         short = bytes(rec[:122]) + struct.pack("<H", 80) + bytes(rec[124:204])

@@ -8,13 +8,14 @@ static uint16_t decode_adaptive(ijc_adapt_cfg_t *a, const uint8_t *b, uint16_t l
     if (len != FW_ADAPT_BLOCK_BYTES) return 0x204u;
     if (b[0] != FW_ADAPT_BLOCK_VERSION) return 0x205u;
     if (b[7] > 1u || b[8] > 1u) return 0x206u;
-    if (b[9] != 0u || b[10] != 0u || b[11] != 0u) return 0x207u;
+    if (b[10] != 0u || b[11] != 0u) return 0x207u;
     ijc_adapt_cfg_default(a);
     a->model = (ijc_ad_model_t)b[1];
     a->n_joints = b[2];
     a->joint = b[3];
     a->rls.form = (ijc_rls_form_t)b[4];
     a->rls.bound = (ijc_rls_bound_t)b[5];
+    a->rls.fact = (ijc_rls_fact_t)b[9];
     a->init = (ijc_ad_init_t)b[6];
     a->joint_side = b[7] != 0u;
     a->learn_closed = b[8] != 0u;

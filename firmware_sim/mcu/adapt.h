@@ -10,11 +10,12 @@
  *
  * Adaptive block, format version FW_ADAPT_BLOCK_VERSION, FW_ADAPT_BLOCK_BYTES
  * bytes, little-endian, f32 = IEEE-754 binary32 (never a struct image):
- *    0 u8  block format version (1)         1 u8  model (1, 2, 3)
+ *    0 u8  block format version (2)         1 u8  model (1, 2, 3)
  *    2 u8  n_joints                         3 u8  joint
  *    4 u8  rls.form                         5 u8  rls.bound
  *    6 u8  init                             7 u8  joint_side (bool 0/1)
- *    8 u8  learn_closed (bool 0/1)          9 u8  0   10 u8 0   11 u8 0
+ *    8 u8  learn_closed (bool 0/1)          9 u8  rls.fact (0 full, 1 U-D)
+ *   10 u8  0   11 u8 0
  *   12 u32 learn_hold                      16 u32 learn_seed
  *   20 f32 x 16: c_R1 rls.lambda rls.sigma rls.trace_max rls.reset_sigma
  *                rls.dead_zone b0_min b0_max J B_v K_t K_B R_m n_gear
@@ -33,7 +34,7 @@
 #define FW_EXT_ADAPTIVE        1u
 #define FW_N_EXT               2u     /* ids 0 .. FW_N_EXT-1 are accepted */
 #define FW_EXT_MAX             128u   /* largest extension block [bytes] */
-#define FW_ADAPT_BLOCK_VERSION 1u
+#define FW_ADAPT_BLOCK_VERSION 2u   /* 2: byte 9 = rls.fact */
 #define FW_ADAPT_BLOCK_BYTES   84u    /* 20 + 16 x 4 */
 
 /* Decode extension `id` with `len` bytes into *c (after decode_cfg filled the

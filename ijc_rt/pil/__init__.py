@@ -61,10 +61,11 @@ and ``adapt.[ch]``, ``vsa_fw.[ch]``; all multi-byte fields little-endian, floats
                    ff_k_m ff_T_m safe_value input_max
       120 u8 ext (0 = none, 1 = adaptive block)   121 u8 0   122 u16 ext block bytes
 
-    adaptive block (ext 1, format version 1, 84 bytes; ijc_servo_cfg_t.adaptive,
+    adaptive block (ext 1, format version 2, 84 bytes; ijc_servo_cfg_t.adaptive,
     sent for scheme 'adaptive' and required by the target for it):
-      0 u8 version(1)  1 u8 model  2 u8 n_joints  3 u8 joint  4 u8 rls.form
-      5 u8 rls.bound  6 u8 init  7 u8 joint_side  8 u8 learn_closed  9..11 u8 0
+      0 u8 version(2)  1 u8 model  2 u8 n_joints  3 u8 joint  4 u8 rls.form
+      5 u8 rls.bound  6 u8 init  7 u8 joint_side  8 u8 learn_closed  9 u8 rls.fact
+      10..11 u8 0
       12 u32 learn_hold  16 u32 learn_seed
       20 f32 x 16: c_R1 rls.lambda rls.sigma rls.trace_max rls.reset_sigma
                    rls.dead_zone b0_min b0_max J B_v K_t K_B R_m n_gear

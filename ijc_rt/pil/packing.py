@@ -11,9 +11,9 @@ so every field is written explicitly (decoded by ``decode_cfg`` in
       12 f32 x 27 (CFG_F32)
       120 u8 ext (0 = none, 1 = adaptive block)   121 u8 0   122 u16 ext block bytes
 
-    adaptive block (ext 1, format version 1, 84 bytes; ijc_servo_cfg_t.adaptive,
+    adaptive block (ext 1, format version 2, 84 bytes; ijc_servo_cfg_t.adaptive,
     sent for scheme 'adaptive' and required by the target for it):
-      0 u8 version(1)  1..8 u8 (ADAPT_U8)  9..11 u8 0
+      0 u8 version(2)  1..9 u8 (ADAPT_U8)  10..11 u8 0
       12 u32 learn_hold  16 u32 learn_seed
       20 f32 x 16 (ADAPT_F32)
     (rls.n / b0_index / rls.b0_min/max are derived from the model by the core.)
@@ -39,12 +39,13 @@ CFG_F32 = ("T", "k_tp", "k_tv", "k_ta", "K_P", "T_P", "K_V", "T_V", "K_A", "T_A"
 """``ijc_servo_cfg_t`` fields sent as binary32 from offset 12."""
 EXT_NONE, EXT_ADAPTIVE = 0, 1
 """Extension block ids of a config record."""
-ADAPT_BLOCK_VERSION = 1
-"""Format version of the adaptive block."""
+ADAPT_BLOCK_VERSION = 2
+"""Format version of the adaptive block (2: byte 9 carries ``rls.fact``)."""
 ADAPT_BLOCK_BYTES = 84
 """Size of the adaptive block."""
-ADAPT_U8 = ("model", "n_joints", "joint", "rls.form", "rls.bound", "init", "joint_side", "learn_closed")
-"""``ijc_adapt_cfg_t`` fields sent as u8 at offsets 1..8 of the block."""
+ADAPT_U8 = ("model", "n_joints", "joint", "rls.form", "rls.bound", "init", "joint_side", "learn_closed",
+            "rls.fact")
+"""``ijc_adapt_cfg_t`` fields sent as u8 at offsets 1..9 of the block."""
 ADAPT_U32 = ("learn_hold", "learn_seed")
 """``ijc_adapt_cfg_t`` fields sent as u32 at offsets 12, 16 of the block."""
 ADAPT_F32 = ("c_R1", "rls.lambda", "rls.sigma", "rls.trace_max", "rls.reset_sigma", "rls.dead_zone",
@@ -59,7 +60,7 @@ def _get(c: Any, dotted: str) -> Any:
 
 
 def pack_adaptive(a: Any) -> bytes:
-    """The 84-byte adaptive block (format version 1) of an ``ijc_adapt_cfg_t``.
+    """The 84-byte adaptive block (format version 2) of an ``ijc_adapt_cfg_t``.
 
     Parameters
     ----------
@@ -79,7 +80,7 @@ def pack_adaptive(a: Any) -> bytes:
     u8 = [int(_get(a, f)) for f in ADAPT_U8]
     if any(not 0 <= v <= 255 for v in u8):
         raise ValueError(f"adaptive enum/count out of wire range: {dict(zip(ADAPT_U8, u8))}")
-    blk = struct.pack("<B8B3x", ADAPT_BLOCK_VERSION, *u8)
+    blk = struct.pack("<B9B2x", ADAPT_BLOCK_VERSION, *u8)
     blk += struct.pack("<2I", *(int(_get(a, f)) for f in ADAPT_U32))
     blk += struct.pack("<16f", *(float(_get(a, f)) for f in ADAPT_F32))
     assert len(blk) == ADAPT_BLOCK_BYTES
