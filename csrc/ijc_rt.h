@@ -94,6 +94,8 @@ typedef enum {
     IJC_E_SAT_A = 59,        /**< sat_a: invalid limits or rate */
     IJC_E_SAT_U = 60,        /**< sat_u: invalid limits or rate */
     IJC_E_SAFE_VALUE = 61,   /**< safe_value: must be finite and within sat_u limits */
+    IJC_E_GAINS = 62,        /**< ijc_servo_set_gains: the servo is unconfigured or adaptive, or the
+                                config differs from the running one in more than the gains */
     /* recursive least squares (ijc_rls_*) */
     IJC_E_RLS_N = 70,        /**< n: number of parameters must be 1..IJC_RLS_MAX */
     IJC_E_RLS_LAMBDA = 71,   /**< lambda: forgetting factor must be finite, 0 < lambda <= 1 */
@@ -844,6 +846,17 @@ void      ijc_servo_reset(ijc_servo_t *s, real_t pos0);
  *  @param s servo  @param in inputs (rad, rad/s, rad/s^2, rad/s^3, V)  @param out outputs (may be NULL)
  *  @return status word IJC_ST_*; a faulting sample changes no state and outputs the safe output */
 uint32_t  ijc_servo_step(ijc_servo_t *s, const ijc_servo_in_t *in, ijc_servo_out_t *out);
+/** @brief Bumpless gain change on a running servo (the set_K! of DiscretePIDs.jl).
+ *  cfg is the servo's configuration with new gains (K_P, T_P, K_V, T_V, K_A, T_A and, for the
+ *  feedforward, ff_k_m, ff_T_m); everything else must be what the servo was initialised
+ *  with.  It is validated as ijc_servo_init validates; the integrator is then re-scaled so
+ *  that the next period with input in gives the same command before sat_u as the old gains
+ *  would (kept inside the sat_u limits with anti-windup).  On any error the servo is left
+ *  exactly as it was.  A faulted servo (or an in it would fault on) takes the gains with its
+ *  integrator unchanged.
+ *  @param s running fixed-gain servo  @param cfg new config  @param in the next period's input
+ *  @return IJC_OK, an init code of cfg, IJC_E_GAINS, or IJC_E_COEFF (no finite re-scaling) */
+ijc_err_t ijc_servo_set_gains(ijc_servo_t *s, const ijc_servo_cfg_t *cfg, const ijc_servo_in_t *in);
 /** One control period for n independent servos (joints x scenarios), one call. */
 void      ijc_servo_step_batch(ijc_servo_t *s, size_t n, const ijc_servo_in_t *in,
                                ijc_servo_out_t *out, uint32_t *status);

@@ -132,11 +132,6 @@ static void pi_cfg(const ijc_servo_cfg_t *c, const servo_coeffs_t *k, ijc_pi_cfg
     pc->Ti = k->Ti;
 }
 
-static real_t clamp_r(real_t x, real_t lo, real_t hi)
-{
-    return x < lo ? lo : (x > hi ? hi : x);
-}
-
 /* |output| bound of a limiter fed |input| <= x.  The clamp is monotone, so the
  * output lies in [clamp(-x), clamp(x)]: an interval that excludes 0 forces
  * |output| >= the distance of 0 to it, whatever the input (a limit pair near
@@ -145,8 +140,8 @@ static real_t lim_mag(const ijc_sat_cfg_t *l, real_t x)
 {
     real_t a, b;
     if (!l->enabled) return x;
-    a = IJC_FABS(clamp_r(-x, l->lo, l->hi));
-    b = IJC_FABS(clamp_r(x, l->lo, l->hi));
+    a = IJC_FABS(ijc_clamp(-x, l->lo, l->hi));
+    b = IJC_FABS(ijc_clamp(x, l->lo, l->hi));
     return a > b ? a : b;
 }
 
@@ -459,66 +454,52 @@ static inline real_t lim_apply(const ijc_lim_t *l, real_t *y_prev, real_t x, uin
 /* 0 * x is 0 for every finite x and NaN otherwise: one test for many values */
 #define FIN0(x) (R(0.0) * (x))
 
-uint32_t ijc_servo_step(ijc_servo_t *s, const ijc_servo_in_t *in, ijc_servo_out_t *out)
+/* The steps of one control period (docs/theory.md section 2): estimate,
+ * references, integrate (or adapt), then commit only a finite sample.  Each
+ * step is a static inline function on the period's scalars (a sample struct
+ * would be kept in memory, not registers: +11 % instructions per step). */
+
+/* estimate: the state variable filter (the new state stays in x0, x1 until commit) */
+static inline void step_estimate(const ijc_servo_t *s, const ijc_servo_in_t *in, real_t *w_out,
+                                 real_t *x0, real_t *x1, real_t *pos_e, real_t *vel_e, real_t *acc_e)
 {
-    ijc_servo_state_t *S;
-    const ijc_servo_params_t *c;
-    ijc_adapt_upd_t upd;
-    real_t pos_e, vel_e, acc_e, w, x0, x1, e, x = R(0.0), v, u, ref_v = R(0.0), ref_a = R(0.0);
-    real_t yv = R(0.0), ya = R(0.0), yu, In = R(0.0), z;
-    real_t vff_used = R(0.0);
-    uint32_t af = 0u, status = 0u;
-    bool bad = false;
-    uint8_t pf, law;
-
-    if (!s || !s->ok || !in) {
-        if (out) {
-            real_t *o = &out->u;
-            int i;
-            for (i = 0; i < IJC_SERVO_OUT_N; ++i) o[i] = R(0.0);
-        }
-        return IJC_ST_FAULT_CONFIG | IJC_ST_FAULT;
+    const ijc_servo_state_t *S = &s->st;
+    uint8_t pf = s->p.pflags;
+    real_t w = (pf & PF_VEL_IN) ? in->vel : in->pos;
+    real_t s0 = S->svf.x[0], s1 = S->svf.x[1];
+    real_t y0, y1, y2 = s->Cd[2][0] * s0 + s->Cd[2][1] * s1 + s->Dd[2] * w;
+    if (pf & PF_ZOH) {          /* ZOH: the state is (w~, w~') itself (Cd rows 0, 1 = I, Dd = 0) */
+        y0 = s0;
+        y1 = s1;
+    } else {
+        y0 = s->Cd[0][0] * s0 + s->Cd[0][1] * s1 + s->Dd[0] * w;
+        y1 = s->Cd[1][0] * s0 + s->Cd[1][1] * s1 + s->Dd[1] * w;
     }
-    S = &s->st;
-    c = &s->p;
-    if (S->fault) return fault_out(s, out, S->fault | IJC_ST_FAULT);
-    if (!input_ok(in, c->input_max, c->n_bus)) {
-        S->fault = IJC_ST_FAULT_INPUT;
-        return fault_out(s, out, IJC_ST_FAULT_INPUT | IJC_ST_FAULT);
+    *w_out = w;
+    *x0 = s->Ad[0][0] * s0 + s->Ad[0][1] * s1 + s->Bd[0] * w;
+    *x1 = s->Ad[1][0] * s0 + s->Ad[1][1] * s1 + s->Bd[1] * w;
+    if (pf & PF_VEL_IN) {
+        *pos_e = in->pos;
+        *vel_e = in->vel;
+        *acc_e = y1;
+    } else {
+        *pos_e = y0;
+        *vel_e = (pf & PF_TACH) ? in->vel : y1;
+        *acc_e = y2;
     }
-    pf = c->pflags;
-    law = c->law;
+}
 
-    /* --- estimates (the new filter state stays in x0, x1 until commit) ---- */
-    w = (pf & PF_VEL_IN) ? in->vel : in->pos;
-    {
-        real_t s0 = S->svf.x[0], s1 = S->svf.x[1];
-        real_t y0, y1, y2 = s->Cd[2][0] * s0 + s->Cd[2][1] * s1 + s->Dd[2] * w;
-        if (pf & PF_ZOH) {          /* ZOH: the state is (w~, w~') itself (Cd rows 0, 1 = I, Dd = 0) */
-            y0 = s0;
-            y1 = s1;
-        } else {
-            y0 = s->Cd[0][0] * s0 + s->Cd[0][1] * s1 + s->Dd[0] * w;
-            y1 = s->Cd[1][0] * s0 + s->Cd[1][1] * s1 + s->Dd[1] * w;
-        }
-        x0 = s->Ad[0][0] * s0 + s->Ad[0][1] * s1 + s->Bd[0] * w;
-        x1 = s->Ad[1][0] * s0 + s->Ad[1][1] * s1 + s->Bd[1] * w;
-        if (pf & PF_VEL_IN) {
-            pos_e = in->pos;
-            vel_e = in->vel;
-            acc_e = y1;
-        } else {
-            pos_e = y0;
-            vel_e = (pf & PF_TACH) ? in->vel : y1;
-            acc_e = y2;
-        }
-    }
-
-    /* --- control law --------------------------------------------------------- */
-    e = in->pos_d - in->pos;
-    yv = S->sat_v.y_prev;
-    ya = S->sat_a.y_prev;
-    yu = S->sat_u.y_prev;
+/* references: the nested position / velocity loops and their limiters (new
+ * memories in *yv, *ya), or the polynomial of the equivalent regulator.
+ * Returns the integrator-stage input x; *ref_v is the limited velocity
+ * reference (the velocity demand of the adaptive scheme). */
+static inline real_t step_references(const ijc_servo_t *s, const ijc_servo_in_t *in, real_t vel_e,
+                                     real_t acc_e, real_t *yv, real_t *ya, real_t *ref_v,
+                                     real_t *ref_a, uint32_t *status, bool *bad)
+{
+    const ijc_servo_params_t *c = &s->p;
+    uint8_t law = c->law;
+    real_t e = in->pos_d - in->pos, x = R(0.0);
     if (law == LAW_POLY) {
         real_t de = s->sp_d * in->vel_d - vel_e;
         real_t dde = s->sp_d * in->acc_d - acc_e;
@@ -532,50 +513,126 @@ uint32_t ijc_servo_step(ijc_servo_t *s, const ijc_servo_in_t *in, ijc_servo_out_
         } else {
             uP = uP + s->ff_p * in->vel_d;
         }
-        ref_v = lim_apply(&s->sat_v, &yv, uP, &status, IJC_ST_SAT_V_HI, IJC_ST_SAT_V_LO, &bad);
+        *ref_v = lim_apply(&s->sat_v, yv, uP, status, IJC_ST_SAT_V_HI, IJC_ST_SAT_V_LO, bad);
         if (law == LAW_S2) {
-            x = ref_v - c->k_tv * vel_e + s->ff_v * in->acc_d;
+            x = *ref_v - c->k_tv * vel_e + s->ff_v * in->acc_d;
         } else if (law == LAW_S3) {
-            real_t uV = c->K_V * (ref_v - c->k_tv * vel_e) + s->ff_a * in->acc_d;
-            ref_a = lim_apply(&s->sat_a, &ya, uV, &status, IJC_ST_SAT_A_HI, IJC_ST_SAT_A_LO, &bad);
-            x = ref_a - c->k_ta * acc_e;
+            real_t uV = c->K_V * (*ref_v - c->k_tv * vel_e) + s->ff_a * in->acc_d;
+            *ref_a = lim_apply(&s->sat_a, ya, uV, status, IJC_ST_SAT_A_HI, IJC_ST_SAT_A_LO, bad);
+            x = *ref_a - c->k_ta * acc_e;
         }
     }
-    if (law == LAW_ADAPT) {
-        real_t ua;
-        ua = ijc_adapt_output(s->ad, &upd, in->pos, vel_e, in->bus_pos, in->bus_vel, ref_v, &af);
-        vff_used = (af & IJC_AD_OPEN) ? R(0.0) : in->v_ff;
-        v = ua + vff_used;
-        u = lim_apply(&s->sat_u, &yu, v, &status, IJC_ST_SAT_U_HI, IJC_ST_SAT_U_LO, &bad);
-    } else {
-        /* the integrator stage (ijc_pi_output / ijc_pi_update, inlined) */
-        real_t inc = (pf & PF_TUSTIN) ? s->ki * (x + S->pi.e_prev) : s->ki * x;
-        real_t d;
-        v = s->kp * x + S->pi.I + inc;
-        if (law == LAW_POLY) v = v + (s->ff_uv * in->vel_d + s->ff_ua * in->acc_d);
-        v = v + in->v_ff;
-        u = lim_apply(&s->sat_u, &yu, v, &status, IJC_ST_SAT_U_HI, IJC_ST_SAT_U_LO, &bad);
-        d = u - v;                                 /* < 0: limited from above */
-        if ((pf & PF_CLAMP) && ((d < R(0.0) && inc > R(0.0)) || (d > R(0.0) && inc < R(0.0))))
-            In = S->pi.I + R(0.0);
-        else
-            In = S->pi.I + inc;
-        if (pf & PF_BACKCALC) In += s->kt * d;
-        if (pf & PF_ILIM) In = ijc_clamp(In, s->sat_u.lo, s->sat_u.hi);
-    }
-    if (law == LAW_ADAPT) {
-        if (af & IJC_AD_LEARNING) status |= IJC_ST_AD_LEARN;
-        if (af & IJC_RLS_PROJECTED) status |= IJC_ST_AD_PROJ;
-        if (af & IJC_RLS_COV_RESET) status |= IJC_ST_AD_COV;
-        if (af & IJC_RLS_DEADZONE) status |= IJC_ST_AD_DEADZONE;
-        if (af & IJC_RLS_REJECTED) status |= IJC_ST_AD_REJECT;
-    }
+    return x;
+}
 
-    /* --- commit only a finite sample ------------------------------------------ */
-    /* (u = lim(v) is finite whenever v is: the limits are finite) */
-    z = FIN0(v) + FIN0(pos_e) + FIN0(vel_e) + FIN0(acc_e) + FIN0(x0) + FIN0(x1) +
-        FIN0(x) + FIN0(In);
-    if (law == LAW_ADAPT) z = z + FIN0(u - vff_used);   /* phi(k)[0] */
+/* integrate: the PI stage (ijc_pi_output / ijc_pi_update, inlined) with its
+ * anti-windup, plus feedforward, then the voltage limit.  Returns the new
+ * integrator state; *v, *u: the command before / after sat_u. */
+static inline real_t step_integrate(const ijc_servo_t *s, const ijc_servo_in_t *in, real_t x,
+                                    real_t *yu, real_t *v_out, real_t *u_out, uint32_t *status,
+                                    bool *bad)
+{
+    const ijc_servo_state_t *S = &s->st;
+    uint8_t pf = s->p.pflags;
+    real_t inc = (pf & PF_TUSTIN) ? s->ki * (x + S->pi.e_prev) : s->ki * x;
+    real_t d, v, u, In;
+    v = s->kp * x + S->pi.I + inc;
+    if (s->p.law == LAW_POLY) v = v + (s->ff_uv * in->vel_d + s->ff_ua * in->acc_d);
+    v = v + in->v_ff;
+    u = lim_apply(&s->sat_u, yu, v, status, IJC_ST_SAT_U_HI, IJC_ST_SAT_U_LO, bad);
+    d = u - v;                                 /* < 0: limited from above */
+    if ((pf & PF_CLAMP) && ((d < R(0.0) && inc > R(0.0)) || (d > R(0.0) && inc < R(0.0))))
+        In = S->pi.I + R(0.0);
+    else
+        In = S->pi.I + inc;
+    if (pf & PF_BACKCALC) In += s->kt * d;
+    if (pf & PF_ILIM) In = ijc_clamp(In, s->sat_u.lo, s->sat_u.hi);
+    *v_out = v;
+    *u_out = u;
+    return In;
+}
+
+/* adapt: the adaptive velocity law (THEORY 7) in place of the integrator, then
+ * the voltage limit.  Returns the v_ff part of v. */
+static inline real_t step_adapt(const ijc_servo_t *s, const ijc_servo_in_t *in, real_t vel_e,
+                                real_t ref_v, ijc_adapt_upd_t *upd, real_t *yu, real_t *v_out,
+                                real_t *u_out, uint32_t *status, bool *bad)
+{
+    uint32_t af;
+    real_t ua = ijc_adapt_output(s->ad, upd, in->pos, vel_e, in->bus_pos, in->bus_vel, ref_v, &af);
+    real_t vff = (af & IJC_AD_OPEN) ? R(0.0) : in->v_ff;
+    *v_out = ua + vff;
+    *u_out = lim_apply(&s->sat_u, yu, *v_out, status, IJC_ST_SAT_U_HI, IJC_ST_SAT_U_LO, bad);
+    if (af & IJC_AD_LEARNING) *status |= IJC_ST_AD_LEARN;
+    if (af & IJC_RLS_PROJECTED) *status |= IJC_ST_AD_PROJ;
+    if (af & IJC_RLS_COV_RESET) *status |= IJC_ST_AD_COV;
+    if (af & IJC_RLS_DEADZONE) *status |= IJC_ST_AD_DEADZONE;
+    if (af & IJC_RLS_REJECTED) *status |= IJC_ST_AD_REJECT;
+    return vff;
+}
+
+/* commit, adaptive part: the regressor gets the input actually applied (after
+ * sat_u); the estimator's update is committed only now that the sample is kept */
+static inline uint32_t step_commit_adapt(ijc_servo_t *s, const ijc_adapt_upd_t *upd, real_t u_share,
+                                         ijc_servo_out_t *out)
+{
+    uint32_t rf = ijc_adapt_commit(s->ad, upd, u_share);
+    if (out) {
+        out->b0_est = s->ad->rls.st.theta[0];
+        out->eps = s->ad->rls.st.eps;
+        out->trace_f = ijc_rls_trace(&s->ad->rls);
+    }
+    return (rf & IJC_RLS_COV_RESET) ? IJC_ST_AD_COV : 0u;
+}
+
+/* the outputs of an unconfigured servo, member by member */
+static void zero_out(ijc_servo_out_t *out)
+{
+    out->u = R(0.0);
+    out->pos_est = R(0.0);
+    out->vel_est = R(0.0);
+    out->acc_est = R(0.0);
+    out->ref_v = R(0.0);
+    out->ref_a = R(0.0);
+    out->u_unsat = R(0.0);
+    out->b0_est = R(0.0);
+    out->eps = R(0.0);
+    out->trace_f = R(0.0);
+}
+
+uint32_t ijc_servo_step(ijc_servo_t *s, const ijc_servo_in_t *in, ijc_servo_out_t *out)
+{
+    ijc_servo_state_t *S;
+    ijc_adapt_upd_t upd;
+    real_t w, x0, x1, pos_e, vel_e, acc_e, x, v, u, In = R(0.0), vff_used = R(0.0), z;
+    real_t ref_v = R(0.0), ref_a = R(0.0), yv, ya, yu;
+    uint32_t status = 0u;
+    bool bad = false, adapt;
+
+    if (!s || !s->ok || !in) {
+        if (out) zero_out(out);
+        return IJC_ST_FAULT_CONFIG | IJC_ST_FAULT;
+    }
+    S = &s->st;
+    if (S->fault) return fault_out(s, out, S->fault | IJC_ST_FAULT);
+    if (!input_ok(in, s->p.input_max, s->p.n_bus)) {
+        S->fault = IJC_ST_FAULT_INPUT;
+        return fault_out(s, out, IJC_ST_FAULT_INPUT | IJC_ST_FAULT);
+    }
+    adapt = s->p.law == LAW_ADAPT;
+    yv = S->sat_v.y_prev;
+    ya = S->sat_a.y_prev;
+    yu = S->sat_u.y_prev;
+    step_estimate(s, in, &w, &x0, &x1, &pos_e, &vel_e, &acc_e);
+    x = step_references(s, in, vel_e, acc_e, &yv, &ya, &ref_v, &ref_a, &status, &bad);
+    if (adapt)
+        vff_used = step_adapt(s, in, vel_e, ref_v, &upd, &yu, &v, &u, &status, &bad);
+    else
+        In = step_integrate(s, in, x, &yu, &v, &u, &status, &bad);
+
+    /* commit only a finite sample (u = lim(v) is finite whenever v is: the limits are finite) */
+    z = FIN0(v) + FIN0(pos_e) + FIN0(vel_e) + FIN0(acc_e) + FIN0(x0) + FIN0(x1) + FIN0(x) + FIN0(In);
+    if (adapt) z = z + FIN0(u - vff_used);   /* phi(k)[0] */
     if (!(z == R(0.0)) || bad) {
         S->fault = IJC_ST_FAULT_NUMERIC;           /* discard the sample */
         return fault_out(s, out, IJC_ST_FAULT_NUMERIC | IJC_ST_FAULT | status);
@@ -586,7 +643,7 @@ uint32_t ijc_servo_step(ijc_servo_t *s, const ijc_servo_in_t *in, ijc_servo_out_
     S->sat_v.y_prev = yv;
     S->sat_a.y_prev = ya;
     S->sat_u.y_prev = yu;
-    if (law != LAW_ADAPT) {
+    if (!adapt) {
         S->pi.I = In;
         S->pi.e_prev = x;
         S->pi.u_prev = u;
@@ -605,18 +662,72 @@ uint32_t ijc_servo_step(ijc_servo_t *s, const ijc_servo_in_t *in, ijc_servo_out_
         out->eps = R(0.0);
         out->trace_f = R(0.0);
     }
-    if (law == LAW_ADAPT) {
-        /* the regressor gets the input actually applied (after sat_u); the
-         * estimator's update is committed only now that the sample is kept */
-        uint32_t rf = ijc_adapt_commit(s->ad, &upd, u - vff_used);
-        if (rf & IJC_RLS_COV_RESET) status |= IJC_ST_AD_COV;
-        if (out) {
-            out->b0_est = s->ad->rls.st.theta[0];
-            out->eps = s->ad->rls.st.eps;
-            out->trace_f = ijc_rls_trace(&s->ad->rls);
-        }
-    }
+    if (adapt) status |= step_commit_adapt(s, &upd, u - vff_used, out);
     return status;
+}
+
+/* the parts of two servos' coefficients that a gain change must leave alone */
+static bool lim_same(const ijc_lim_t *a, const ijc_lim_t *b)
+{
+    return a->on == b->on && a->lo == b->lo && a->hi == b->hi && a->dmax == b->dmax;
+}
+static bool same_structure(const ijc_servo_t *a, const ijc_servo_t *b)
+{
+    int i, j;
+    const ijc_servo_params_t *p = &a->p, *q = &b->p;
+    if (p->scheme != q->scheme || p->vel_source != q->vel_source || p->svf_input != q->svf_input ||
+        p->safe_mode != q->safe_mode || p->law != q->law || p->pflags != q->pflags ||
+        p->n_bus != q->n_bus || p->T != q->T || p->safe_value != q->safe_value ||
+        p->input_max != q->input_max || a->sp_d != b->sp_d || a->kt != b->kt)
+        return false;
+    if (!lim_same(&a->sat_u, &b->sat_u) || !lim_same(&a->sat_v, &b->sat_v) || !lim_same(&a->sat_a, &b->sat_a))
+        return false;
+    for (i = 0; i < 2; ++i) {
+        if (a->Bd[i] != b->Bd[i]) return false;
+        for (j = 0; j < 2; ++j) if (a->Ad[i][j] != b->Ad[i][j]) return false;
+    }
+    for (i = 0; i < 3; ++i) {
+        if (a->Dd[i] != b->Dd[i]) return false;
+        for (j = 0; j < 2; ++j) if (a->Cd[i][j] != b->Cd[i][j]) return false;
+    }
+    return true;
+}
+
+ijc_err_t ijc_servo_set_gains(ijc_servo_t *s, const ijc_servo_cfg_t *cfg, const ijc_servo_in_t *in)
+{
+    ijc_servo_t t, probe;
+    ijc_servo_out_t o;
+    ijc_err_t e;
+    real_t v_old, I;
+    if (!s || !cfg || !in) return IJC_E_NULL;
+    if (!s->ok) return IJC_E_GAINS;
+    if (cfg->scheme == IJC_SCHEME_ADAPTIVE || s->p.scheme == IJC_SCHEME_ADAPTIVE) return IJC_E_GAINS;
+    t.ad = NULL;
+    e = ijc_servo_init(&t, cfg);                     /* validation as in init */
+    if (e != IJC_OK) return e;
+    if (!same_structure(s, &t)) return IJC_E_GAINS;
+    t.st = s->st;                                     /* the running state */
+    /* bumpless: the integrator takes the value for which the next period, with
+     * input in, gives the same command before sat_u (u_unsat) with the new
+     * gains as with the old ones.  The integrator enters u_unsat with weight 1,
+     * so one probe period of each servo (on copies: nothing is kept) gives it.
+     * A faulted servo, or an input it would fault on, keeps its integrator. */
+    probe = *s;
+    if (!(ijc_servo_step(&probe, in, &o) & IJC_ST_FAULT_ANY)) {
+        v_old = o.u_unsat;
+        probe = t;
+        probe.st.pi.I = R(0.0);
+        if (ijc_servo_step(&probe, in, &o) & IJC_ST_FAULT_ANY) return IJC_E_COEFF;
+        I = v_old - o.u_unsat;
+        if (t.p.pflags & PF_ILIM) I = ijc_clamp(I, t.sat_u.lo, t.sat_u.hi);
+        if (!ijc_finite(I)) return IJC_E_COEFF;
+        t.st.pi.I = I;
+        t.st.pi.u_prev = s->st.pi.u_prev;
+        probe = t;
+        if (ijc_servo_step(&probe, in, &o) & IJC_ST_FAULT_ANY) return IJC_E_COEFF;
+    }
+    *s = t;                                           /* all or nothing */
+    return IJC_OK;
 }
 
 void ijc_servo_step_batch(ijc_servo_t *s, size_t n, const ijc_servo_in_t *in,

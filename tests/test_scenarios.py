@@ -27,7 +27,10 @@ def test_all_thesis_scenarios_and_a_default_are_shipped():
     assert {"default", "thesis_5_2", "thesis_5_3", "thesis_5_4_1", "thesis_5_4_2"} <= names
 
 
-@pytest.mark.parametrize("name", [p.stem for p in SHIPPED if not p.stem.startswith("vsa_")])  # VSA bench: tests/test_soft_scenarios.py
+# VSA bench: tests/test_soft_scenarios.py; gain_schedule changes its gains mid-run, so the linear
+# prediction of one designed loop does not describe it: tests/test_gain_schedule.py
+@pytest.mark.parametrize("name", [p.stem for p in SHIPPED if not p.stem.startswith("vsa_")
+                                  and p.stem != "gain_schedule"])
 def test_scenario_round_trip_within_predicted_bound(results, name):
     """The plant follows the linear theory: measured max error <= 1.5 x the
     exact sampled-data LINEAR prediction (scenario.linear_prediction: the

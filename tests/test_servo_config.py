@@ -186,6 +186,7 @@ def test_every_code_reached():
     reached |= {20, 21, 2, 24, 25}           # test_pi_codes
     reached |= {10, 11}                       # test_saturation_codes
     reached |= {30, 31}                       # test_svf_codes
+    reached |= {62}                           # IJC_E_GAINS: tests/test_gain_schedule.py
     missing = {c for c in ERRORS if c < 70} - reached
     assert not missing, f"ijc_err_t codes never exercised: {sorted(missing)}"
 

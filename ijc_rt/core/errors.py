@@ -46,6 +46,8 @@ REQUIREMENTS: dict[str, tuple[str, str]] = {
     "SAT_A": ("sat_a", "acceleration-reference limits invalid (finite lo < hi, rate >= 0)"),
     "SAT_U": ("sat_u", "voltage limits invalid (finite lo < hi, rate >= 0)"),
     "SAFE_VALUE": ("safe_value", "safe output must be finite and within the sat_u limits"),
+    "GAINS": ("scheme", "set_gains: only the gains of a configured fixed-gain servo may change "
+                        "(scheme, T, limits, filter, feedforward mode, safe output as at init)"),
     "RLS_N": ("n", "number of RLS parameters must be 1..IJC_RLS_MAX"),
     "RLS_LAMBDA": ("lam", "forgetting factor must be finite with 0 < lam <= 1"),
     "RLS_SIGMA": ("sigma", "initial covariance F(0) = sigma I: sigma must be finite and > 0"),

@@ -196,6 +196,63 @@ class ServoBank:
         self._be.lib.ijc_servo_step_batch(self._servos, self.n, self._in_c, self._out_c, self._st_c)
         return self.outputs, self.status
 
+    def set_gains(self, configs: ServoConfig | Sequence[ServoConfig]) -> None:
+        """Bumpless gain change of every servo (``ijc_servo_set_gains``), all or nothing.
+
+        Call between two steps with :attr:`inputs` holding the next period's input (the rig
+        fills them just before :meth:`step`): each integrator is re-scaled so that this next
+        period gives the same command before the voltage limit as the old gains would.
+
+        Parameters
+        ----------
+        configs : ServoConfig or sequence of ServoConfig
+            The running configs with new gains (K_P, T_P, K_V, T_V, K_A, T_A, ff_k_m, ff_T_m);
+            one, or one per servo.
+
+        Raises
+        ------
+        IjcConfigError
+            Naming the servo and the rejected field (``IJC_E_GAINS``: more than the gains
+            changed, or an adaptive servo); then no servo was changed.
+        """
+        be = self._be
+        cfg_list = config_list(configs, self.n, "set_gains")
+        if len(cfg_list) != self.n:
+            raise ValueError(f"set_gains: {len(cfg_list)} configs for {self.n} servos")
+        trial = be.ffi.new("ijc_servo_t[]", self.n)
+        be.ffi.memmove(trial, self._servos, be.ffi.sizeof("ijc_servo_t") * self.n)
+        for i, cfg in enumerate(cfg_list):
+            code = int(be.lib.ijc_servo_set_gains(trial + i, cfg.to_c(be), self._in_c + i))
+            if code:
+                raise_for_code(code, cfg.values(), where=f"servo {i} (set_gains)")
+        be.ffi.memmove(self._servos, trial, be.ffi.sizeof("ijc_servo_t") * self.n)
+        self.configs = cfg_list
+
+    def reinit(self, configs: ServoConfig | Sequence[ServoConfig], pos0: Any) -> None:
+        """Plain re-initialisation with new configs (``ijc_servo_init`` + reset at ``pos0``): the
+        comparison for :meth:`set_gains` -- integrators restart at 0, so the command jumps.
+
+        Parameters
+        ----------
+        configs : ServoConfig or sequence of ServoConfig
+            New configs (fixed-gain schemes).
+        pos0 : float or array_like of shape (n,)
+            Measured position [rad, motor side] the filters restart at.
+
+        Raises
+        ------
+        IjcConfigError
+            Naming the servo and the rejected field.
+        """
+        be = self._be
+        cfg_list = config_list(configs, self.n, "reinit")
+        for i, cfg in enumerate(cfg_list):
+            code = int(be.lib.ijc_servo_init(self._servos + i, cfg.to_c(be)))
+            if code:
+                raise_for_code(code, cfg.values(), where=f"servo {i}")
+        self.configs = cfg_list
+        self.reset(pos0)
+
     @property
     def faults(self) -> np.ndarray:
         """Latched fault bits per servo."""

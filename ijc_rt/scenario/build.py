@@ -1,14 +1,16 @@
 """Design glue: a :class:`Scenario` to per-joint servo configs, plant, references and feedforward."""
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass
-from typing import Any, Callable
+from typing import Any, Callable, Sequence
 
 import numpy as np
 
 from firmware_sim.drives import DriveParams
 from firmware_sim.plant import ManipulatorPlant
 from firmware_sim.rig import Reference
+from firmware_sim.stanford import stanford_cube_payload
 
 from ..design import defaults as design_defaults
 from ..core.config import Limit, ServoConfig, SVFConfig, scheme_base
@@ -204,6 +206,69 @@ def servo_configs(s: Scenario, b_bar: np.ndarray) -> tuple[list[ServoConfig], li
     return cfgs, gains
 
 
+def payload_tick(s: Scenario) -> int:
+    """The control period at which the payload is grasped (the first tick at or after its time)."""
+    assert s.payload is not None
+    return int(math.ceil(s.payload.time / s.T - 1e-9))
+
+
+class GainSchedule:
+    """A servo bank whose gains change once, at period ``k_switch``: ``set_gains`` (bumpless,
+    the integrators re-scaled) or a plain re-initialisation (``transfer = 'reinit'``).  Everything
+    else is the wrapped bank's (``inputs``, ``outputs``, ``reset``, ...)."""
+
+    def __init__(self, bank: Any, configs: Sequence[ServoConfig], k_switch: int, transfer: str) -> None:
+        self.bank, self.configs_after, self.k_switch, self.transfer = bank, list(configs), k_switch, transfer
+        self.k = 0
+
+    def __len__(self) -> int:
+        return len(self.bank)
+
+    def __getattr__(self, name: str) -> Any:
+        return getattr(self.bank, name)
+
+    def reset(self, pos0: Any = 0.0) -> None:
+        """Reset the wrapped bank and restart the period count."""
+        self.k = 0
+        self.bank.reset(pos0)
+
+    def step(self, inputs: Any = None) -> Any:
+        """One period; at ``k_switch`` the gains change first, with this period's inputs."""
+        if self.k == self.k_switch:
+            if self.transfer == "bumpless":
+                self.bank.set_gains(self.configs_after)
+            else:
+                self.bank.reinit(self.configs_after, self.bank.inputs[:, 0].copy())
+        self.k += 1
+        return self.bank.step(inputs)
+
+
+def _schedule(s: Scenario, servos: Any, batch: int, q_d: np.ndarray) -> Any:
+    """Wrap ``servos`` in the gain schedule of ``controller.schedule`` (or return them)."""
+    c = s.controller
+    if c.schedule == "none":
+        return servos
+    if "adaptive" in c.scheme:
+        raise ScenarioError("controller.schedule", c.schedule, "a gain schedule changes fixed gains: no joint "
+                            "may have scheme = 'adaptive'", s.source)
+    if c.schedule == "payload":
+        if s.payload is None:
+            raise ScenarioError("controller.schedule", c.schedule, "needs a [payload] to be grasped", s.source)
+        k = payload_tick(s)
+        s2 = s.replace(arm=stanford_cube_payload(s.arm, s.payload.mass, s.payload.side))
+    else:
+        k = int(math.floor(c.schedule_time / s.T + 0.5))
+        s2 = s
+    if k >= s.steps:
+        raise ScenarioError("controller.schedule_time" if c.schedule == "time" else "payload.time",
+                            c.schedule_time if c.schedule == "time" else s.payload.time,  # type: ignore[union-attr]
+                            f"the switch would come after the run ({s.duration} s)", s.source)
+    om = c.schedule_omega_n if c.schedule_omega_n is not None else c.omega_n
+    s2 = s2.replace(controller=c.replace(omega_n=np.array(om, float)))
+    cfgs2, _ = servo_configs(s2, effective_inertia(s2, q_d))
+    return GainSchedule(servos, cfgs2 * batch, k, c.schedule_transfer)
+
+
 def build(s: Scenario, batch: int = 1, servo_factory: Callable[..., Any] | None = None) -> Built:
     """Instantiate plant, servos, references and feedforward for ``batch`` copies of ``s``.
 
@@ -239,6 +304,7 @@ def build(s: Scenario, batch: int = 1, servo_factory: Callable[..., Any] | None 
         else:
             from ..core.servo import ServoBank
             servos = ServoBank(flat, precision=c.precision)
+        servos = _schedule(s, servos, batch, q_d)
         servos.reset(np.tile(gear * q_d[0], batch))
     else:
         cfgs, gains = [], [None] * N_JOINTS

@@ -193,6 +193,10 @@ class Controller(_Replace):
     gains: ExplicitGains | None = spec("controller.gains")
     adaptive: AdaptiveSpec | None = spec("controller.adaptive")
     design_inertia_scale: np.ndarray = spec("controller.design_inertia_scale")
+    schedule: str = spec("controller.schedule")
+    schedule_time: float = spec("controller.schedule_time")
+    schedule_omega_n: np.ndarray | None = spec("controller.schedule_omega_n")
+    schedule_transfer: str = spec("controller.schedule_transfer")
 
 
 @dataclass(kw_only=True)

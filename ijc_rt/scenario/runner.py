@@ -1,7 +1,6 @@
 """Running a scenario: build, step the rig loop, metrics."""
 from __future__ import annotations
 
-import math
 import warnings
 from dataclasses import dataclass
 from typing import Any, Callable
@@ -13,7 +12,7 @@ from firmware_sim.rig import RunLog, run_loop
 from firmware_sim.stanford import stanford_cube_payload
 
 from ..design.metrics import tracking_metrics
-from .build import Built, build
+from .build import Built, build, payload_tick
 from .model import Scenario
 from .resources import check_memory
 
@@ -72,7 +71,7 @@ def run(s: Scenario, batch: int = 1, progress: bool = True,
     gear = np.asarray(s.drives.gear, float)
     on_tick = None
     if s.payload is not None:
-        k_pay = int(math.ceil(s.payload.time / s.T - 1e-9))
+        k_pay = payload_tick(s)
         loaded = stanford_cube_payload(s.arm, s.payload.mass, s.payload.side)
 
         def on_tick(k: int) -> None:

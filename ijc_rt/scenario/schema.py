@@ -240,6 +240,17 @@ KEYS: tuple[Key, ...] = (
     # [controller] model error of the design (issue 15: inertia-error sweeps)
     _k("controller", "design_inertia_scale", "joint", "-", 1.0, "the design uses b̄_ii times this (1 = "
        "the true average; model-error studies)", **POS, hi=100.0),
+    # [controller] gain schedule: ijc_servo_set_gains on the running servos (issue 21)
+    _k("controller", "schedule", "str", "-", "none", "gain schedule: switch to the gains designed with "
+       "`schedule_omega_n` (and, at a `payload` grasp, the loaded arm's inertia) at the grasp or at "
+       "`schedule_time`", choices=("none", "payload", "time")),
+    _k("controller", "schedule_time", "num", "s", 0.0, "switch instant of `schedule = \"time\"` "
+       "(rounded to a control period)", **NONNEG, hi=DAY),
+    _k("controller", "schedule_omega_n", "joint", "rad/s", None, "closed-loop ω_n of the gains after the "
+       "switch", nullable=True, default_doc="omega_n", **POS, hi=1e4),
+    _k("controller", "schedule_transfer", "str", "-", "bumpless", "how the gains change: `bumpless` "
+       "(integrator re-scaled, ijc_servo_set_gains) or `reinit` (plain re-initialisation: a bump)",
+       choices=("bumpless", "reinit")),
     # [controller.gains]: any subset, per joint
     *(_k("controller.gains", g, "joint", u, None, d, nullable=True, default_doc="the design", **NONNEG,
          hi=1e9)
