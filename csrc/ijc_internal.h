@@ -8,6 +8,12 @@
 #include <math.h>
 #include "ijc_rt.h"
 
+/* The finite checks (isfinite, x == x) and the fault semantics depend on IEEE
+ * arithmetic, which -ffast-math (-ffinite-math-only) lets the compiler assume away. */
+#ifdef __FAST_MATH__
+#error "ijc_rt: do not compile with -ffast-math: its finite checks need IEEE semantics"
+#endif
+
 #ifdef IJC_REAL_FLOAT
 #define R(x)        x##f
 #define IJC_SQRT    sqrtf

@@ -1152,6 +1152,54 @@ static void test_limit_pair_excluding_zero(void)
     }
 }
 
+/* ijc_servo_set_gains: a rejected change leaves the servo byte-identical; an
+ * accepted one gives, on the next period, the command before sat_u the old
+ * gains would have given (float: 1e-5 V, double: 1e-12 V: a few roundings of
+ * terms below 10 V) */
+static void test_set_gains(void)
+{
+    ijc_servo_cfg_t c, c2;
+    static ijc_servo_t s, ref, before;
+    ijc_servo_in_t in;
+    ijc_servo_out_t o1, o2;
+    int k, sc;
+    double tol = IJC_REAL_IS_FLOAT ? 1e-5 : 1e-12;
+    for (sc = 0; sc < 3; ++sc) {
+        ijc_servo_cfg_default(&c);
+        c.scheme = sc == 0 ? IJC_SCHEME_1 : (sc == 1 ? IJC_SCHEME_2 : IJC_REG_PIDD2);
+        c.K_P = 20; c.T_P = (real_t)0.2; c.K_V = (real_t)0.8; c.T_V = (real_t)0.05;
+        c.K_A = (real_t)0.01; c.T_A = (real_t)0.02;
+        CHECK(ijc_servo_init(&s, &c) == IJC_OK && ijc_servo_init(&ref, &c) == IJC_OK, "set_gains init");
+        memset(&in, 0, sizeof in);
+        for (k = 0; k < 30; ++k) {
+            in.pos_d = (real_t)(0.01 * k);
+            in.pos = (real_t)(0.01 * k - 0.02);
+            in.vel_d = (real_t)1.0;
+            (void)ijc_servo_step(&s, &in, &o1);
+            (void)ijc_servo_step(&ref, &in, &o2);
+        }
+        in.pos_d = (real_t)0.3;
+        in.pos = (real_t)0.28;
+        c2 = c;
+        c2.K_P = -1;                                   /* invalid: init's code, nothing changed */
+        before = s;
+        CHECK(ijc_servo_set_gains(&s, &c2, &in) == IJC_E_K_P, "bad gain accepted");
+        CHECK(memcmp(&before, &s, sizeof s) == 0, "rejected gain change modified the servo");
+        c2 = c;
+        c2.T = (real_t)0.02;                           /* not a gain */
+        CHECK(ijc_servo_set_gains(&s, &c2, &in) == IJC_E_GAINS, "period change accepted");
+        CHECK(memcmp(&before, &s, sizeof s) == 0, "rejected structure change modified the servo");
+        c2 = c;
+        c2.K_P = 30; c2.T_P = (real_t)0.1; c2.K_V = (real_t)1.5; c2.K_A = (real_t)0.02;
+        CHECK(ijc_servo_set_gains(&s, &c2, &in) == IJC_OK, "gain change refused");
+        (void)ijc_servo_step(&s, &in, &o1);
+        (void)ijc_servo_step(&ref, &in, &o2);
+        CHECK(fabs((double)o1.u_unsat - (double)o2.u_unsat) <= tol, "scheme %d: bump %g V at the switch",
+              sc, fabs((double)o1.u_unsat - (double)o2.u_unsat));
+    }
+    CHECK(ijc_servo_set_gains(NULL, &c, &in) == IJC_E_NULL, "NULL servo");
+}
+
 int main(void)
 {
     test_sat_exact();
@@ -1168,6 +1216,7 @@ int main(void)
     test_adaptive_transactional();
     test_rls_trace();
     test_rls_ud_matches_full();
+    test_set_gains();
     test_limit_pair_excluding_zero();
     printf("test_core (%s): %ld checks passed, %ld failed (%ld random servo steps)\n",
            PREC_NAME, n_pass, n_fail, robust_steps);
