@@ -11,6 +11,7 @@
 from __future__ import annotations
 
 import warnings
+from pathlib import Path
 
 import numpy as np
 import pytest
@@ -152,3 +153,44 @@ def test_schedule_keys_refuse_careless_input():
         d = {**base, "controller": {**base["controller"], **ctl}}
         with pytest.raises(S.ScenarioError, match=match):
             S.run(S.from_dict(d, "<t>"), progress=False)
+
+
+# ------------------------------------------------------------------ on the emulated MCU
+def test_pil_set_gains_frame_bit_identical_and_transactional():
+    """SET_GAINS on the target: the shipped schedule runs bit-identically to the host float
+    build; a change the target refuses (one joint with a bad gain) leaves every joint's
+    commands bit-identical to a bank never offered it."""
+    from ijc_rt import pil
+    if not pil.toolchain_available():
+        import subprocess
+        subprocess.run(["make", "-C", str(Path(__file__).resolve().parents[1]), "-s", "cross-toolchain"],
+                       capture_output=True)
+    assert pil.toolchain_available(), "arm-none-eabi-gcc / qemu-system-arm missing (make cross-toolchain)"
+    pil.ensure_built()
+    s = S.load(S.resolve("gain_schedule"), variant="bumpless")
+    s.controller.precision = "float"
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore")
+        host = S.run(s, progress=False).log
+        tgt = S.run(s, progress=False, servo_factory=pil.servo_factory).log
+    assert np.array_equal(host.u_cmd.astype(np.float32).view(np.uint32),
+                          tgt.u_cmd.astype(np.float32).view(np.uint32))
+    assert np.array_equal(host.status, tgt.status)
+    old = _cfg("scheme2", SCHEMES["scheme2"])
+    with pil.PilServoBank([old, old]) as b, pil.PilServoBank([old, old]) as ref:
+        for k in range(10):
+            _drive(b, k), _drive(ref, k)
+            b.step(), ref.step()
+        _drive(b, 10), _drive(ref, 10)
+        with pytest.raises(IjcConfigError) as ei:
+            b.set_gains([_cfg("scheme2", NEW["scheme2"]), _cfg("scheme2", dict(NEW["scheme2"], K_V=-1.0))])
+        assert ei.value.code == Err.K_V and "servo 1" in str(ei.value) and "on target" in str(ei.value)
+        with pytest.raises(IjcConfigError) as ei:
+            b.set_gains([_cfg("scheme2", NEW["scheme2"]), old.replace(T=0.02)])
+        assert ei.value.code == Err.GAINS
+        for k in range(10, 14):
+            _drive(b, k), _drive(ref, k)
+            ob, sb = b.step()
+            orf, srf = ref.step()
+            assert np.array_equal(ob, orf) and np.array_equal(sb, srf)
+    assert pil.live_emulators() == []

@@ -39,6 +39,8 @@ typedef char fw_check_vsa_fits[(RAW_MAX >= PROTO_HDR + FW_VSA_REPLY_MAX + PROTO_
 typedef char fw_check_real[(sizeof(real_t) == 4u) ? 1 : -1];
 
 static ijc_servo_t     servo[FW_MAX_JOINTS];
+static ijc_servo_t     staged[FW_MAX_JOINTS];   /* SET_GAINS: the new servos, until committed */
+static uint32_t        staged_mask;             /* joints staged since the last other frame */
 /* RLS storage of the adaptive loop, attached (ijc_servo_attach_adaptive) to
  * adaptive servos only; a fixed-gain servo gets NULL.  This firmware accepts
  * any mix of schemes, so it holds one block per joint slot; a port allocates
@@ -257,6 +259,59 @@ static void on_step(uint16_t seq, const uint8_t *p, uint16_t len)
     send(MSG_STEP | MSG_REPLY, seq, 4u + OUT_BYTES * n);
 }
 
+/* SET_GAINS, two phases so that a bank changes all its joints or none:
+ *   stage  (u8 n | u8 j | u16 0 | cfg record, no extension block | the next
+ *          period's IN record): ijc_servo_set_gains on a copy of servo j; reply
+ *          u8 j | u8 0 | u16 ijc_err_t (0: staged; else nothing staged for j);
+ *   commit (u8 n | u8 0xFF | u16 0): every joint staged -> they all take their
+ *          new gains at once (reply u8 0xFF | u8 0 | u16 0); else a STATE error.
+ * Any other request discards the staged joints.  The running servos change
+ * only at a commit. */
+static void on_set_gains(uint16_t seq, const uint8_t *p, uint16_t len)
+{
+    ijc_servo_cfg_t c;
+    ijc_servo_in_t in;
+    uint8_t n, j;
+    uint16_t bad;
+    ijc_err_t e;
+    uint8_t *q = tx_raw + PROTO_HDR;
+    if (!all_configured()) { send_error(PERR_STATE, MSG_SET_GAINS, seq, cfg_ok_mask & 0xFFFFu); return; }
+    if (len < 4u) { send_error(PERR_PAYLOAD, MSG_SET_GAINS, seq, len); return; }
+    n = p[0];
+    j = p[1];
+    if (n != n_joints) { send_error(PERR_STATE, MSG_SET_GAINS, seq, (uint16_t)((n << 8) | j)); return; }
+    if (j == 0xFFu) {
+        uint32_t all = (n_joints >= 32u) ? 0xFFFFFFFFu : ((1u << n_joints) - 1u);
+        if (len != 4u) { send_error(PERR_PAYLOAD, MSG_SET_GAINS, seq, len); return; }
+        if (staged_mask != all) { send_error(PERR_STATE, MSG_SET_GAINS, seq, staged_mask & 0xFFFFu); return; }
+        for (j = 0; j < n_joints; ++j) servo[j] = staged[j];
+        staged_mask = 0u;
+        ++expect_seq;
+        q[0] = 0xFFu; q[1] = 0u; wr_u16(q + 2, 0u);
+        send(MSG_SET_GAINS | MSG_REPLY, seq, 4u);
+        return;
+    }
+    if (j >= n || len != 4u + CFG_WIRE_BYTES + IN_BYTES) {
+        send_error(PERR_PAYLOAD, MSG_SET_GAINS, seq, len);
+        return;
+    }
+    bad = decode_cfg(p + 4, &c);
+    if (bad == 0u && (p[4 + 120] != 0u || p[4 + 121] != 0u || rd_u16(p + 4 + 122) != 0u)) bad = 0x179u;
+    if (bad) { send_error(PERR_FIELD, MSG_SET_GAINS, seq, bad); return; }
+    {
+        real_t *x = &in.pos;                   /* members in order: pos, vel, pos_d, ... */
+        unsigned k;
+        for (k = 0; k < IJC_SERVO_IN_N; ++k) x[k] = rd_f32(p + 4u + CFG_WIRE_BYTES + 4u * k);
+    }
+    staged[j] = servo[j];
+    e = ijc_servo_set_gains(&staged[j], &c, &in);
+    if (e == IJC_OK) staged_mask |= 1u << j;
+    else staged_mask &= ~(1u << j);
+    ++expect_seq;
+    q[0] = j; q[1] = 0u; wr_u16(q + 2, (uint16_t)e);
+    send(MSG_SET_GAINS | MSG_REPLY, seq, 4u);
+}
+
 /* VSA_CONFIG / VSA_STEP: the command blocks of vsa_fw.c (checked there before any effect) */
 static void on_vsa(uint8_t type, uint16_t seq, const uint8_t *p, uint16_t len)
 {
@@ -302,7 +357,9 @@ static int handle(const uint8_t *enc, size_t n_enc)
     {
         uint32_t before = n_err;
         const uint8_t *pl = rx_raw + PROTO_HDR;
+        if (type != MSG_SET_GAINS) staged_mask = 0u;   /* staging lasts only across SET_GAINS */
         switch (type) {
+        case MSG_SET_GAINS: on_set_gains(seq, pl, len); break;
         case MSG_HELLO: on_hello(seq, pl, len); break;
         case MSG_CONFIG: on_config(seq, pl, len); break;
         case MSG_RESET: on_reset(seq, pl, len); break;

@@ -34,6 +34,7 @@ enum {
     MSG_HELLO = 0x01, MSG_CONFIG = 0x02, MSG_RESET = 0x03, MSG_STEP = 0x04,
     MSG_STATS = 0x05, MSG_EXIT = 0x06, MSG_ERROR = 0x7F, MSG_REPLY = 0x80,
     MSG_VSA_CONFIG = 0x08, MSG_VSA_STEP = 0x09,   /* VSA command blocks (vsa_fw.h) */
+    MSG_SET_GAINS = 0x0A,           /* bumpless gain change, staged per joint then committed */
     MSG_BOOT = 0x87                 /* target -> host once after reset: ready to receive */
 };
 

@@ -18,9 +18,9 @@ from ..core.servo import IN_FIELDS, OUT_FIELDS
 from . import emulator
 from .errors import PilError, PilProtocolError
 from .icounts import plugin_arg, read_icounts
-from .packing import ADAPT_BLOCK_BYTES, ADAPT_BLOCK_VERSION, CFG_WIRE_BYTES, EXT_ADAPTIVE, pack_config
+from .packing import ADAPT_BLOCK_BYTES, ADAPT_BLOCK_VERSION, CFG_WIRE_BYTES, EXT_ADAPTIVE, EXT_NONE, pack_config
 from .toolchain import ELF, ensure_built
-from .wire import (BOOT, CONFIG, ERROR, EXIT, HELLO, REPLY, RESET, STATS, STEP, cobs_decode, encode_frame,
+from .wire import (BOOT, CONFIG, ERROR, EXIT, HELLO, REPLY, RESET, SET_GAINS, STATS, STEP, cobs_decode, encode_frame,
                    parse_frame, parse_hello)
 
 
@@ -365,6 +365,36 @@ class PilServoBank:
         self.outputs[...] = rec[:, :-4].copy().view("<f4")
         self.status[...] = rec[:, -4:].copy().view("<u4")[:, 0]
         return self.outputs, self.status
+
+    def set_gains(self, configs: ServoConfig | Sequence[ServoConfig]) -> None:
+        """Bumpless gain change on the target (SET_GAINS frames), all joints or none.
+
+        Each joint is staged with its new config and the next period's input (:attr:`inputs`),
+        ``ijc_servo_set_gains`` running on a copy of the target's servo; only when every joint
+        is staged does a commit frame make them all take the new gains.
+
+        Parameters
+        ----------
+        configs : ServoConfig or sequence of ServoConfig
+            The running configs with new gains; one, or one per servo.
+
+        Raises
+        ------
+        IjcConfigError
+            Naming the servo and the field the target rejected (then no servo changed).
+        """
+        cfg_list = config_list(configs, self.n, "set_gains")
+        inp = self.inputs.astype("<f4", copy=False)
+        for i, cfg in enumerate(cfg_list):
+            rec = pack_config(cfg, ext=EXT_NONE)   # gains only: an adaptive servo is refused anyway
+            pl = self.request(SET_GAINS, struct.pack("<BBH", self.n, i, 0) + rec + inp[i].tobytes(), SET_GAINS)
+            j, _, code = struct.unpack("<BBH", pl)
+            if j != i:
+                raise PilError(f"set_gains ack for joint {j}, expected {i}")
+            raise_for_code(code, cfg.values(), where=f"servo {i} (set_gains, on target)")
+        pl = self.request(SET_GAINS, struct.pack("<BBH", self.n, 0xFF, 0), SET_GAINS)
+        if struct.unpack("<BBH", pl) != (0xFF, 0, 0):
+            raise PilError(f"set_gains commit answered {pl!r}")
 
     def vsa_command(self, config: Any = None, n: int = 1) -> Any:
         """``n`` VSA command blocks on this bank's target (:class:`ijc_rt.pil.vsa.PilVsaCommand`).

@@ -34,6 +34,7 @@ class Msg(IntEnum):
     EXIT = 0x06
     VSA_CONFIG = 0x08
     VSA_STEP = 0x09
+    SET_GAINS = 0x0A
     ERROR = 0x7F
     REPLY = 0x80
     BOOT = 0x87
@@ -56,6 +57,7 @@ class ProtoErr(IntEnum):
 
 
 HELLO, CONFIG, RESET, STEP, STATS, EXIT = Msg.HELLO, Msg.CONFIG, Msg.RESET, Msg.STEP, Msg.STATS, Msg.EXIT
+SET_GAINS = Msg.SET_GAINS
 ERROR, REPLY, BOOT = Msg.ERROR, Msg.REPLY, Msg.BOOT
 PERR: dict[int, str] = {int(e): e.name.lower() for e in ProtoErr}
 """ERROR frame code -> short name ("framing", "crc", ...)."""
