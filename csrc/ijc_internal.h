@@ -8,6 +8,12 @@
 #include <math.h>
 #include "ijc_rt.h"
 
+/* The finite checks (isfinite, x == x) and the fault semantics depend on IEEE
+ * arithmetic, which -ffast-math (-ffinite-math-only) lets the compiler assume away. */
+#ifdef __FAST_MATH__
+#error "ijc_rt: do not compile with -ffast-math: its finite checks need IEEE semantics"
+#endif
+
 #ifdef IJC_REAL_FLOAT
 #define R(x)        x##f
 #define IJC_SQRT    sqrtf
@@ -69,6 +75,10 @@ static inline real_t ijc_clamp(real_t x, real_t lo, real_t hi)
 {
     return x < lo ? lo : (x > hi ? hi : x);
 }
+
+/* e^x from + - * / only (ijc_math.c): bit-identical on every target; overflow
+ * gives inf and underflow 0 (callers check), a non-finite x is returned as is */
+real_t ijc_exp(real_t x);
 
 /* discretised SVF coefficients (shared by ijc_svf_validate and ijc_svf_init) */
 typedef struct {

@@ -144,6 +144,7 @@ class AdaptiveSpec(_Replace):
     c: np.ndarray = spec("controller.adaptive.c")
     c_R1: float = spec("controller.adaptive.c_R1")
     form: str = spec("controller.adaptive.form")
+    fact: str = spec("controller.adaptive.fact")
     bound: str = spec("controller.adaptive.bound")
     trace_max: float = spec("controller.adaptive.trace_max")
     reset_sigma: float = spec("controller.adaptive.reset_sigma")
@@ -192,6 +193,10 @@ class Controller(_Replace):
     gains: ExplicitGains | None = spec("controller.gains")
     adaptive: AdaptiveSpec | None = spec("controller.adaptive")
     design_inertia_scale: np.ndarray = spec("controller.design_inertia_scale")
+    schedule: str = spec("controller.schedule")
+    schedule_time: float = spec("controller.schedule_time")
+    schedule_omega_n: np.ndarray | None = spec("controller.schedule_omega_n")
+    schedule_transfer: str = spec("controller.schedule_transfer")
 
 
 @dataclass(kw_only=True)

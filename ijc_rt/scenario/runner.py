@@ -13,7 +13,7 @@ from firmware_sim.stanford import stanford_cube_payload
 from firmware_sim.timing import sample_index
 
 from ..design.metrics import tracking_metrics
-from .build import Built, build
+from .build import Built, build, payload_tick
 from .model import Scenario
 from .progress import RunProgress, chain
 from .resources import check_memory
@@ -82,7 +82,7 @@ def _run_rigid(s: Scenario, batch: int, servo_factory: Callable[..., Any] | None
     gear = np.asarray(s.drives.gear, float)
     on_tick = None
     if s.payload is not None:
-        k_pay = sample_index(s.payload.time, s.T)
+        k_pay = payload_tick(s)
         loaded = stanford_cube_payload(s.arm, s.payload.mass, s.payload.side)
 
         def on_tick(k: int) -> None:

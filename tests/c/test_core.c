@@ -1041,10 +1041,14 @@ static void test_rls_trace(void)
     ijc_rls_cfg_t c;
     static ijc_rls_t r;
     real_t phi[IJC_RLS_MAX];
-    int k, i, over = 0, scaled = 0;
+    int k, i, fact;
     ijc_rls_cfg_default(&c);
+    CHECK(c.fact == (IJC_REAL_IS_FLOAT ? IJC_RLS_FACT_UD : IJC_RLS_FACT_FULL), "default factorisation");
+    c.fact = (ijc_rls_fact_t)2;
+    CHECK(ijc_rls_validate(&c) == IJC_E_RLS_FACT, "unknown factorisation accepted");
     c.n = 11u;
     c.bound = IJC_RLS_BOUND_NONE;
+    c.fact = IJC_RLS_FACT_FULL;
     c.sigma = (real_t)(IJC_REAL_IS_FLOAT ? 1e38 : 1e308);
     CHECK(ijc_rls_validate(&c) == IJC_E_RLS_SIGMA, "bound none: n sigma overflow rejected");
     c.sigma = 100;
@@ -1053,15 +1057,65 @@ static void test_rls_trace(void)
     c.lambda = (real_t)0.9;
     c.trace_max = (real_t)1234.567;
     c.b0_index = -1;
-    CHECK(ijc_rls_init(&r, &c, NULL) == IJC_OK, "scale init");
-    for (k = 0; k < 3000; ++k) {
-        uint32_t f;
-        for (i = 0; i < 11; ++i) phi[i] = (real_t)(k % 50 < 40 ? 1e-3 * uniform(-1, 1) : uniform(-1, 1));
-        f = ijc_rls_update(&r, phi, (real_t)uniform(-1, 1), NULL);
-        if (f & IJC_RLS_COV_RESET) ++scaled;
-        if (ijc_rls_trace(&r) > c.trace_max) ++over;
+    for (fact = 0; fact < 2; ++fact) {
+        int over = 0, scaled = 0, notpd = 0;
+        c.fact = (ijc_rls_fact_t)fact;
+        CHECK(ijc_rls_init(&r, &c, NULL) == IJC_OK, "scale init");
+        for (k = 0; k < 3000; ++k) {
+            uint32_t f;
+            for (i = 0; i < 11; ++i) phi[i] = (real_t)(k % 50 < 40 ? 1e-3 * uniform(-1, 1) : uniform(-1, 1));
+            f = ijc_rls_update(&r, phi, (real_t)uniform(-1, 1), NULL);
+            if (f & IJC_RLS_COV_RESET) ++scaled;
+            if (f & IJC_RLS_NOT_PD) ++notpd;
+            if (ijc_rls_trace(&r) > c.trace_max) ++over;
+            if (fact == IJC_RLS_FACT_UD)
+                for (i = 0; i < 11; ++i) if (!(r.st.F[i * 11 + i] > 0)) ++over;  /* D > 0 */
+        }
+        CHECK(scaled > 0 && over == 0, "fact %d scale bound: %d scalings, %d traces above trace_max",
+              fact, scaled, over);
+        CHECK(fact == IJC_RLS_FACT_FULL || notpd == 0, "UD: %d PD failures", notpd);
     }
-    CHECK(scaled > 0 && over == 0, "scale bound: %d scalings, %d traces above trace_max", scaled, over);
+}
+
+/* The U-D factors reproduce the full update over random well-conditioned
+ * regressors: in double theta and the covariance to 1e-9 (relative to the
+ * largest entry); in float theta to 1e-3 only: the two float covariances
+ * differ by up to 0.5 % of the largest entry after these 200 updates
+ * (measured), so which one is closer to the exact update is decided against a
+ * double reference in tests/test_rls_ud.py. */
+static void test_rls_ud_matches_full(void)
+{
+    ijc_rls_cfg_t c;
+    static ijc_rls_t a, b;
+    real_t phi[IJC_RLS_MAX], Fa[IJC_RLS_MAX * IJC_RLS_MAX], Fb[IJC_RLS_MAX * IJC_RLS_MAX];
+    double tol = IJC_REAL_IS_FLOAT ? 1e-3 : 1e-9, worst = 0, fmax = 0;
+    int k, i;
+    ijc_rls_cfg_default(&c);
+    c.n = 5u;
+    c.b0_index = -1;
+    c.fact = IJC_RLS_FACT_FULL;
+    CHECK(ijc_rls_init(&a, &c, NULL) == IJC_OK, "full init");
+    c.fact = IJC_RLS_FACT_UD;
+    CHECK(ijc_rls_init(&b, &c, NULL) == IJC_OK, "ud init");
+    for (k = 0; k < 200; ++k) {
+        real_t y = 0;
+        for (i = 0; i < 5; ++i) { phi[i] = (real_t)uniform(-1, 1); y += (real_t)(i + 1) * phi[i]; }
+        (void)ijc_rls_update(&a, phi, y, NULL);
+        (void)ijc_rls_update(&b, phi, y, NULL);
+        for (i = 0; i < 5; ++i) {
+            double d = fabs((double)a.st.theta[i] - (double)b.st.theta[i]);
+            if (d > worst) worst = d;
+        }
+    }
+    ijc_rls_covariance(&a, Fa);
+    ijc_rls_covariance(&b, Fb);
+    for (i = 0; i < 25; ++i) if (fabs((double)Fa[i]) > fmax) fmax = fabs((double)Fa[i]);
+    for (i = 0; i < 25 && !IJC_REAL_IS_FLOAT; ++i) {
+        double d = fabs((double)Fa[i] - (double)Fb[i]) / fmax;
+        CHECK(d <= tol, "UD covariance entry %d differs by %g relative", i, d);
+    }
+    CHECK(worst <= tol * 5.0, "UD theta differs by %g", worst);
+    CHECK(a.st.n_resets == 0u && b.st.n_resets == 0u, "no resets on a well-conditioned run");
 }
 
 /* Fuzz finding (servo target): scheme 3 with an acceleration limit pair that
@@ -1098,6 +1152,54 @@ static void test_limit_pair_excluding_zero(void)
     }
 }
 
+/* ijc_servo_set_gains: a rejected change leaves the servo byte-identical; an
+ * accepted one gives, on the next period, the command before sat_u the old
+ * gains would have given (float: 1e-5 V, double: 1e-12 V: a few roundings of
+ * terms below 10 V) */
+static void test_set_gains(void)
+{
+    ijc_servo_cfg_t c, c2;
+    static ijc_servo_t s, ref, before;
+    ijc_servo_in_t in;
+    ijc_servo_out_t o1, o2;
+    int k, sc;
+    double tol = IJC_REAL_IS_FLOAT ? 1e-5 : 1e-12;
+    for (sc = 0; sc < 3; ++sc) {
+        ijc_servo_cfg_default(&c);
+        c.scheme = sc == 0 ? IJC_SCHEME_1 : (sc == 1 ? IJC_SCHEME_2 : IJC_REG_PIDD2);
+        c.K_P = 20; c.T_P = (real_t)0.2; c.K_V = (real_t)0.8; c.T_V = (real_t)0.05;
+        c.K_A = (real_t)0.01; c.T_A = (real_t)0.02;
+        CHECK(ijc_servo_init(&s, &c) == IJC_OK && ijc_servo_init(&ref, &c) == IJC_OK, "set_gains init");
+        memset(&in, 0, sizeof in);
+        for (k = 0; k < 30; ++k) {
+            in.pos_d = (real_t)(0.01 * k);
+            in.pos = (real_t)(0.01 * k - 0.02);
+            in.vel_d = (real_t)1.0;
+            (void)ijc_servo_step(&s, &in, &o1);
+            (void)ijc_servo_step(&ref, &in, &o2);
+        }
+        in.pos_d = (real_t)0.3;
+        in.pos = (real_t)0.28;
+        c2 = c;
+        c2.K_P = -1;                                   /* invalid: init's code, nothing changed */
+        before = s;
+        CHECK(ijc_servo_set_gains(&s, &c2, &in) == IJC_E_K_P, "bad gain accepted");
+        CHECK(memcmp(&before, &s, sizeof s) == 0, "rejected gain change modified the servo");
+        c2 = c;
+        c2.T = (real_t)0.02;                           /* not a gain */
+        CHECK(ijc_servo_set_gains(&s, &c2, &in) == IJC_E_GAINS, "period change accepted");
+        CHECK(memcmp(&before, &s, sizeof s) == 0, "rejected structure change modified the servo");
+        c2 = c;
+        c2.K_P = 30; c2.T_P = (real_t)0.1; c2.K_V = (real_t)1.5; c2.K_A = (real_t)0.02;
+        CHECK(ijc_servo_set_gains(&s, &c2, &in) == IJC_OK, "gain change refused");
+        (void)ijc_servo_step(&s, &in, &o1);
+        (void)ijc_servo_step(&ref, &in, &o2);
+        CHECK(fabs((double)o1.u_unsat - (double)o2.u_unsat) <= tol, "scheme %d: bump %g V at the switch",
+              sc, fabs((double)o1.u_unsat - (double)o2.u_unsat));
+    }
+    CHECK(ijc_servo_set_gains(NULL, &c, &in) == IJC_E_NULL, "NULL servo");
+}
+
 int main(void)
 {
     test_sat_exact();
@@ -1113,6 +1215,8 @@ int main(void)
     test_derived_validation();
     test_adaptive_transactional();
     test_rls_trace();
+    test_rls_ud_matches_full();
+    test_set_gains();
     test_limit_pair_excluding_zero();
     printf("test_core (%s): %ld checks passed, %ld failed (%ld random servo steps)\n",
            PREC_NAME, n_pass, n_fail, robust_steps);
