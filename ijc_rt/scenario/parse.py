@@ -162,14 +162,8 @@ def from_dict(raw: dict[str, Any], source: str = "<dict>", variant: str | None =
         pos_noise=sspec.pos_noise, vel_noise=sspec.vel_noise, seed=sspec.seed, delay=sspec.delay)
 
     tspec, traj, cartesian = _trajectory(raw.get("trajectory"), arm, duration, src)
-    controller = _controller(raw.get("controller", {}), src)
-
-    payload = None
-    if "payload" in raw:
-        pt = Table(raw["payload"], "payload", src)
-        payload = Payload(**pt.read())
-        if payload.time >= duration:
-            raise pt.err("time", f"must be inside the run (duration {duration} s)")
+    controller = parse_controller(raw.get("controller", {}), src)
+    payload = parse_payload(raw["payload"], duration, src) if "payload" in raw else None
     dists = []
     dlist = raw.get("disturbance", [])
     if not isinstance(dlist, list):
@@ -270,7 +264,34 @@ def _trajectory(raw: Any, arm: Any, duration: float, src: str) -> tuple[Trajecto
     return spec, Trajectory(N_JOINTS, q_start, segments, duration), cartesian
 
 
-def _controller(raw: Any, src: str) -> Controller:
+def parse_payload(raw: Any, duration: float, src: str) -> Payload:
+    """The ``[payload]`` table of a scenario of ``duration`` [s] (the grasp must be inside the run).
+
+    Public for :mod:`ijc_rt.sweep.batch`, which re-reads only the tables a sweep point changes.
+
+    Raises
+    ------
+    ScenarioError
+        Naming the key, the value and why, as :func:`from_dict` does.
+    """
+    pt = Table(raw, "payload", src)
+    payload = Payload(**pt.read())
+    if payload.time >= duration:
+        raise pt.err("time", f"must be inside the run (duration {duration} s)")
+    return payload
+
+
+def parse_controller(raw: Any, src: str) -> Controller:
+    """The ``[controller]`` table (with ``[controller.gains]``/``[controller.adaptive]``) of a scenario.
+
+    Depends on no other table, so :mod:`ijc_rt.sweep.batch` re-reads only this one for points
+    that differ in controller keys; :func:`from_dict` calls it for every scenario.
+
+    Raises
+    ------
+    ScenarioError
+        Naming the key, the value and why.
+    """
     ct = Table(raw, "controller", src)
     head = ct.read("type", "target", "precision", "computed_torque")
     if head["type"] != "decentralized":

@@ -7,10 +7,13 @@ same loop as :func:`ijc_rt.scenario.run`, so a copy's numbers equal a single run
 """
 from __future__ import annotations
 
+import hashlib
+import json
 import math
-import pickle
+import traceback
 import warnings
 from dataclasses import dataclass
+from pathlib import Path
 from typing import Any
 
 import numpy as np
@@ -22,11 +25,70 @@ from firmware_sim.stanford import stanford_cube_payload
 from ..control.feedforward import computed_torque_voltage
 from ..metrics import FAULT_MASK, SAT_MASK
 from ..scenario import Scenario, ScenarioError, effective_inertia, from_dict, run, servo_configs
-from ..scenario.model import Payload
-from ..scenario.parse import _controller
-from ..scenario.reader import Table
+from ..scenario import meaning
+from ..scenario.parse import parse_controller, parse_payload
 from ..scenario.schema import N_JOINTS
 from .plan import Point, apply, batchable
+
+
+class Memo:
+    """A process-wide cache (a Dask worker keeps it across the chunks it runs) keyed by the
+    inputs of what it holds; emptied when it reaches ``size`` entries.  A raised
+    :class:`ScenarioError` is cached like a value and raised again."""
+
+    def __init__(self, size: int = 4096) -> None:
+        self.size, self.data = size, {}  # type: ignore[var-annotated]
+        self.hits = self.misses = 0
+
+    def get(self, key: Any, make: Any) -> Any:
+        """``make()`` once per ``key``; its ScenarioError is re-raised on every later call."""
+        try:
+            got = self.data[key]
+            self.hits += 1
+        except KeyError:
+            self.misses += 1
+            if len(self.data) >= self.size:
+                self.data.clear()
+            try:
+                got = make()
+            except ScenarioError as exc:
+                got = exc
+            self.data[key] = got
+        if isinstance(got, ScenarioError):
+            raise got
+        return got
+
+
+#: the caches of this process: group scenarios, tables re-read per point, meaning checks,
+#: effective inertias, servo designs (with their sampled-data checks) and feedforward voltages
+MEMOS = {name: Memo() for name in ("group", "controller", "payload", "meaning", "b_bar", "design", "ff")}
+
+
+def clear_caches() -> None:
+    """Empty every cache of this process (tests; results never depend on them)."""
+    for m in MEMOS.values():
+        m.data.clear()
+        m.hits = m.misses = 0
+
+
+def _key(x: Any) -> str:
+    """A canonical text of a TOML value (dicts sorted), the content key of the caches."""
+    return json.dumps(x, sort_keys=True, default=repr)
+
+
+def where(exc: BaseException) -> str:
+    """Where ``exc`` was raised: ``package/module.py:line in function`` of its innermost frame."""
+    tb = traceback.extract_tb(exc.__traceback__)
+    if not tb:
+        return "unknown place"
+    fr = tb[-1]
+    p = Path(fr.filename)
+    return f"{p.parent.name}/{p.name}:{fr.lineno} in {fr.name}"
+
+
+def describe(exc: BaseException) -> str:
+    """An error row's reason: the exception's type, its message and where it was raised."""
+    return f"{type(exc).__name__}: {str(exc) or '(no message)'} (at {where(exc)})"
 
 
 @dataclass
@@ -45,18 +107,83 @@ def _row(p: Point, status: str, reason: str = "", joint: int = -1, t: float = ma
     return {"point": p.id, "status": status, "reason": reason, "fault_joint": joint, "fault_time": t}
 
 
-def _scenario(p: Point, raw0: dict[str, Any], s0: Scenario) -> Scenario:
-    """The group's parsed scenario with ``p``'s batchable overrides (controller, payload mass)."""
-    ov = {k: v for k, v in p.overrides.items() if batchable(k)}
-    if not ov:
-        return s0
-    raw = apply(raw0, ov)
-    src = s0.source
-    c = _controller(raw.get("controller", {}), src)
-    pay = s0.payload
-    if "payload" in raw:
-        pay = Payload(**Table(raw["payload"], "payload", src).read())
-    return s0.replace(controller=c, payload=pay)
+@dataclass
+class Group:
+    """The part of a batched run that the points of one signature share: the scenario ``s0``
+    parsed from the group's first point (its tables other than ``[controller]`` and
+    ``[payload]`` are every point's), the sampled desired path, the cache key ``key``."""
+
+    key: str
+    s0: Scenario
+    t: np.ndarray
+    q_d: np.ndarray
+    qd_d: np.ndarray
+    qdd_d: np.ndarray
+    jerk_d: np.ndarray
+
+
+def point_doc(task: Task, p: Point) -> dict[str, Any]:
+    """The scenario document of point ``p``: its base with every override set (what the user
+    would write in one scenario file)."""
+    return apply(task.bases[p.base], p.overrides)
+
+
+def base_keys(task: Task) -> dict[str, str]:
+    """A content hash of every base document of ``task`` (the caches key on content, not names)."""
+    return {name: hashlib.sha256(_key(doc).encode()).hexdigest() for name, doc in task.bases.items()}
+
+
+def group_of(task: Task, p0: Point, bkeys: dict[str, str]) -> Group:
+    """The shared part of ``p0``'s group (cached per base content and fixed overrides).
+
+    Raises
+    ------
+    ScenarioError
+        When ``p0``'s own scenario is invalid (the caller then reads every point in full).
+    """
+    fixed = {k: v for k, v in p0.overrides.items() if not batchable(k)}
+    key = f"{bkeys[p0.base]}:{p0.base}:{_key(sorted(fixed.items()))}"
+
+    def make() -> Group:
+        s0 = from_dict(point_doc(task, p0), source=p0.base)
+        if s0.plant.type != "rigid" or s0.drives is None or s0.trajectory is None:
+            return Group(key, s0, *(np.zeros(0),) * 5)
+        t = np.arange(s0.steps) * s0.T
+        return Group(key, s0, t, *s0.trajectory.sample(t))
+
+    return MEMOS["group"].get(key, make)  # type: ignore[no-any-return]
+
+
+def point_scenario(task: Task, g: Group, p: Point) -> Scenario:
+    """Point ``p``'s scenario: equal to ``from_dict(point_doc(task, p))`` (the property
+    ``tests/test_sweep_compose.py`` checks), computed by re-reading only ``[controller]`` and
+    ``[payload]`` (the only tables points of one group differ in) over the group's scenario.
+
+    Raises
+    ------
+    ScenarioError
+        As :func:`ijc_rt.scenario.from_dict` would for that document.
+    """
+    return _point(task, g, p)[0]
+
+
+def _point(task: Task, g: Group, p: Point) -> tuple[Scenario, str]:
+    """:func:`point_scenario` and the content key of the point's ``[controller]`` table."""
+    doc = point_doc(task, p)
+    src = g.s0.source
+    c_raw = doc.get("controller", {})
+    ck = _key(c_raw)
+    c = MEMOS["controller"].get((src, ck), lambda: parse_controller(c_raw, src))
+    pay = None
+    if "payload" in doc:
+        pk = _key(doc["payload"])
+        pay = MEMOS["payload"].get((src, pk, g.s0.duration), lambda: parse_payload(doc["payload"], g.s0.duration, src))
+    s = g.s0.replace(controller=c, payload=pay)
+    if s.plant.type != "vsa":
+        sat = None if c.sat_u is None else np.asarray(c.sat_u, float).tolist()
+        mk = (g.key, _key(sat), None if pay is None else (pay.time, pay.mass, pay.side))
+        MEMOS["meaning"].get(mk, lambda: meaning.check(s))
+    return s, ck
 
 
 def metric_table(s0: Scenario, scs: list[Scenario], log: Any, q_d: np.ndarray, t_from: np.ndarray) -> dict[str, np.ndarray]:
@@ -130,24 +257,46 @@ def _t_from(task: Task, s: Scenario) -> float:
     return float(task.metrics_from)
 
 
-def run_group(task: Task, pts: list[Point]) -> list[dict[str, Any]]:
+def _invalid(p: Point, exc: ScenarioError) -> dict[str, Any]:
+    return _row(p, "error", f"invalid scenario: {exc} (ScenarioError, reading the point's scenario)")
+
+
+def run_group(task: Task, pts: list[Point], bkeys: dict[str, str] | None = None) -> list[dict[str, Any]]:
     """One batched run of points sharing a signature (see the module docstring)."""
-    p0 = pts[0]
-    raw0 = apply(task.bases[p0.base], {k: v for k, v in p0.overrides.items() if not batchable(k)})
-    try:
-        s0 = from_dict(raw0, source=p0.base)
-    except ScenarioError as exc:
-        return [_row(p, "error", f"invalid scenario: {exc}") for p in pts]
+    bkeys = bkeys if bkeys is not None else base_keys(task)
     rows: list[dict[str, Any]] = []
     scs: list[tuple[Point, Scenario]] = []
-    for p in pts:
-        try:
-            scs.append((p, _scenario(p, raw0, s0)))
-        except ScenarioError as exc:
-            rows.append(_row(p, "error", f"invalid scenario: {exc}"))
+    ckeys: dict[int, str] = {}
+    try:
+        g = group_of(task, pts[0], bkeys)
+    except ScenarioError:              # the first point is invalid: read every point in full
+        g = None
+        for p in pts:
+            try:
+                s_full = from_dict(point_doc(task, p), source=p.base)
+            except ScenarioError as exc:
+                rows.append(_invalid(p, exc))
+                continue
+            if g is None:
+                g = group_of(task, p, bkeys)
+            scs.append((p, s_full))
+            ckeys[p.id] = _key(point_doc(task, p).get("controller", {}))
+        if g is None:
+            return rows
+    else:
+        for p in pts:
+            try:
+                s_p, ckeys[p.id] = _point(task, g, p)
+                scs.append((p, s_p))
+            except ScenarioError as exc:
+                rows.append(_invalid(p, exc))
     if not scs:
         return rows
+    s0 = g.s0
     c0 = s0.controller
+    if s0.plant.type != "rigid":
+        return rows + [_row(p, "error", f"plant.type = {s0.plant.type!r}: sweeps run rigid-arm scenarios only "
+                                        f"(at sweep/batch.py in run_group)") for p, _ in scs]
     if c0.target != "host":
         return rows + [_row(p, "error", "controller.target = 'pil' is not run by sweeps (host only)")
                        for p, _ in scs]
@@ -161,42 +310,28 @@ def run_group(task: Task, pts: list[Point]) -> list[dict[str, Any]]:
         return rows
     assert s0.drives is not None and s0.trajectory is not None and s0.sensors is not None
     N = s0.steps
-    t = np.arange(N) * s0.T
-    q_d, qd_d, qdd_d, jerk_d = s0.trajectory.sample(t)
+    t, q_d, qd_d, qdd_d, jerk_d = g.t, g.q_d, g.qd_d, g.qdd_d, g.jerk_d
     gear = np.asarray(s0.drives.gear, float)
-    cache_b: dict[Any, np.ndarray] = {}
-    cache_cfg: dict[Any, Any] = {}
-    cache_ff: dict[Any, np.ndarray] = {}
     ok: list[tuple[Point, Scenario]] = []
     cfgs: list[Any] = []
     ffs: list[np.ndarray] = []
     for p, s in scs:
         c = s.controller
-        kb = (c.inertia_average, c.design_inertia_scale.tobytes())
-        if kb not in cache_b:
-            cache_b[kb] = effective_inertia(s, q_d)
-        b_bar = cache_b[kb]
-        kc = (pickle.dumps(c), b_bar.tobytes())
+        kb = (g.key, c.inertia_average, c.design_inertia_scale.tobytes())
+        b_bar = MEMOS["b_bar"].get(kb, lambda: effective_inertia(s, q_d))
+        kc = (g.key, ckeys[p.id], b_bar.tobytes())
         try:
-            if kc not in cache_cfg:
-                try:
-                    cache_cfg[kc] = servo_configs(s, b_bar)[0]
-                except ScenarioError as exc:
-                    cache_cfg[kc] = exc
-            got = cache_cfg[kc]
-            if isinstance(got, ScenarioError):
-                raise got
+            got = MEMOS["design"].get(kc, lambda: servo_configs(s, b_bar)[0])
             if any(cf.scheme == "adaptive" for cf in got) and s.sensors.tach is None:
                 raise ScenarioError("sensors.tach_bits", 0, "the adaptive loop needs a tachometer")
         except ScenarioError as exc:
             rows.append(_row(p, "refused", f"design check: [{exc.key}] {exc.why}"))
             continue
-        kf = (b_bar.tobytes(), c.computed_torque)
-        if kf not in cache_ff:
-            cache_ff[kf] = computed_torque_voltage(s.arm, s.drives, b_bar, q_d, qd_d, qdd_d, c.computed_torque)
+        kf = (g.key, b_bar.tobytes(), c.computed_torque)
+        ffs.append(MEMOS["ff"].get(kf, lambda: computed_torque_voltage(s.arm, s.drives, b_bar, q_d, qd_d, qdd_d,
+                                                                       c.computed_torque)))
         ok.append((p, s))
         cfgs += got
-        ffs.append(cache_ff[kf])
     if not ok:
         return rows
     from ..servo import ServoBank
@@ -239,14 +374,16 @@ def run_group(task: Task, pts: list[Point]) -> list[dict[str, Any]]:
 
 def run_chunk(task: Task) -> list[dict[str, Any]]:
     """Run a chunk: one batched run per signature group; a group that raises becomes error
-    rows carrying the exception, the other groups still run.  Rows are ordered by point id."""
+    rows carrying the exception's type, message and where it was raised (:func:`describe`),
+    the other groups still run.  Rows are ordered by point id."""
     groups: dict[str, list[Point]] = {}
     for p in task.points:
         groups.setdefault(p.signature(), []).append(p)
+    bkeys = base_keys(task)
     rows: list[dict[str, Any]] = []
     for pts in groups.values():
         try:
-            rows += run_group(task, pts)
+            rows += run_group(task, pts, bkeys)
         except Exception as exc:  # noqa: BLE001 - recorded per row, the sweep goes on
-            rows += [_row(p, "error", f"{type(exc).__name__}: {exc}") for p in pts]
+            rows += [_row(p, "error", describe(exc)) for p in pts]
     return sorted(rows, key=lambda r: r["point"])

@@ -6,26 +6,35 @@ Results are handed to ``on_result`` in the client process as each chunk finishes
 store writes them there, so workers need no shared file system).  A worker that dies
 mid-chunk is handled by the Dask scheduler: the chunk is rerun on another worker.  A chunk
 whose task raises yields error rows (the exception's text) and the sweep goes on.
-Ctrl-C cancels the outstanding futures and returns; finished chunks are kept.
+Ctrl-C cancels the outstanding futures and returns; finished chunks are kept.  The local
+cluster's worker processes are started with SIGINT ignored (the terminal sends Ctrl-C to the
+whole process group): only this process sees it, so an interrupted run prints no worker
+tracebacks.
 """
 from __future__ import annotations
 
 import logging
 import os
+import signal
 import sys
+import threading
 import time
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 from typing import Any, Callable
 
-from .batch import Task, run_chunk
+from .batch import Task, describe, run_chunk
 
 Rows = list[dict[str, Any]]
+#: row statuses of scenarios that were simulated (the throughput counts these only)
+SIMULATED = ("ok", "faulted")
 
 
 @dataclass
 class Stats:
-    """What ran: ``computed`` chunks, ``scenarios`` in them, ``wall_s``, ``interrupted``,
-    ``workers`` (0 = in process), ``scheduler`` address and ``skipped`` (chunks already done)."""
+    """What ran: ``computed`` chunks, ``scenarios`` in them, of which ``simulated`` (rows
+    ``ok`` or ``faulted``: the throughput counts these), ``wall_s``, ``interrupted``,
+    ``workers`` (0 = in process), ``scheduler`` address, ``skipped`` (chunks already done) and
+    ``recomputed`` (damaged chunk files that were run again)."""
 
     computed: int = 0
     scenarios: int = 0
@@ -34,14 +43,19 @@ class Stats:
     workers: int = 0
     scheduler: str = ""
     skipped: int = 0
+    simulated: int = 0
+    recomputed: list[str] = field(default_factory=list)
 
 
 class Progress:
-    """A one-line progress bar on stderr: chunks done, scenarios/s, ETA."""
+    """A one-line progress bar on stderr (``\\r`` redraws): chunks done, scenarios/s, ETA; only
+    when the stream is a terminal (a log file or a pipe gets no progress lines)."""
 
     def __init__(self, total_chunks: int, total_scenarios: int, enabled: bool, stream: Any = None) -> None:
-        self.n, self.total, self.enabled = total_chunks, total_scenarios, enabled
         self.stream = stream or sys.stderr
+        tty = getattr(self.stream, "isatty", None)
+        self.n, self.total = total_chunks, total_scenarios
+        self.enabled = bool(enabled and tty is not None and tty())
         self.t0 = time.perf_counter()
         self.done = self.sc = 0
 
@@ -75,7 +89,7 @@ def _serial(tasks: list[Task], on_result: Callable[[Task, Rows], None], prog: Pr
         try:
             rows = run_chunk(task)
         except Exception as exc:  # noqa: BLE001 - recorded as rows, the sweep goes on
-            rows = error_rows(task, f"{type(exc).__name__}: {exc}")
+            rows = error_rows(task, describe(exc))
         on_result(task, rows)
         st.computed += 1
         st.scenarios += len(task.points)
@@ -95,8 +109,14 @@ def _dask(tasks: list[Task], workers: int | None, scheduler: str | None, on_resu
             client = Client(scheduler)
         else:
             n = workers or os.cpu_count() or 1
-            cluster = LocalCluster(n_workers=n, threads_per_worker=1, processes=True, dashboard_address=None,
-                                   silence_logs=logging.ERROR)
+            main = threading.current_thread() is threading.main_thread()
+            old = signal.signal(signal.SIGINT, signal.SIG_IGN) if main else None
+            try:                   # the workers inherit SIGINT ignored; this process keeps Ctrl-C
+                cluster = LocalCluster(n_workers=n, threads_per_worker=1, processes=True, dashboard_address=None,
+                                       silence_logs=logging.ERROR)
+            finally:
+                if old is not None:
+                    signal.signal(signal.SIGINT, old)
             client = Client(cluster)
     st.workers = len(client.scheduler_info()["workers"])
     st.scheduler = str(client.scheduler.address)
@@ -109,7 +129,7 @@ def _dask(tasks: list[Task], workers: int | None, scheduler: str | None, on_resu
             try:
                 rows = fut.result()
             except Exception as exc:  # noqa: BLE001 - the task raised or its workers kept dying
-                rows = error_rows(task, f"{type(exc).__name__}: {exc}")
+                rows = error_rows(task, describe(exc) + " on a Dask worker")
             on_result(task, rows)
             st.computed += 1
             st.scenarios += len(task.points)
@@ -117,12 +137,29 @@ def _dask(tasks: list[Task], workers: int | None, scheduler: str | None, on_resu
             fut.release()
     except KeyboardInterrupt:
         st.interrupted = True
-        client.cancel(futs)
+        _quietly(client.cancel, futs)
     finally:
         if own:
-            client.close()
+            _quietly(client.close)
             if cluster is not None:
-                cluster.close()
+                _quietly(cluster.close)
+
+
+def _quietly(f: Callable[..., Any], *args: Any) -> None:
+    """Shut down with Ctrl-C held off and the distributed loggers silent (a second Ctrl-C
+    or a worker that went away mid-shutdown must not print tracebacks)."""
+    main = threading.current_thread() is threading.main_thread()
+    old = signal.signal(signal.SIGINT, signal.SIG_IGN) if main else None
+    level = logging.getLogger("distributed").level
+    logging.getLogger("distributed").setLevel(logging.CRITICAL)
+    try:
+        f(*args)
+    except Exception:  # noqa: BLE001 - shutting down: nothing left to save
+        pass
+    finally:
+        logging.getLogger("distributed").setLevel(level)
+        if old is not None:
+            signal.signal(signal.SIGINT, old)
 
 
 def execute(tasks: list[Task], on_result: Callable[[Task, Rows], None], workers: int | None = None,

@@ -7,7 +7,6 @@ keys and domains as scenario files) before anything starts.
 """
 from __future__ import annotations
 
-import copy
 import hashlib
 import itertools
 import json
@@ -17,13 +16,13 @@ from typing import Any
 
 import numpy as np
 
-from ..scenario import ScenarioError, from_dict
+from ..scenario import ScenarioError
 from ..scenario.reader import Table
 from ..scenario.schema import TABLES
 from ..scenario.schema import key as schema_key
 from .spec import Axis, SweepError, SweepSpec
 
-PLAN_VERSION = 1
+PLAN_VERSION = 2
 #: keys that may differ between the scenarios of ONE batched run (servo configs, payload mass);
 #: any other override splits a chunk into groups that run separately
 BATCH_PREFIXES = ("controller.",)
@@ -37,18 +36,37 @@ def batchable(path: str) -> bool:
 
 
 def apply(raw: dict[str, Any], overrides: dict[str, Any]) -> dict[str, Any]:
-    """A deep copy of the TOML document ``raw`` with dotted-path ``overrides`` set
-    (``"controller.adaptive.lam"`` -> ``raw["controller"]["adaptive"]["lam"]``)."""
-    out = copy.deepcopy(raw)
+    """The TOML document ``raw`` with dotted-path ``overrides`` set, in order
+    (``"controller.adaptive.lam"`` -> ``raw["controller"]["adaptive"]["lam"]``, tables created
+    where missing; a table value replaces the whole table): the document a user would write
+    with those values in one scenario file.
+
+    Neither ``raw`` nor the values are changed: the tables on each override's path are copied
+    (copy on write), everything else is shared with ``raw`` and ``overrides`` (the scenario
+    parser only reads documents).
+
+    Raises
+    ------
+    ScenarioError
+        When a path runs through a key of the base that is not a table.
+    """
+    out = dict(raw)
+    mine = {id(out)}                      # tables of ``out`` that are copies made here
     for path, v in overrides.items():
         parts = path.split(".")
         d = out
         for p in parts[:-1]:
-            nxt = d.setdefault(p, {})
-            if not isinstance(nxt, dict):
+            nxt = d.get(p)
+            if nxt is None:
+                nxt = {}
+            elif not isinstance(nxt, dict):
                 raise ScenarioError(path, v, f"{p!r} is not a table in the base scenario")
+            elif id(nxt) not in mine:
+                nxt = dict(nxt)
+            mine.add(id(nxt))
+            d[p] = nxt
             d = nxt
-        d[parts[-1]] = copy.deepcopy(v)
+        d[parts[-1]] = v
     return out
 
 
@@ -68,7 +86,11 @@ class Point:
     def signature(self) -> str:
         """Points with equal signatures can share one batched run."""
         fixed = {k: v for k, v in self.overrides.items() if not batchable(k)}
-        return json.dumps([self.base, sorted(fixed.items())], default=str)
+        sig: list[Any] = [self.base, sorted(fixed.items())]
+        pay = sorted(k for k in self.overrides if k.startswith("payload."))
+        if pay:                  # with and without a payload override do not share a run
+            sig.append(pay)
+        return json.dumps(sig, default=str)
 
 
 def _draw(a: Axis, rng: np.random.Generator) -> float:
@@ -138,30 +160,65 @@ def _domain(path: str, v: Any) -> None:
     Table({k.name: v}, k.table, "").get(k.name)
 
 
+def _runnable(s: Any, field: str, value: Any, src: str) -> None:
+    """Refuse, before anything runs, a scenario kind sweeps do not run (soft joints, PIL)."""
+    if s.plant.type != "rigid":
+        raise SweepError(field, value, f"plant.type = {s.plant.type!r} (a soft-joint scenario): sweeps run "
+                                       f"rigid-arm scenarios only; run it alone with `ijc-rt run`", src)
+    if s.controller.target != "host":
+        raise SweepError(field, value, f"controller.target = {s.controller.target!r}: sweeps run on the host "
+                                       f"only (the PIL target runs one scenario at a time with `ijc-rt run`)", src)
+
+
 def check(spec: SweepSpec, pts: list[Point]) -> None:
-    """Check every axis value before anything runs: each grid value and each variant with the
-    base and ``[set]`` through the scenario parser, every Monte Carlo draw against its key's
-    domain, and the extreme draws through the parser.
+    """Check every axis value before anything runs: each variant combination with the base and
+    ``[set]`` through the scenario parser, then each grid value (with that combination) and
+    the extreme Monte Carlo draws as the point's scenario, every draw against its key's domain.
+    Soft-joint and PIL scenarios are refused (sweeps run rigid arms on the host), and so is a
+    chunk too large for the memory.
+
+    A point's scenario is read as the sweep engine reads it (:func:`ijc_rt.sweep.batch.point_scenario`:
+    only the ``[controller]``/``[payload]`` tables of a value of those re-read), which equals the
+    full scenario parse; the parsed groups stay cached for the run in this process.
 
     Raises
     ------
     SweepError
-        ``axes.<name>`` (or ``set.<key>``) with the value and the scenario parser's reason.
+        ``axes.<name>`` (or ``set.<key>``, ``sweep.base``, ``sweep.chunk``) with the value and the reason.
     """
-    src = spec.source
+    from ..scenario.resources import check_memory
+    from . import batch as Bt
 
-    def parse(base: str, ov: dict[str, Any], field: str, value: Any) -> None:
+    src = spec.source
+    task = Bt.Task(-1, [], spec.bases, spec.metrics, spec.metrics_from)
+    bkeys = Bt.base_keys(task)
+
+    def scenario(base: str, ov: dict[str, Any], field: str, value: Any, ref: dict[str, Any] | None = None) -> Any:
+        p = Point(-1, {}, base, ov, -1, -1)
         try:
-            from_dict(apply(spec.bases[base], ov), source=f"{base} + sweep")
+            if ref is not None:          # a value of a batchable key: read as the engine does
+                g = Bt.group_of(task, Point(-1, {}, base, ref, -1, -1), bkeys)
+                s = Bt.point_scenario(task, g, p)
+            else:
+                s = Bt.group_of(task, p, bkeys).s0
         except ScenarioError as exc:
-            raise SweepError(field, value, str(exc), src) from None
+            msg = str(exc)
+            msg = msg[len(base) + 2:] if msg.startswith(f"{base}: ") else msg
+            raise SweepError(field, value, f"{base} + sweep: {msg}", src) from None
+        _runnable(s, field, value, src)
+        return s
 
     for k, v in spec.set.items():
         try:
             _domain(k, v)
         except ScenarioError as exc:
             raise SweepError(f"set.{k}", v, exc.why, src) from None
-    parse(spec.base, dict(spec.set), "set", spec.set)
+    s_set = scenario(spec.base, dict(spec.set), "set" if spec.set else "sweep.base",
+                     spec.set if spec.set else spec.base)
+    try:
+        check_memory(s_set.duration, s_set.T, min(spec.chunk, max(len(pts), 1)), None)
+    except ScenarioError as exc:
+        raise SweepError("sweep.chunk", spec.chunk, f"a chunk of this size is too large: {exc.why}", src) from None
     variants = [a for a in spec.axes if a.kind == "variant"]
     plain = [a for a in spec.axes if a.kind != "variant"]
     for vv in itertools.product(*[a.values for a in variants]) if variants else [()]:
@@ -177,17 +234,17 @@ def check(spec: SweepSpec, pts: list[Point]) -> None:
                 except ScenarioError as exc:
                     raise SweepError(f"axes.{a.name}", v["name"], f"set.{k}: {exc}", src) from None
         field = "axes." + "/".join(a.name for a in variants) if variants else "set"
-        parse(base, ov, field, names or spec.set)
+        scenario(base, ov, field, names or spec.set)
         for a in plain:
             if a.name in ignored:
                 continue
             if a.kind == "grid":
-                for x in a.values:
+                values = list(a.values)
+                for x in values:
                     try:
                         _domain(a.name, x)
                     except ScenarioError as exc:
                         raise SweepError(f"axes.{a.name}", x, exc.why, src) from None
-                    parse(base, {**ov, a.name: x}, f"axes.{a.name}", x)
             else:
                 draws = [p.overrides[a.name] for p in pts]
                 for x in draws:
@@ -195,8 +252,9 @@ def check(spec: SweepSpec, pts: list[Point]) -> None:
                         _domain(a.name, x)
                     except ScenarioError as exc:
                         raise SweepError(f"axes.{a.name}", x, f"a draw of {a.dist}: {exc.why}", src) from None
-                for x in (min(draws), max(draws)):
-                    parse(base, {**ov, a.name: x}, f"axes.{a.name}", x)
+                values = [min(draws), max(draws)]
+            for x in values:
+                scenario(base, {**ov, a.name: x}, f"axes.{a.name}", x, ref=ov if batchable(a.name) else None)
 
 
 @dataclass
@@ -209,8 +267,9 @@ class Chunk:
 
 
 def plan_hash(spec: SweepSpec, pts: list[Point]) -> str:
-    """SHA-256 of everything that determines the results (bases, points, metrics, chunking)."""
-    doc = {"version": PLAN_VERSION, "bases": spec.bases, "chunk": spec.chunk, "metrics": spec.metrics,
+    """SHA-256 of everything that determines the results (bases, points, metrics); the chunk
+    size is not part of it (it is part of each chunk's hash)."""
+    doc = {"version": PLAN_VERSION, "bases": spec.bases, "metrics": spec.metrics,
            "metrics_from": spec.metrics_from,
            "points": [(p.id, p.base, sorted(p.overrides.items()), p.seed, p.sample) for p in pts]}
     return hashlib.sha256(json.dumps(doc, sort_keys=True, default=repr).encode()).hexdigest()
@@ -224,6 +283,6 @@ def chunks(spec: SweepSpec, pts: list[Point]) -> tuple[str, list[Chunk]]:
     out = []
     for i in range(0, len(order), spec.chunk):
         part = order[i:i + spec.chunk]
-        ch = hashlib.sha256(f"{h}:{i // spec.chunk}:{[p.id for p in part]}".encode()).hexdigest()[:16]
+        ch = hashlib.sha256(f"{h}:{spec.chunk}:{i // spec.chunk}:{[p.id for p in part]}".encode()).hexdigest()[:16]
         out.append(Chunk(i // spec.chunk, part, ch))
     return h, out

@@ -1,0 +1,116 @@
+"""The sweep engine against a plain batched run of the same scenarios, in ONE process.
+
+    .venv/bin/python bench/sweep_engine.py [--masses 20] [--zetas 100] [--chunk 500] [--repeat 1]
+
+A Stanford 5.2 sweep (payload mass x zeta grid, 1.5 s each) through ``ijc_rt.sweep.run_sweep``
+with ``workers=1`` (the up-front check, the chunks, the Parquet files, the merged result), and
+the same scenarios as plain batched runs: ``ijc_rt.scenario.run(s, batch=B)`` of the base
+scenario for every chunk of B (one design per chunk, no per-point work: the fastest the rig
+runs these scenarios).  Both measured in this process, one after the other, by process CPU
+time (the figure that does not depend on the other load of a shared machine) and wall time.
+
+Prints both throughputs in scenarios per CPU-second and the ratio engine / batched (target
+>= 0.80), with the load average before and after.  A benchmark, not a test: nothing here
+asserts a speed.
+"""
+from __future__ import annotations
+
+import argparse
+import json
+import sys
+import tempfile
+import time
+import warnings
+from pathlib import Path
+from typing import Any
+
+ROOT = Path(__file__).resolve().parent.parent
+sys.path.insert(0, str(ROOT))
+
+
+def loadavg() -> list[str]:
+    """1/5/15-minute load averages (empty where /proc/loadavg is missing)."""
+    p = Path("/proc/loadavg")
+    return p.read_text().split()[:3] if p.exists() else []
+
+
+def spec_doc(masses: int, zetas: int, chunk: int) -> dict[str, Any]:
+    """The sweep: ``masses`` payload masses x ``zetas`` damping ratios on thesis 5.2."""
+    import numpy as np
+
+    ms = [float(m) for m in np.round(np.linspace(0.1, 5.0, masses), 6)]
+    zs = [float(z) for z in np.round(np.linspace(0.7, 0.9, zetas), 6)]
+    return {"sweep": {"name": "bench_engine", "base": "thesis_5_2", "chunk": chunk,
+                      "metrics": ["cart_max_err", "max_err"]},
+            "set": {"payload": {"time": 0.5, "mass": 1.0}},
+            "axes": {"payload.mass": ms, "controller.zeta": zs}}
+
+
+def engine(doc: dict[str, Any]) -> dict[str, float]:
+    """``run_sweep`` in process, from the parsed sweep file to ``results.parquet``."""
+    from ijc_rt.sweep import parse, run_sweep
+
+    with tempfile.TemporaryDirectory() as d:
+        t0, c0 = time.perf_counter(), time.process_time()
+        st = run_sweep(parse(json.loads(json.dumps(doc)), source="bench_engine.toml"), d, workers=1, progress=False)
+        wall, cpu = time.perf_counter() - t0, time.process_time() - c0
+    return {"scenarios": st.scenarios, "wall_s": wall, "cpu_s": cpu}
+
+
+def batched(doc: dict[str, Any]) -> dict[str, float]:
+    """The same number of scenarios as plain batched runs of the base scenario, chunk by chunk."""
+    from ijc_rt import scenario as S
+
+    raw = S.parse.merge_variant(__import__("tomllib").loads((S.SCENARIO_DIR / "thesis_5_2.toml").read_text()))
+    raw["payload"] = dict(doc["set"]["payload"])
+    s = S.from_dict(raw, source="thesis_5_2")
+    n = len(doc["axes"]["payload.mass"]) * len(doc["axes"]["controller.zeta"])
+    B = doc["sweep"]["chunk"]
+    sizes = [B] * (n // B) + ([n % B] if n % B else [])
+    t0, c0 = time.perf_counter(), time.process_time()
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore")
+        for b in sizes:
+            S.run(s, batch=b, progress=False)
+    return {"scenarios": n, "wall_s": time.perf_counter() - t0, "cpu_s": time.process_time() - c0}
+
+
+def main(argv: list[str] | None = None) -> int:
+    ap = argparse.ArgumentParser(description=__doc__.split("\n")[0])
+    ap.add_argument("--masses", type=int, default=20)
+    ap.add_argument("--zetas", type=int, default=100)
+    ap.add_argument("--chunk", type=int, default=500)
+    ap.add_argument("--repeat", type=int, default=1, help="alternate the two measurements this many times")
+    ap.add_argument("--json", action="store_true")
+    a = ap.parse_args(argv)
+    for k in ("masses", "zetas", "chunk", "repeat"):
+        if getattr(a, k) < 1:
+            ap.error(f"--{k} must be >= 1, got {getattr(a, k)}")
+    doc = spec_doc(a.masses, a.zetas, a.chunk)
+    import ijc_rt.sweep.batch  # noqa: F401  imports before the clock
+    load0 = loadavg()
+    runs = []
+    for _ in range(a.repeat):
+        e, b = engine(doc), batched(doc)
+        runs.append({"engine": e, "batched": b,
+                     "ratio_cpu": (e["scenarios"] / e["cpu_s"]) / (b["scenarios"] / b["cpu_s"]),
+                     "ratio_wall": (e["scenarios"] / e["wall_s"]) / (b["scenarios"] / b["wall_s"])})
+    res = {"masses": a.masses, "zetas": a.zetas, "chunk": a.chunk, "runs": runs,
+           "loadavg_before": load0, "loadavg_after": loadavg()}
+    if a.json:
+        print(json.dumps(res, indent=2))
+        return 0
+    n = runs[0]["engine"]["scenarios"]
+    print(f"sweep engine vs plain batched run: {n} Stanford 5.2 scenarios ({a.masses} payloads x {a.zetas} zeta), "
+          f"chunks of {a.chunk}, one process; load {' '.join(load0)} before, {' '.join(res['loadavg_after'])} after")
+    print(f"{'':>8} {'engine sc/CPU-s':>16} {'batched sc/CPU-s':>17} {'ratio (CPU)':>12} {'ratio (wall)':>13}")
+    for i, r in enumerate(runs):
+        e, b = r["engine"], r["batched"]
+        print(f"{'run ' + str(i + 1):>8} {e['scenarios'] / e['cpu_s']:>16.0f} {b['scenarios'] / b['cpu_s']:>17.0f} "
+              f"{r['ratio_cpu']:>12.2f} {r['ratio_wall']:>13.2f}")
+    print("target: engine >= 0.80 x the batched run (ratio by CPU time)")
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())
