@@ -23,7 +23,7 @@ from firmware_sim.rig import Reference, run_loop
 from firmware_sim.stanford import stanford_cube_payload
 
 from ..control.feedforward import computed_torque_voltage
-from ..metrics import FAULT_MASK, SAT_MASK
+from ..design.metrics import FAULT_MASK, SAT_MASK
 from ..scenario import Scenario, ScenarioError, effective_inertia, from_dict, run, servo_configs
 from ..scenario import meaning
 from ..scenario.parse import parse_controller, parse_payload
@@ -334,7 +334,7 @@ def run_group(task: Task, pts: list[Point], bkeys: dict[str, str] | None = None)
         cfgs += got
     if not ok:
         return rows
-    from ..servo import ServoBank
+    from ..core.servo import ServoBank
 
     B = len(ok)
     plant = ManipulatorPlant(s0.arm, s0.drives, batch=B, dt_control=s0.T, substep=s0.substep, q0=q_d[0],
