@@ -1,5 +1,7 @@
 """ijc-rt sweep on the real engine: Dask LocalCluster (2 worker processes) vs in process,
-a killed worker, resume, error rows, the up-front check (issue 15)."""
+a killed worker, resume, error rows, the up-front check; results that are verified when read
+(checksums), one plan per output directory (lock), option domains, exit statuses, a clean
+Ctrl-C on Dask."""
 from __future__ import annotations
 
 import math
@@ -95,20 +97,27 @@ def test_dask_two_workers_equal_serial_bit_for_bit(client, serial, tmp_path):
     assert same(load_results(tmp_path).to_pylist(), serial)
 
 
-def test_killed_worker_chunk_is_recomputed_every_row_once(client, serial, tmp_path):
-    pids = client.run(os.getpid)
-    killed: list[int] = []
+def test_killed_worker_chunk_is_recomputed_every_row_once(serial, tmp_path):
+    # a cluster of its own: the killed worker's restart is not waited for (no wall-time
+    # bound that a loaded machine exceeds), and the shared cluster keeps its two workers
+    import logging
 
-    def on_chunk(i: int, path: Path) -> None:
-        if not killed:                   # the other worker is busy with a chunk right now
-            pid = next(p for p in pids.values() if p != os.getpid())
-            os.kill(pid, signal.SIGKILL)
-            killed.append(pid)
+    from distributed import Client, LocalCluster
 
-    st = run_sweep(small(chunk=1), tmp_path, client=client, progress=False, on_chunk=on_chunk)
-    assert killed and st.computed == 12
-    client.wait_for_workers(2, timeout=30)
-    assert killed[0] not in client.run(os.getpid).values()
+    with LocalCluster(n_workers=2, threads_per_worker=1, processes=True, dashboard_address=None,
+                      silence_logs=logging.CRITICAL) as cluster, Client(cluster) as client:
+        pids = client.run(os.getpid)
+        killed: list[int] = []
+
+        def on_chunk(i: int, path: Path) -> None:
+            if not killed:                   # the other worker is busy with a chunk right now
+                pid = next(p for p in pids.values() if p != os.getpid())
+                os.kill(pid, signal.SIGKILL)
+                killed.append(pid)
+
+        st = run_sweep(small(chunk=1), tmp_path, client=client, progress=False, on_chunk=on_chunk)
+        assert killed and st.computed == 12
+        assert killed[0] not in client.run(os.getpid).values()   # the workers that answer now
     rows = load_results(tmp_path).to_pylist()
     assert sorted(r["point"] for r in rows) == list(range(12))
     assert same(rows, serial)

@@ -71,8 +71,10 @@ def text(spec: SweepSpec, tab: pa.Table, stats: Any = None) -> str:
              f"Base scenario `{spec.base}`; {len(rows)} scenarios; status: "
              + ", ".join(f"{k} {v}" for k, v in sorted(st.items())) + ".", ""]
     if stats is not None and stats.computed:
+        sim = getattr(stats, "simulated", stats.scenarios)
         lines += [f"This run: {stats.computed} chunks computed, {stats.skipped} resumed, {stats.scenarios} "
-                  f"scenarios in {stats.wall_s:.1f} s ({stats.scenarios / max(stats.wall_s, 1e-9):.1f} scenarios/s, "
+                  f"scenarios in {stats.wall_s:.1f} s, of which {sim} simulated ({sim / max(stats.wall_s, 1e-9):.1f} "
+                  f"simulated scenarios/s; rows refused or in error are not counted; "
                   f"{stats.workers or 'no'} Dask workers).", ""]
     bad = [r for r in rows if r["status"] != "ok"]
     if any(a.kind == "dist" for a in spec.axes):
