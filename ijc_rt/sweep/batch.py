@@ -34,10 +34,10 @@ from .plan import Point, apply, batchable
 class Memo:
     """A process-wide cache (a Dask worker keeps it across the chunks it runs) keyed by the
     inputs of what it holds; emptied when it reaches ``size`` entries.  A raised
-    :class:`ScenarioError` is cached like a value and raised again."""
+    :class:`ScenarioError` is cached like a value and raised again (unless ``errors=False``)."""
 
-    def __init__(self, size: int = 4096) -> None:
-        self.size, self.data = size, {}  # type: ignore[var-annotated]
+    def __init__(self, size: int = 4096, errors: bool = True) -> None:
+        self.size, self.data, self.errors = size, {}, errors  # type: ignore[var-annotated]
         self.hits = self.misses = 0
 
     def get(self, key: Any, make: Any) -> Any:
@@ -52,6 +52,8 @@ class Memo:
             try:
                 got = make()
             except ScenarioError as exc:
+                if not self.errors:
+                    raise
                 got = exc
             self.data[key] = got
         if isinstance(got, ScenarioError):
@@ -61,7 +63,10 @@ class Memo:
 
 #: the caches of this process: group scenarios, tables re-read per point, meaning checks,
 #: effective inertias, servo designs (with their sampled-data checks) and feedforward voltages
-MEMOS = {name: Memo() for name in ("group", "controller", "payload", "meaning", "b_bar", "design", "ff")}
+MEMOS = {name: Memo() for name in ("controller", "payload", "meaning", "b_bar", "design", "ff")}
+#: a group's key leaves out its first point's own controller/payload values, which may be
+#: what makes that point invalid: a failed group is not cached (the next first point may pass)
+MEMOS["group"] = Memo(errors=False)
 
 
 def clear_caches() -> None:
