@@ -207,3 +207,28 @@ def test_shipped_sweeps_load_by_name_and_pass_the_check(name):
     spec = load_spec(name)
     plan, chs = prepare(spec)
     assert len(plan) == 64 and sum(len(c.points) for c in chs) == len(points(spec))
+
+
+def test_ctrl_c_on_dask_is_one_line_and_exit_130(tmp_path):
+    """SIGINT to the whole process group (what a terminal's Ctrl-C does) once a chunk is
+    written: no worker traceback, the one-line message, exit 130, the chunk kept."""
+    import subprocess
+    import sys
+    import time
+
+    f = tmp_path / "long.toml"
+    f.write_text(SMALL.replace("CHUNK", "1").replace("[10.0, 15.0, 20.0]", "[10.0, 12.0, 14.0, 16.0, 18.0, 20.0]"))
+    out = tmp_path / "out"
+    p = subprocess.Popen([sys.executable, "-m", "ijc_rt", "sweep", str(f), "--out", str(out), "--workers", "2",
+                          "--quiet"], stderr=subprocess.PIPE, text=True, start_new_session=True,
+                         env={**os.environ, "PYTHONPATH": str(Path(__file__).resolve().parents[1])})
+    while p.poll() is None and not list((out / "chunks").glob("chunk-*.parquet")):
+        time.sleep(0.1)                     # a condition, not a wall-time bound
+    assert p.poll() is None, p.stderr.read()
+    os.killpg(p.pid, signal.SIGINT)
+    rc, err = p.wait(), p.stderr.read()
+    assert rc == 130, err
+    assert "Traceback" not in err and "KeyboardInterrupt" not in err, err
+    assert err.strip().splitlines()[-1].startswith("ijc-rt sweep: interrupted;"), err
+    assert len(err.strip().splitlines()) <= 2, err
+    assert list((out / "chunks").glob("chunk-*.parquet"))
