@@ -33,14 +33,71 @@ from typing import Any
 
 from ..scenario import SCENARIO_DIR
 
-SWEEP_KEYS = {"name", "description", "base", "chunk", "samples", "seed", "metrics", "metrics_from"}
+#: the keys of ``[sweep]``: key -> (type, default, meaning); docs/sweeps.md's table is generated from it
+SWEEP_FIELDS: dict[str, tuple[str, str, str]] = {
+    "name": ("string", "the file stem", "the sweep's name (default output directory out/sweeps/<name>)"),
+    "description": ("string", '""', "one line for report.md"),
+    "base": ("string", "required", "the base scenario: a shipped name (thesis_5_3) or a path relative to the file"),
+    "chunk": ("integer >= 1", "50", "scenarios per chunk: one batched run, one Dask task, one Parquet file"),
+    "samples": ("integer >= 0", "0", "Monte Carlo samples per grid point (>= 1 with a distribution axis)"),
+    "seed": ("integer >= 0", "0", "Monte Carlo seed: sample i is drawn from numpy.random.default_rng([seed, i])"),
+    "metrics": ("list of metric names", '["max_err", "cart_max_err"]', "the result columns (table below)"),
+    "metrics_from": ('time >= 0 [s] or "learn_time"', "0.0", "start of the metric window; \"learn_time\": after "
+                     "each point's adaptive learning period (0 for fixed-gain points)"),
+}
+SWEEP_KEYS = set(SWEEP_FIELDS)
 DISTS = {"uniform": ("lo", "hi"), "loguniform": ("lo", "hi"), "normal": ("mean", "std")}
+#: the fields of a distribution axis: field -> meaning
+DIST_FIELDS: dict[str, str] = {
+    "dist": '"uniform" (lo, hi), "loguniform" (lo > 0, hi) or "normal" (mean, std > 0)',
+    "lo, hi": "bounds of uniform/loguniform draws; for normal, optional clipping bounds",
+    "mean, std": "of a normal distribution",
+    "integer": "true: every draw rounded to an integer (an integer key such as sensors.encoder_cpr)",
+}
+#: the fields of one variant of a variant axis: field -> meaning
+VARIANT_FIELDS: dict[str, str] = {
+    "name": "required, unique: the value recorded in the axis column",
+    "set": "a table of overrides (dotted scenario keys) applied on top of [set] for this variant",
+    "base": "another base scenario for this variant (a shipped name or a path)",
+    "ignore": "names of other axes this variant does not depend on: taken once, recorded as empty",
+}
+#: the keys of ``[report]``: key -> meaning
+REPORT_FIELDS: dict[str, str] = {
+    "metric": "the metric column plotted (default: the first metric column)",
+    "by": "an axis: one heatmap panel / one line / one histogram per value of it",
+    "largest": "{axis = \"<grid axis>\", max = {<column> = bound, ...}}: per combination of the other grid "
+               "axes, the largest value of that axis whose run is ok and within every bound",
+}
 #: metric families (per joint ones expand to ``<name>_j1`` ..) and their units
 METRICS: dict[str, tuple[bool, str]] = {
     "max_err": (True, "rad, rad, m"), "rms_err": (True, "rad, rad, m"), "final_err": (True, "rad, rad, m"),
     "peak_voltage": (True, "V"), "sat_time": (True, "s"), "faults": (True, "samples"),
     "x_r_meas": (True, "- (V s/rad, motor side)"), "cart_max_err": (False, "m"),
 }
+#: what each metric family is
+METRIC_DOCS: dict[str, str] = {
+    "max_err": "largest |joint error| in the window, joint side",
+    "rms_err": "RMS joint error in the window, joint side",
+    "final_err": "joint error at the last sample",
+    "peak_voltage": "largest |applied motor voltage|",
+    "sat_time": "time the command spent saturated",
+    "faults": "samples with a fault bit set",
+    "x_r_meas": "measured disturbance rejection X_R = |V_d| / error area, per [[disturbance]] joint "
+                "(0.2 s before vs during the step)",
+    "cart_max_err": "largest gripper position error (Cartesian paths; NaN for joint-space paths)",
+}
+
+
+def metric_unit(column: str) -> str:
+    """The unit of a metric column (``max_err_j3`` -> ``m``)."""
+    fam, _, j = column.rpartition("_j")
+    if column in METRICS:
+        fam, j = column, ""
+    units = METRICS[fam][1]
+    if fam == "x_r_meas":
+        return units
+    parts = [u.strip() for u in units.split(",")]
+    return parts[int(j) - 1] if j and len(parts) == 3 else parts[0] if len(parts) == 1 else units
 SWEEP_DIR = Path(__file__).resolve().parent / "files"
 """The shipped sweep files (package data; ``sweeps/`` at the repository root holds the same)."""
 
@@ -229,10 +286,22 @@ def parse(raw: dict[str, Any], source: str = "<dict>", rel: Path | None = None) 
     rep = raw.get("report", {})
     if not isinstance(rep, dict):
         raise SweepError("report", rep, "must be a table", src)
+    for k in rep:
+        if k not in REPORT_FIELDS:
+            raise SweepError(f"report.{k}", rep[k], f"unknown key (allowed: {', '.join(sorted(REPORT_FIELDS))})", src)
+    if "by" in rep and rep["by"] not in names:
+        raise SweepError("report.by", rep["by"], f"not an axis ({sorted(names)})", src)
     spec = SweepSpec(name=str(sw.get("name", Path(source).stem)), description=str(sw.get("description", "")),
                      base=base, chunk=num("chunk", 50, 1), samples=samples, seed=num("seed", 0, 0),
                      metrics=list(metrics), metrics_from=mf if isinstance(mf, str) else float(mf), set=dict(sets),
                      axes=axes, report=dict(rep), source=src)
+    if "metric" in rep and rep["metric"] not in spec.columns:
+        raise SweepError("report.metric", rep["metric"], f"not a metric column ({spec.columns})", src)
+    lg = rep.get("largest")
+    if lg is not None:
+        if not isinstance(lg, dict) or lg.get("axis") not in names or set(lg) - {"axis", "max"} \
+                or not isinstance(lg.get("max", {}), dict) or any(m not in spec.columns for m in lg.get("max", {})):
+            raise SweepError("report.largest", lg, "must be {axis = <axis>, max = {<metric column> = bound}}", src)
     spec.bases[base] = _read_base(base, rel)
     for a in axes:
         for v in a.values if a.kind == "variant" else []:
