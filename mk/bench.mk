@@ -17,11 +17,13 @@ bench-smoke: $(STAMP)  ## the benchmark suite at tiny sizes (checks it runs; tim
 	@mkdir -p $(OUT)
 	$(PY) bench/run.py --smoke --out $(OUT)/bench_smoke.json
 
-# issue 15: the 10 000-scenario Stanford sweep, in process / 1 / 2 Dask workers at three chunk sizes
-# (about 5 minutes on 2 idle cores); rewrites the generated region of bench/README.md.
+# The sweep engine against a plain batched run of the same scenarios in one process (the ratio,
+# target >= 0.80), then the Dask scaling as work per CPU-second with the load printed (n scenarios,
+# in process / 1 / 2 workers per chunk size); rewrites the generated region of bench/README.md.
 SWEEP_BENCH_N ?= 10000
 SWEEP_BENCH_CHUNKS ?= 250 500 1000
 .PHONY: bench-sweep
-bench-sweep: $(STAMP)  ## 10 000-scenario Dask sweep speed-up (run on an idle machine) -> bench/sweep_dask.json + README region
+bench-sweep: $(STAMP)  ## sweep engine / batched-run ratio, then Dask work per CPU-s (1 vs 2 workers) -> bench/sweep_dask.json + README region
+	$(PY) bench/sweep_engine.py --repeat 2
 	$(PY) bench/sweep_dask.py --n $(SWEEP_BENCH_N) --chunk $(SWEEP_BENCH_CHUNKS) --out bench/sweep_dask.json
 	$(PY) bench/sweep_dask.py --readme bench/sweep_dask.json

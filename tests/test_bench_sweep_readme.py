@@ -26,15 +26,21 @@ def test_readme_region_is_the_json():
 
 def test_region_rewrite_replaces_only_the_region(tmp_path):
     m = _mod()
-    run = {"execute_s": 2.0, "chunks": 4, "prepare_s": 0.5, "worker_cpu_s": [2.0], "cpu_s": 2.1}
-    row = {"chunk": 7, "in_process": {"execute_s": 1.5}, "dask_1": run, "dask_2": {**run, "execute_s": 1.25},
-           "speedup_2_vs_1": 1.6, "speedup_2_vs_1_cpu_normalised": 1.9, "overhead_per_chunk_s": 0.125,
+    run = {"execute_s": 2.0, "chunks": 4, "prepare_s": 0.5, "worker_cpu_s": [2.0], "cpu_s": 2.1,
+           "scenarios_per_cpu_s": 100.0}
+    row = {"chunk": 7, "in_process": {"execute_s": 1.5, "scenarios_per_cpu_s": 120.0}, "dask_1": run,
+           "dask_2": {**run, "execute_s": 1.25, "scenarios_per_cpu_s": 90.0},
+           "speedup_2_vs_1": 1.6, "work_per_cpu_2_vs_1": 0.9, "overhead_per_chunk_s": 0.125,
            "overhead_per_chunk_cpu_s": 0.025}
-    res = {"n": 28, "machine": {"cores": 2, "cpu": "x"}, "loadavg_before": ["1"], "loadavg_after": ["2"], "rows": [row]}
+    res = {"n": 28, "machine": {"cores": 2, "cpu": "x"}, "loadavg_before": ["1.5"], "loadavg_after": ["2"],
+           "rows": [row]}
     p = tmp_path / "R.md"
     p.write_text("head\n")
     m.write_readme(res, p)
     m.write_readme({**res, "n": 29}, p)
     t = p.read_text()
     assert t.startswith("head\n") and t.count(m.BEGIN) == 1 and "29 Stanford" in t and "28 Stanford" not in t
-    assert "| 7 | 4 | 1.5 | 2.0 | 1.2 | 1.60x | 1.90x | 125 | 25 | 0.5 |" in t
+    assert "| 7 | 4 | 120 | 100 | 90 | 0.90 | 1.60x | 25 | 0.5 |" in t
+    assert "0.5 free cores" in t and "too few" in t          # 2 cores, load 1.5
+    m.write_readme({**res, "machine": {"cores": 8, "cpu": "x"}}, p)
+    assert "6.5 free cores." in p.read_text() and "too few" not in p.read_text()

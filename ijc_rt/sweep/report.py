@@ -106,8 +106,33 @@ def text(spec: SweepSpec, tab: pa.Table, stats: Any = None) -> str:
     return "\n".join(lines)
 
 
+def axis_label(name: str) -> str:
+    """An axis name with its unit from the scenario schema (``payload.mass [kg]``)."""
+    from ..scenario.schema import key
+
+    try:
+        u = key(name).unit
+    except KeyError:
+        return name
+    return f"{name} [{u}]" if u and u != "-" else name
+
+
+def _metric_label(metric: str) -> str:
+    from .spec import metric_unit
+
+    try:
+        return f"{metric} [{metric_unit(metric)}]"
+    except (KeyError, ValueError, IndexError):
+        return metric
+
+
 def plots(spec: SweepSpec, tab: pa.Table, out: Path) -> list[Path]:
-    """Heatmap (two grid axes), metric vs axis (one), or histogram + failure counts (Monte Carlo)."""
+    """Heatmap (two grid axes), metric vs axis (one), or histogram + failure counts (Monte Carlo).
+
+    Every panel of a figure shares one colour scale (labelled with the metric's unit); points
+    that are not ``ok`` (refused by the design check, faulted, error) are marked and counted in
+    every plot; a variant that ignores a heatmap axis (e.g. fixed gains and λ) is drawn across
+    that axis, since its one run holds for every value of it."""
     import matplotlib
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
@@ -116,58 +141,93 @@ def plots(spec: SweepSpec, tab: pa.Table, out: Path) -> list[Path]:
     metric = spec.report.get("metric", spec.columns[0])
     by = spec.report.get("by")
     grid = [a for a in spec.axes if a.kind == "grid" and a.name != by]
-    vals_by = sorted({r[by] for r in rows}, key=str) if by else [None]
+    ax_by = next((a for a in spec.axes if a.name == by), None)
+    if ax_by is not None and ax_by.kind != "dist":        # the file's order (the baseline first)
+        vals_by = [v["name"] for v in ax_by.values] if ax_by.kind == "variant" else list(ax_by.values)
+    else:
+        vals_by = sorted({r[by] for r in rows}, key=str) if by else [None]
+    mlabel = _metric_label(metric)
     files: list[Path] = []
     if any(a.kind == "dist" for a in spec.axes):
         fig, ax = plt.subplots(1, 2, figsize=(11, 4))
         for v in vals_by:
             x = [r[metric] for r in rows if r["status"] == "ok" and (by is None or r[by] == v)]
             ax[0].hist(x, bins=30, alpha=0.6, label=str(v) if by else None)
-        ax[0].set_xlabel(metric)
-        ax[0].set_ylabel("runs")
+        ax[0].set_xlabel(mlabel)
+        ax[0].set_ylabel("runs (ok)")
         if by:
             ax[0].legend(fontsize=8)
         cnt = Counter((str(r[by]) if by else "all", r["status"]) for r in rows)
         labels = sorted({k[0] for k in cnt})
-        for i, s in enumerate(sorted({k[1] for k in cnt})):
-            ax[1].bar(np.arange(len(labels)) + 0.2 * i, [cnt[(lab, s)] for lab in labels], width=0.2, label=s)
+        for i, s_ in enumerate(sorted({k[1] for k in cnt})):
+            ax[1].bar(np.arange(len(labels)) + 0.2 * i, [cnt[(lab, s_)] for lab in labels], width=0.2, label=s_)
         ax[1].set_xticks(np.arange(len(labels)), labels, rotation=20, fontsize=8)
-        ax[1].set_ylabel("runs")
+        ax[1].set_ylabel("runs by status")
         ax[1].legend(fontsize=8)
         files.append(out / "distribution.png")
     elif len(grid) >= 2:
         a0, a1 = grid[0].name, grid[1].name
         x0, x1 = grid[0].values, grid[1].values
-        fig, axs = plt.subplots(1, len(vals_by), figsize=(4.5 * len(vals_by), 4), squeeze=False)
-        for ax, v in zip(axs[0], vals_by):
+        zs, bad, across = [], [], []
+        for v in vals_by:
             z = np.full((len(x1), len(x0)), np.nan)
-            for r in rows:
-                if (by is None or r[by] == v) and r["status"] == "ok" and r[a0] in x0 and r[a1] in x1:
-                    i, j = x1.index(r[a1]), x0.index(r[a0])
-                    z[i, j] = r[metric] if np.isnan(z[i, j]) else max(z[i, j], r[metric])
-            im = ax.imshow(z, origin="lower", aspect="auto")
+            nb = np.zeros((len(x1), len(x0)), bool)
+            sel = [r for r in rows if (by is None or r[by] == v) and r[a0] in x0]
+            spread = bool(sel) and all(r[a1] is None for r in sel)      # the variant ignores axis a1
+            for r in sel:
+                ii = range(len(x1)) if spread else ([x1.index(r[a1])] if r[a1] in x1 else [])
+                j = x0.index(r[a0])
+                for i in ii:
+                    if r["status"] != "ok":
+                        nb[i, j] = True
+                    elif r[metric] is not None:
+                        z[i, j] = r[metric] if np.isnan(z[i, j]) else max(z[i, j], r[metric])
+            zs.append(z)
+            bad.append(nb)
+            across.append(spread)
+        finite = np.concatenate([z[np.isfinite(z)] for z in zs]) if zs else np.zeros(0)
+        vmin, vmax = (float(finite.min()), float(finite.max())) if finite.size else (0.0, 1.0)
+        fig, axs = plt.subplots(1, len(vals_by), figsize=(4.5 * len(vals_by) + 1.0, 4.4), squeeze=False,
+                                layout="constrained")
+        im = None
+        for ax, v, z, nb, spread in zip(axs[0], vals_by, zs, bad, across):
+            im = ax.imshow(z, origin="lower", aspect="auto", vmin=vmin, vmax=vmax)
+            for i, j in zip(*np.nonzero(nb)):
+                ax.text(j, i, "x", ha="center", va="center", color="red", fontsize=10)
             ax.set_xticks(range(len(x0)), [_fmt(x) for x in x0], fontsize=8)
             ax.set_yticks(range(len(x1)), [_fmt(x) for x in x1], fontsize=8)
-            ax.set_xlabel(a0)
-            ax.set_ylabel(a1)
-            ax.set_title(f"{metric}" + (f"\n{by} = {v}" if by else ""), fontsize=9)
-            fig.colorbar(im, ax=ax)
+            ax.set_xlabel(axis_label(a0))
+            ax.set_ylabel(axis_label(a1))
+            note = f"\n({a1} does not apply: one run per column)" if spread else ""
+            n_bad = int(nb.sum()) if not spread else int(nb.any(axis=0).sum())
+            note += f"\nx = not ok ({n_bad})" if n_bad else ""
+            ax.set_title(f"{metric}" + (f"\n{by} = {v}" if by else "") + note, fontsize=8)
+        if im is not None:
+            fig.colorbar(im, ax=list(axs[0]), label=mlabel)
         files.append(out / "heatmap.png")
     else:
         a0 = (grid[0] if grid else [a for a in spec.axes if a.kind == "grid"][0]).name
         fig, ax = plt.subplots(figsize=(7, 4))
         for v in vals_by:
-            pts = sorted((r[a0], r[metric]) for r in rows if r["status"] == "ok" and (by is None or r[by] == v)
-                         and r[a0] is not None)
+            mine = [r for r in rows if (by is None or r[by] == v) and r[a0] is not None]
+            pts = sorted((r[a0], r[metric]) for r in mine if r["status"] == "ok" and r[metric] is not None)
+            nb = sorted(r[a0] for r in mine if r["status"] != "ok")
+            lab = str(v) if by else "ok"
             if pts:
-                ax.plot([p[0] for p in pts], [p[1] for p in pts], "o-", label=str(v) if by else None)
-        ax.set_xlabel(a0)
-        ax.set_ylabel(metric)
+                line, = ax.plot([p[0] for p in pts], [p[1] for p in pts], "o-", label=lab)
+                color = line.get_color()
+            else:
+                color = "gray"
+            if nb:
+                ax.plot(nb, [0.0] * len(nb), "x", color=color, markersize=9,
+                        label=f"{lab}: not ok ({len(nb)}, see report.md)")
+        ax.set_xlabel(axis_label(a0))
+        ax.set_ylabel(mlabel)
         ax.grid(True, alpha=0.3)
-        if by:
-            ax.legend(fontsize=8)
+        ax.legend(fontsize=7)
         files.append(out / "metric_vs_axis.png")
-    fig.tight_layout()
+    if len(files) and files[-1].name != "heatmap.png":
+        fig.tight_layout()
     fig.savefig(files[-1], dpi=100)
     plt.close(fig)
     return files
