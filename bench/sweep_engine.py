@@ -49,7 +49,9 @@ def spec_doc(masses: int, zetas: int, chunk: int) -> dict[str, Any]:
 def engine(doc: dict[str, Any]) -> dict[str, float]:
     """``run_sweep`` in process, from the parsed sweep file to ``results.parquet``."""
     from ijc_rt.sweep import parse, run_sweep
+    from ijc_rt.sweep.batch import clear_caches
 
+    clear_caches()                      # every run starts cold: no design of an earlier run reused
     with tempfile.TemporaryDirectory() as d:
         t0, c0 = time.perf_counter(), time.process_time()
         st = run_sweep(parse(json.loads(json.dumps(doc)), source="bench_engine.toml"), d, workers=1, progress=False)

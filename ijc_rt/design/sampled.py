@@ -14,6 +14,7 @@ C servo + plant sample for sample (tests/test_sampled.py).
 """
 from __future__ import annotations
 
+import functools
 import math
 from dataclasses import dataclass
 from typing import Any
@@ -57,12 +58,13 @@ class SampledLoop:
     T: float
     states: tuple[str, ...]
 
-    @property
+    @functools.cached_property
     def poles(self) -> np.ndarray:
-        """Discrete poles: the eigenvalues of A."""
+        """Discrete poles: the eigenvalues of A (computed once: the loop is frozen; a sweep's
+        design check asks for them five times)."""
         return np.linalg.eigvals(self.A)
 
-    @property
+    @functools.cached_property
     def spectral_radius(self) -> float:
         """Largest pole magnitude [-]."""
         return float(np.max(np.abs(self.poles)))

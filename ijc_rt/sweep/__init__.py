@@ -65,11 +65,13 @@ def run_sweep(spec: SweepSpec, out: str | Path, workers: int | None = None, sche
         by_index = {c.index: c for c in chs}
         tasks = [Task(c.index, c.points, spec.bases, spec.metrics, spec.metrics_from) for c in todo]
         done_rows = [0]
+        written: dict[str, Any] = {}
 
         def on_result(task: Task, rows: list[dict[str, Any]]) -> None:
             ch = by_index[task.index]
             path = store.chunk_path(out, ch.index)
-            store.write_atomic(store.to_table(spec, ch, rows, plan), path)
+            written[path.name] = tab = store.to_table(spec, ch, rows, plan)
+            store.write_atomic(tab, path)
             done_rows[0] += sum(r["status"] in SIMULATED for r in rows)
             if on_chunk is not None:
                 on_chunk(ch.index, path)
@@ -80,5 +82,5 @@ def run_sweep(spec: SweepSpec, out: str | Path, workers: int | None = None, sche
         st.simulated = done_rows[0]
         st.recomputed = [f for f, _ in res.damaged]
         if not st.interrupted:
-            store.combine(out)
+            store.combine(out, written)
     return st

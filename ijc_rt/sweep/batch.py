@@ -191,22 +191,38 @@ def _point(task: Task, g: Group, p: Point) -> tuple[Scenario, str]:
     return s, ck
 
 
-def metric_table(s0: Scenario, scs: list[Scenario], log: Any, q_d: np.ndarray, t_from: np.ndarray) -> dict[str, np.ndarray]:
-    """Every metric family per batch copy (B,) or per copy and joint (B, J), vectorized over
-    the batch; each copy's window is ``t >= t_from[b]``."""
+def families(metrics: list[str]) -> set[str]:
+    """The metric families behind metric names (``max_err_j2`` -> ``max_err``)."""
+    from .spec import METRICS
+    return {m if m in METRICS else m.rpartition("_j")[0] for m in metrics}
+
+
+def metric_table(s0: Scenario, scs: list[Scenario], log: Any, q_d: np.ndarray, t_from: np.ndarray,
+                 want: set[str] | None = None) -> dict[str, np.ndarray]:
+    """The metric families ``want`` (default: all) per batch copy (B,) or per copy and joint
+    (B, J), vectorized over the batch; each copy's window is ``t >= t_from[b]``."""
+    from .spec import METRICS
+    want = set(METRICS) if want is None else want
     gear = np.asarray(s0.drives.gear, float)
     t = log.t
     err = (log.pos_d - log.pos) / gear                    # (steps, B, J) joint side
     m = (t[:, None] >= t_from[None, :] - 1e-12)          # (steps, B)
-    n = np.maximum(m.sum(axis=0), 1)[:, None]
-    ae = np.where(m[..., None], np.abs(err), 0.0)
-    out: dict[str, np.ndarray] = {
-        "max_err": ae.max(axis=0), "rms_err": np.sqrt((ae ** 2).sum(axis=0) / n), "final_err": err[-1],
-        "peak_voltage": np.abs(log.u_applied).max(axis=0),
-        "sat_time": ((log.status & SAT_MASK) != 0).sum(axis=0) * s0.T,
-        "faults": ((log.status & FAULT_MASK) != 0).sum(axis=0).astype(float)}
+    out: dict[str, np.ndarray] = {}
+    if want & {"max_err", "rms_err"}:
+        n = np.maximum(m.sum(axis=0), 1)[:, None]
+        ae = np.where(m[..., None], np.abs(err), 0.0)
+        out["max_err"] = ae.max(axis=0)
+        if "rms_err" in want:
+            out["rms_err"] = np.sqrt((ae ** 2).sum(axis=0) / n)
+    out["final_err"] = err[-1]
+    if "peak_voltage" in want:
+        out["peak_voltage"] = np.abs(log.u_applied).max(axis=0)
+    if "sat_time" in want:
+        out["sat_time"] = ((log.status & SAT_MASK) != 0).sum(axis=0) * s0.T
+    if "faults" in want:
+        out["faults"] = ((log.status & FAULT_MASK) != 0).sum(axis=0).astype(float)
     cart = np.full(err.shape[1], math.nan)
-    if s0.cartesian:
+    if s0.cartesian and "cart_max_err" in want:
         p = s0.arm.fkine(log.pos / gear)                   # (steps, B, 3)
         p_d = s0.arm.fkine(q_d)[:, None, :]
         cart = np.where(m, np.linalg.norm(p - p_d, axis=-1), 0.0).max(axis=0)
@@ -214,7 +230,7 @@ def metric_table(s0: Scenario, scs: list[Scenario], log: Any, q_d: np.ndarray, t
     xr = np.full(err.shape[1:], math.nan)
     R_a = np.broadcast_to(np.asarray(s0.drives.R_a, float), (N_JOINTS,))
     K_t = np.broadcast_to(np.asarray(s0.drives.K_t, float), (N_JOINTS,))
-    for d in s0.disturbances:
+    for d in s0.disturbances if "x_r_meas" in want else []:
         j = d.joint
         V = R_a[j] / K_t[j] * d.torque / gear[j]           # disturbance voltage (THEORY 2: (R_a/k_t) d)
         before = (t >= d.time - 0.2) & (t < d.time)
@@ -310,7 +326,7 @@ def run_group(task: Task, pts: list[Point], bkeys: dict[str, str] | None = None)
             with warnings.catch_warnings():
                 warnings.simplefilter("ignore")
                 res = run(s, progress=False)
-            mt = metric_table(s, [s], res.log, res.built.q_d, np.array([_t_from(task, s)]))
+            mt = metric_table(s, [s], res.log, res.built.q_d, np.array([_t_from(task, s)]), families(task.metrics))
             rows += _finish(task, [p], mt, res.log.status, res.log.t)
         return rows
     assert s0.drives is not None and s0.trajectory is not None and s0.sensors is not None
@@ -373,7 +389,7 @@ def run_group(task: Task, pts: list[Point], bkeys: dict[str, str] | None = None)
         log = run_loop(servos, plant, ref, s0.T, sensors=s0.sensors, v_ff=v_ff, disturbance=dist,
                        on_tick=on_tick, progress=False)
     t_from = np.array([_t_from(task, s) for _, s in ok])
-    mt = metric_table(s0, [s for _, s in ok], log, q_d, t_from)
+    mt = metric_table(s0, [s for _, s in ok], log, q_d, t_from, families(task.metrics))
     return rows + _finish(task, [p for p, _ in ok], mt, log.status, log.t)
 
 

@@ -210,8 +210,10 @@ def prepare(out: Path, plan: str, chunks: list[Chunk], spec: SweepSpec, replace:
     return res
 
 
-def combine(out: Path) -> pa.Table:
-    """Every chunk file (verified) as one table ordered by point, also written to ``results.parquet``.
+def combine(out: Path, written: dict[str, pa.Table] | None = None) -> pa.Table:
+    """Every chunk file as one table ordered by point, also written to ``results.parquet``;
+    ``written`` holds the tables this run wrote (by file name), the other files are read and
+    verified.
 
     Raises
     ------
@@ -219,7 +221,9 @@ def combine(out: Path) -> pa.Table:
         A chunk file that no longer matches its checksum.
     """
     files = sorted((out / "chunks").glob("chunk-*.parquet"))
-    tab = pa.concat_tables([read_verified(f).replace_schema_metadata(None) for f in files])
+    mem = written or {}
+    tab = pa.concat_tables([(mem[f.name] if f.name in mem else read_verified(f)).replace_schema_metadata(None)
+                            for f in files])
     tab = tab.sort_by("point")
     write_atomic(stamp(tab, {}), out / "results.parquet")
     return tab
