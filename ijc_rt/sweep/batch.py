@@ -7,6 +7,7 @@ same loop as :func:`ijc_rt.scenario.run`, so a copy's numbers equal a single run
 """
 from __future__ import annotations
 
+import copy
 import hashlib
 import json
 import math
@@ -76,9 +77,12 @@ def clear_caches() -> None:
         m.hits = m.misses = 0
 
 
+_ENC = json.JSONEncoder(sort_keys=True, default=repr)
+
+
 def _key(x: Any) -> str:
     """A canonical text of a TOML value (dicts sorted), the content key of the caches."""
-    return json.dumps(x, sort_keys=True, default=repr)
+    return _ENC.encode(x)
 
 
 def where(exc: BaseException) -> str:
@@ -172,18 +176,32 @@ def point_scenario(task: Task, g: Group, p: Point) -> Scenario:
     return _point(task, g, p)[0]
 
 
+def _table_key(g: Group, p: Point, table: str) -> str:
+    """What determines ``table`` of ``p``'s document: its base (by content) and, in order, the
+    overrides whose path is in that table (``apply`` sets them in order; no other changes it)."""
+    ov = [(k, v) for k, v in p.overrides.items() if k == table or k.startswith(table + ".")]
+    return f"{g.key.split(':', 1)[0]}:{p.base}:{_key(ov)}"
+
+
 def _point(task: Task, g: Group, p: Point) -> tuple[Scenario, str]:
-    """:func:`point_scenario` and the content key of the point's ``[controller]`` table."""
-    doc = point_doc(task, p)
+    """:func:`point_scenario` and the content key of the point's ``[controller]`` table.  The
+    point's document is only built when one of its two tables is not in the cache yet."""
     src = g.s0.source
-    c_raw = doc.get("controller", {})
-    ck = _key(c_raw)
-    c = MEMOS["controller"].get((src, ck), lambda: parse_controller(c_raw, src))
-    pay = None
-    if "payload" in doc:
-        pk = _key(doc["payload"])
-        pay = MEMOS["payload"].get((src, pk, g.s0.duration), lambda: parse_payload(doc["payload"], g.s0.duration, src))
-    s = g.s0.replace(controller=c, payload=pay)
+    doc: list[dict[str, Any]] = []
+
+    def table(name: str) -> Any:
+        if not doc:
+            doc.append(point_doc(task, p))
+        return doc[0].get(name)
+
+    ck = _table_key(g, p, "controller")
+    c = MEMOS["controller"].get((src, ck), lambda: parse_controller(table("controller") or {}, src))
+    pk = _table_key(g, p, "payload")
+    pay = MEMOS["payload"].get((src, pk, g.s0.duration),
+                               lambda: None if table("payload") is None else
+                               parse_payload(table("payload"), g.s0.duration, src))
+    s = copy.copy(g.s0)      # = s0.replace(controller=c, payload=pay): Scenario has no __post_init__
+    s.controller, s.payload = c, pay
     if s.plant.type != "vsa":
         sat = None if c.sat_u is None else np.asarray(c.sat_u, float).tolist()
         mk = (g.key, _key(sat), None if pay is None else (pay.time, pay.mass, pay.side))
