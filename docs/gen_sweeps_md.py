@@ -26,7 +26,7 @@ def tables() -> dict[str, list[str]]:
            + [f"| `{k}` | {m} |" for k, m in S.VARIANT_FIELDS.items()],
            "report": ["| key | meaning |", "|---|---|"] + [f"| `{k}` | {m} |" for k, m in S.REPORT_FIELDS.items()],
            "metrics": ["| metric | columns | unit | meaning |", "|---|---|---|---|"]
-           + [f"| `{k}` | {'`' + k + '_j1` `_j2` `_j3`' if pj else '`' + k + '`'} | {u} | {S.METRIC_DOCS[k]} |"
+           + [f"| `{k}` | {'`' + k + '_j1` `_j2` `_j3`' if pj else '`' + k + '`'} | {u} | {S.METRIC_DOCS.get(k, '')} |"
               for k, (pj, u) in S.METRICS.items()]}
     return out
 

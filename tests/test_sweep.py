@@ -232,3 +232,13 @@ def test_ctrl_c_on_dask_is_one_line_and_exit_130(tmp_path):
     assert err.strip().splitlines()[-1].startswith("ijc-rt sweep: interrupted;"), err
     assert len(err.strip().splitlines()) <= 2, err
     assert list((out / "chunks").glob("chunk-*.parquet"))
+
+
+def test_inertia_error_runs_scheme_1_at_its_own_feasible_omega_n(tmp_path):
+    """Every point of the shipped inertia_error sweep passes the design check: scheme 1 has its
+    own omega_n (the base's 20 rad/s refused every scheme-1 point, which vanished from the plot)."""
+    st = run_sweep(load_spec("inertia_error"), tmp_path, workers=1, progress=False)
+    rows = load_results(tmp_path).to_pylist()
+    assert st.simulated == len(rows) == 21
+    s1 = [r for r in rows if r["scheme"].startswith("scheme1")]
+    assert len(s1) == 7 and all(r["status"] == "ok" for r in s1)

@@ -222,12 +222,14 @@ def check(spec: SweepSpec, pts: list[Point]) -> None:
     variants = [a for a in spec.axes if a.kind == "variant"]
     plain = [a for a in spec.axes if a.kind != "variant"]
     for vv in itertools.product(*[a.values for a in variants]) if variants else [()]:
-        base, ov, names, ignored = spec.base, dict(spec.set), [], set()
+        base, ov, names = spec.base, dict(spec.set), []
+        ignored = {ig for v in vv for ig in v.get("ignore", [])}
         for a, v in zip(variants, vv):
+            if a.name in ignored:                      # a variant axis another variant ignores (as points())
+                continue
             base = v.get("base", base)
             ov.update(v.get("set", {}))
             names.append(v["name"])
-            ignored |= set(v.get("ignore", []))
             for k, x in v.get("set", {}).items():
                 try:
                     _domain(k, x)
