@@ -10,7 +10,8 @@ runs these scenarios).  Both measured in this process, one after the other, by p
 time (the figure that does not depend on the other load of a shared machine) and wall time.
 
 Prints both throughputs in scenarios per CPU-second and the ratio engine / batched (target
->= 0.80), with the load average before and after.  A benchmark, not a test: nothing here
+>= 0.80) for each of ``--repeat`` alternating pairs, the ratio of the least-disturbed runs (the
+smallest CPU time of each) and the median, with the load average before and after.  A benchmark, not a test: nothing here
 asserts a speed.
 """
 from __future__ import annotations
@@ -82,7 +83,7 @@ def main(argv: list[str] | None = None) -> int:
     ap.add_argument("--masses", type=int, default=20)
     ap.add_argument("--zetas", type=int, default=100)
     ap.add_argument("--chunk", type=int, default=500)
-    ap.add_argument("--repeat", type=int, default=1, help="alternate the two measurements this many times")
+    ap.add_argument("--repeat", type=int, default=3, help="alternate the two measurements this many times")
     ap.add_argument("--json", action="store_true")
     a = ap.parse_args(argv)
     for k in ("masses", "zetas", "chunk", "repeat"):
@@ -110,7 +111,12 @@ def main(argv: list[str] | None = None) -> int:
         e, b = r["engine"], r["batched"]
         print(f"{'run ' + str(i + 1):>8} {e['scenarios'] / e['cpu_s']:>16.0f} {b['scenarios'] / b['cpu_s']:>17.0f} "
               f"{r['ratio_cpu']:>12.2f} {r['ratio_wall']:>13.2f}")
-    print("target: engine >= 0.80 x the batched run (ratio by CPU time)")
+    best_e = min(r["engine"]["cpu_s"] for r in runs)
+    best_b = min(r["batched"]["cpu_s"] for r in runs)
+    ratios = sorted(r["ratio_cpu"] for r in runs)
+    print(f"least-disturbed runs (min CPU of each): ratio {best_b / best_e:.2f}; median of the pairs "
+          f"{ratios[len(ratios) // 2]:.2f}; target: engine >= 0.80 x the batched run (ratio by CPU time)")
+    print("(on a loaded machine CPU time itself varies by tens of percent: cache and core sharing)")
     return 0
 
 

@@ -42,7 +42,10 @@ def _out_ok(path: Path) -> None:
         anc = anc.parent
     if not anc.is_dir():
         raise UserError(f"--out {path}: {anc} is not a folder")
-    output_dir(str(anc), "--out")      # writable (a probe file), without creating ``path``
+    try:
+        output_dir(str(anc), "--out")  # writable (a probe file), without creating ``path``
+    except UserError as exc:
+        raise UserError(f"--out {path}: {str(exc).split(': ', 1)[-1]}") from None
 
 
 def check_options(a: argparse.Namespace) -> None:
