@@ -22,7 +22,7 @@ import pyarrow.parquet as pq  # noqa: E402
 
 from ijc_rt.cli import main  # noqa: E402
 from ijc_rt.cli.sweep import status_exit  # noqa: E402
-from ijc_rt.sweep import SweepError, load_results, parse, run_sweep  # noqa: E402
+from ijc_rt.sweep import load_results, parse, run_sweep  # noqa: E402
 from ijc_rt.sweep import batch as B  # noqa: E402
 from ijc_rt.sweep.execute import Progress  # noqa: E402
 from ijc_rt.sweep.store import LOCK, Damaged  # noqa: E402

@@ -1,5 +1,7 @@
 """Sweeps: many scenarios from one file, chunked through the batched rig, on Dask.
 
+The file format is documented in ``docs/sweeps.md`` (its key tables generated from :mod:`.spec`).
+
 One module per job: :mod:`.spec` (parse the sweep file), :mod:`.plan` (points, the
 up-front check against the scenario schema, chunks and the plan hash), :mod:`.batch` (one
 chunk = batched runs on a worker), :mod:`.execute` (Dask futures or in process),
