@@ -180,7 +180,8 @@ def _table_key(g: Group, p: Point, table: str) -> str:
     """What determines ``table`` of ``p``'s document: its base (by content) and, in order, the
     overrides whose path is in that table (``apply`` sets them in order; no other changes it)."""
     ov = [(k, v) for k, v in p.overrides.items() if k == table or k.startswith(table + ".")]
-    return f"{g.key.split(':', 1)[0]}:{p.base}:{_key(ov)}"
+    # repr of TOML values (str, int, float, bool, lists, tables) is exact: equal texts, equal values
+    return f"{g.key.split(':', 1)[0]}:{p.base}:{ov!r}"
 
 
 def _point(task: Task, g: Group, p: Point) -> tuple[Scenario, str]:
@@ -203,8 +204,8 @@ def _point(task: Task, g: Group, p: Point) -> tuple[Scenario, str]:
     s = copy.copy(g.s0)      # = s0.replace(controller=c, payload=pay): Scenario has no __post_init__
     s.controller, s.payload = c, pay
     if s.plant.type != "vsa":
-        sat = None if c.sat_u is None else np.asarray(c.sat_u, float).tolist()
-        mk = (g.key, _key(sat), None if pay is None else (pay.time, pay.mass, pay.side))
+        sat = None if c.sat_u is None else tuple(np.asarray(c.sat_u, float).tolist())
+        mk = (g.key, sat, None if pay is None else (pay.time, pay.mass, pay.side))
         MEMOS["meaning"].get(mk, lambda: meaning.check(s))
     return s, ck
 
