@@ -24,6 +24,6 @@ SWEEP_BENCH_N ?= 10000
 SWEEP_BENCH_CHUNKS ?= 250 500 1000
 .PHONY: bench-sweep
 bench-sweep: $(STAMP)  ## sweep engine / batched-run ratio, then Dask work per CPU-s (1 vs 2 workers) -> bench/sweep_dask.json + README region
-	$(PY) bench/sweep_engine.py --repeat 2
+	$(PY) bench/sweep_engine.py --repeat 3
 	$(PY) bench/sweep_dask.py --n $(SWEEP_BENCH_N) --chunk $(SWEEP_BENCH_CHUNKS) --out bench/sweep_dask.json
 	$(PY) bench/sweep_dask.py --readme bench/sweep_dask.json
