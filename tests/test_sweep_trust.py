@@ -268,9 +268,16 @@ def test_progress_lines_only_on_a_terminal():
 
 
 def test_memos_hold_designs_across_chunks(tmp_path):
+    """Chunk 0 and chunk 1 need the same two designs (payload mass does not enter the design):
+    each is made once, the second chunk takes both from the cache; rows equal a cold run's."""
+    doc = {"sweep": {"name": "memo", "base": "thesis_5_3", "chunk": 2, "metrics": ["max_err"]},
+           "axes": {"payload.mass": [1.0, 2.0], "controller.zeta": [0.75, 0.85]}}
     B.clear_caches()
-    run_sweep(spec(), tmp_path, workers=1, progress=False)
+    run_sweep(parse(doc, source="memo.toml"), tmp_path / "a", workers=1, progress=False)
     d = B.MEMOS["design"]
-    assert d.misses == 4 and d.hits == 0          # 4 zeta values, one design each
+    assert (d.misses, d.hits) == (2, 2)
     g = B.MEMOS["group"]
     assert g.misses == 1 and g.hits >= 2          # parsed once (the up-front check), reused by both chunks
+    warm = rows_of(tmp_path / "a")
+    run_sweep(parse(doc, source="memo.toml"), tmp_path / "b", workers=1, progress=False)   # all from cache
+    assert rows_of(tmp_path / "b") == warm
