@@ -1,5 +1,7 @@
 """ijc-rt sweep on the real engine: Dask LocalCluster (2 worker processes) vs in process,
-a killed worker, resume, error rows, the up-front check."""
+a killed worker, resume, error rows, the up-front check; results that are verified when read
+(checksums), one plan per output directory (lock), option domains, exit statuses, a clean
+Ctrl-C on Dask."""
 from __future__ import annotations
 
 import math
@@ -95,20 +97,27 @@ def test_dask_two_workers_equal_serial_bit_for_bit(client, serial, tmp_path):
     assert same(load_results(tmp_path).to_pylist(), serial)
 
 
-def test_killed_worker_chunk_is_recomputed_every_row_once(client, serial, tmp_path):
-    pids = client.run(os.getpid)
-    killed: list[int] = []
+def test_killed_worker_chunk_is_recomputed_every_row_once(serial, tmp_path):
+    # a cluster of its own: the killed worker's restart is not waited for (no wall-time
+    # bound that a loaded machine exceeds), and the shared cluster keeps its two workers
+    import logging
 
-    def on_chunk(i: int, path: Path) -> None:
-        if not killed:                   # the other worker is busy with a chunk right now
-            pid = next(p for p in pids.values() if p != os.getpid())
-            os.kill(pid, signal.SIGKILL)
-            killed.append(pid)
+    from distributed import Client, LocalCluster
 
-    st = run_sweep(small(chunk=1), tmp_path, client=client, progress=False, on_chunk=on_chunk)
-    assert killed and st.computed == 12
-    client.wait_for_workers(2, timeout=30)
-    assert killed[0] not in client.run(os.getpid).values()
+    with LocalCluster(n_workers=2, threads_per_worker=1, processes=True, dashboard_address=None,
+                      silence_logs=logging.CRITICAL) as cluster, Client(cluster) as client:
+        pids = client.run(os.getpid)
+        killed: list[int] = []
+
+        def on_chunk(i: int, path: Path) -> None:
+            if not killed:                   # the other worker is busy with a chunk right now
+                pid = next(p for p in pids.values() if p != os.getpid())
+                os.kill(pid, signal.SIGKILL)
+                killed.append(pid)
+
+        st = run_sweep(small(chunk=1), tmp_path, client=client, progress=False, on_chunk=on_chunk)
+        assert killed and st.computed == 12
+        assert killed[0] not in client.run(os.getpid).values()   # the workers that answer now
     rows = load_results(tmp_path).to_pylist()
     assert sorted(r["point"] for r in rows) == list(range(12))
     assert same(rows, serial)
@@ -198,3 +207,38 @@ def test_shipped_sweeps_load_by_name_and_pass_the_check(name):
     spec = load_spec(name)
     plan, chs = prepare(spec)
     assert len(plan) == 64 and sum(len(c.points) for c in chs) == len(points(spec))
+
+
+def test_ctrl_c_on_dask_is_one_line_and_exit_130(tmp_path):
+    """SIGINT to the whole process group (what a terminal's Ctrl-C does) once a chunk is
+    written: no worker traceback, the one-line message, exit 130, the chunk kept."""
+    import subprocess
+    import sys
+    import time
+
+    f = tmp_path / "long.toml"
+    f.write_text(SMALL.replace("CHUNK", "1").replace("[10.0, 15.0, 20.0]", "[10.0, 12.0, 14.0, 16.0, 18.0, 20.0]"))
+    out = tmp_path / "out"
+    p = subprocess.Popen([sys.executable, "-m", "ijc_rt", "sweep", str(f), "--out", str(out), "--workers", "2",
+                          "--quiet"], stderr=subprocess.PIPE, text=True, start_new_session=True,
+                         env={**os.environ, "PYTHONPATH": str(Path(__file__).resolve().parents[1])})
+    while p.poll() is None and not list((out / "chunks").glob("chunk-*.parquet")):
+        time.sleep(0.1)                     # a condition, not a wall-time bound
+    assert p.poll() is None, p.stderr.read()
+    os.killpg(p.pid, signal.SIGINT)
+    rc, err = p.wait(), p.stderr.read()
+    assert rc == 130, err
+    assert "Traceback" not in err and "KeyboardInterrupt" not in err, err
+    assert err.strip().splitlines()[-1].startswith("ijc-rt sweep: interrupted;"), err
+    assert len(err.strip().splitlines()) <= 2, err
+    assert list((out / "chunks").glob("chunk-*.parquet"))
+
+
+def test_inertia_error_runs_scheme_1_at_its_own_feasible_omega_n(tmp_path):
+    """Every point of the shipped inertia_error sweep passes the design check: scheme 1 has its
+    own omega_n (the base's 20 rad/s refused every scheme-1 point, which vanished from the plot)."""
+    st = run_sweep(load_spec("inertia_error"), tmp_path, workers=1, progress=False)
+    rows = load_results(tmp_path).to_pylist()
+    assert st.simulated == len(rows) == 21
+    s1 = [r for r in rows if r["scheme"].startswith("scheme1")]
+    assert len(s1) == 7 and all(r["status"] == "ok" for r in s1)
