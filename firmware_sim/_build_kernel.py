@@ -8,6 +8,7 @@ When the module is missing (not built), :mod:`firmware_sim.plant` uses the numpy
     python firmware_sim/_build_kernel.py     # in-place build for development
 """
 import os
+import re
 
 from cffi import FFI
 
@@ -18,15 +19,27 @@ void stanford_rk4(size_t nb, int k, double h, const double *coef, size_t coef_st
                   const double *damp, const double *u, double *q, double *qd);
 """
 
+
+def _fused_cdef() -> str:
+    """The typedefs and the entry point of ``_fused_period.c`` (the C file is their one source)."""
+    with open(os.path.join(HERE, "_fused_period.c"), encoding="utf-8") as fh:
+        text = re.sub(r"/\*.*?\*/", "", fh.read(), flags=re.S)
+    types = re.findall(r"typedef void \(\*fused_servo_step_fn\)[^;]*;|typedef struct \{.*?\} fused_\w+_t;", text, re.S)
+    sig = re.search(r"long long fused_run\([^)]*\)", text).group(0)
+    return ("\n".join(types) + "\n" + sig + ";\n").replace("[FUSED_NJ]", "[3]").replace("[FUSED_MAX_OUT]", "[16]")
+
+
+CDEF += _fused_cdef()
+
 ffi = FFI()
 ffi.cdef(CDEF)
 ffi.set_source(
     "firmware_sim._stanford_c",
-    '#include "_stanford_closed_c.c"\n',
+    '#include "_stanford_closed_c.c"\n#include "_fused_period.c"\n',
     include_dirs=[HERE],
     # -ffp-contract=off: no fused multiply-add, the same roundings on every build
-    extra_compile_args=["-std=c99", "-O2", "-ffp-contract=off", "-fno-math-errno"],
-    depends=[os.path.join(HERE, "_stanford_closed_c.c")],
+    extra_compile_args=["-std=c99", "-O2", "-ffp-contract=off", "-fno-math-errno", "-Wall", "-Wextra", "-Werror"],
+    depends=[os.path.join(HERE, "_stanford_closed_c.c"), os.path.join(HERE, "_fused_period.c")],
     libraries=["m"],
 )
 

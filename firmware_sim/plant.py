@@ -33,6 +33,7 @@ tests/test_compiled_kernel.py); ``use_compiled_kernel = False`` selects the nump
 from __future__ import annotations
 
 import warnings
+from dataclasses import dataclass
 from typing import Callable
 
 import numpy as np
@@ -43,7 +44,7 @@ from .arm import SerialArm
 from .drives import DriveParams
 from .stanford import closed_form_dynamics
 
-__all__ = ["ManipulatorPlant", "PlantLimitWarning", "validate_substeps", "motor_side_disturbance"]
+__all__ = ["ManipulatorPlant", "PeriodModel", "PlantLimitWarning", "validate_substeps", "motor_side_disturbance"]
 
 _RK4_STABILITY = 2.785  # real-axis stability limit of classical RK4
 
@@ -100,6 +101,32 @@ def motor_side_disturbance(
     qdd_ = np.asarray(qdd, float)
     delta = mass - np.diag(np.asarray(b_bar, float))
     return (np.einsum("...ij,...j->...i", delta, qdd_) + bias) / gear_
+
+
+@dataclass(frozen=True)
+class PeriodModel:
+    """One control period of the compiled fast path, as numbers (:meth:`ManipulatorPlant.period_model`).
+
+    ``k`` RK4 substeps of ``h`` [s]; ``gear`` (3,) motor rad per joint unit (1 without drives);
+    ``drive`` 0 none (the input is the joint torque), 1 voltage, 2 current amplifier, whose output
+    is ``clip(amp_gain * u, -amp_lim, amp_lim)`` [V or A]; the joint torque is
+    ``torque_gain * (amplifier output) - gear * d`` and ``damping`` (3,) the joint damping of the
+    static drive [N m s/rad or N s/m]; ``coef`` the closed form's coefficient rows
+    (:attr:`firmware_sim.stanford.ClosedFormDynamics.coeff_rows`), ``need_q1`` whether sin/cos q1
+    enter; ``qlim`` (3, 2) the soft joint limits.
+    """
+
+    k: int
+    h: float
+    gear: NDArray
+    drive: int
+    amp_gain: NDArray
+    amp_lim: NDArray
+    torque_gain: NDArray
+    damping: NDArray
+    coef: NDArray
+    need_q1: bool
+    qlim: NDArray
 
 
 class ManipulatorPlant:
@@ -217,7 +244,7 @@ class ManipulatorPlant:
         if self.batch != 1 or cf.batched:
             self._rk4_rows(cf, damping, u, k, h)
             return
-        kern, K = cf.accel_kernel(damping), cf._consts
+        kern, K = cf.accel_kernel(damping), cf.consts
         sin, cos = np.sin, np.cos
         U1, U2, U3 = u[0].tolist()
         q1, q2, q3 = self.q[0].tolist()
@@ -264,7 +291,7 @@ class ManipulatorPlant:
         Q[...] = self.q.T
         W[...] = self.qd.T
         U[...] = u.T
-        K = cf._consts  # type: ignore[attr-defined]
+        K = cf.consts  # type: ignore[attr-defined]
         need_q1 = cf.uses_q1  # type: ignore[attr-defined]
         fn = kern.fn
         S1, S2, C1, C2 = TR
@@ -493,16 +520,68 @@ class ManipulatorPlant:
         mask = self.arm.check_limits(self.q).any(axis=0)
         for j in np.flatnonzero(mask):
             if int(j) not in self._warned:
-                self._warned.add(int(j))
                 lo, hi = (float(v) for v in self.arm.qlim[j])
                 excess = float(max(lo - self.q[:, j].min(), self.q[:, j].max() - hi))
-                prism = bool(self.arm.is_prismatic[j])
-                unit, what = ("m", "stroke") if prism else ("rad", "range")
-                warnings.warn(PlantLimitWarning(
-                    f"joint {j + 1} left its {what} [{lo:.2f}, {hi:.2f}] {unit} by {_si(excess, unit)} "
-                    f"at t = {self.t:.3g} s (not clipped)",
-                    kind=f"joint {j + 1} limit", joint=int(j + 1), lo=lo, hi=hi, unit=unit,
-                    excess=excess, t=float(self.t)), stacklevel=3)
+                self.report_limit(int(j), excess, self.t, stacklevel=4)
+
+    def limit_reported(self, j: int) -> bool:
+        """True when joint ``j`` (0-based) has had its :class:`PlantLimitWarning` since the last reset."""
+        return int(j) in self._warned
+
+    def report_limit(self, j: int, excess: float, t: float, stacklevel: int = 3) -> None:
+        """Emit joint ``j``'s :class:`PlantLimitWarning` (0-based; once per reset): it left its
+        limits by ``excess`` [m or rad] at plant time ``t`` [s].  The step loop calls it, and so does
+        the fused period (:mod:`firmware_sim.fused`), which detects the crossing in C."""
+        j = int(j)
+        if j in self._warned:
+            return
+        self._warned.add(j)
+        lo, hi = (float(v) for v in self.arm.qlim[j])
+        prism = bool(self.arm.is_prismatic[j])
+        unit, what = ("m", "stroke") if prism else ("rad", "range")
+        warnings.warn(PlantLimitWarning(
+            f"joint {j + 1} left its {what} [{lo:.2f}, {hi:.2f}] {unit} by {_si(excess, unit)} "
+            f"at t = {t:.3g} s (not clipped)",
+            kind=f"joint {j + 1} limit", joint=j + 1, lo=lo, hi=hi, unit=unit,
+            excess=float(excess), t=float(t)), stacklevel=stacklevel)
+
+    # ------------------------------------------------------------------ fused period
+    def period_model(self) -> "PeriodModel | None":
+        """What the fused control period (:mod:`firmware_sim.fused`) needs to integrate this plant
+        in C, for the arm in use; None unless :meth:`step` would take the compiled fast path
+        (Stanford structure, static drive without Coulomb friction, compiled kernel built and
+        selected, no hook on ``_derivatives``)."""
+        if not (self.use_compiled_kernel and ckernel.AVAILABLE):
+            return None
+        fast = self._fast_terms()
+        if fast is None:
+            return None
+        cf, a, damping = fast
+        K = cf.coeff_rows
+        if K.ndim > 2 or (K.ndim == 2 and K.shape[0] != self.batch) or self.n != 3:
+            return None
+        d = self.drives
+        if d is None:
+            drive, gain, lim, gear = 0, np.ones(3), np.full(3, np.inf), np.ones(3)
+        elif d.control == "current":
+            drive, gain, lim, gear = 2, np.asarray(d.G_i, float), np.asarray(d.i_max, float), d.gear
+        else:
+            drive, gain, lim, gear = 1, np.asarray(d.G_v, float), np.asarray(d.v_supply, float), d.gear
+        k = self._k
+        return PeriodModel(k=k, h=self.dt_control / k, gear=np.asarray(gear, float), drive=drive,
+                           amp_gain=gain, amp_lim=lim, torque_gain=np.array(a, float),
+                           damping=np.array(damping, float), coef=K, need_q1=bool(cf.uses_q1),
+                           qlim=np.asarray(self.arm.qlim, float))
+
+    def adopt_state(self, q: NDArray, qd: NDArray, drive_in: NDArray, t: float) -> None:
+        """Take over the state a fused run ended in: joint state ``q``, ``qd`` (B, n), the last
+        drive input (amplifier output, B x n) and the plant time ``t`` [s] -- what :meth:`step`
+        leaves after the same periods (the armature current follows from them)."""
+        self.q = np.array(q, float).reshape(self.batch, self.n)
+        self.qd = np.array(qd, float).reshape(self.batch, self.n)
+        self._last_input = np.array(drive_in, float).reshape(self.batch, self.n)
+        self.t = float(t)
+        self.current = self.armature_current()
 
     # ------------------------------------------------------------------ outputs
     @property

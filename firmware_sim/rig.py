@@ -103,6 +103,20 @@ class _Sensors:
         np.multiply(x, lsb, out=x)
         return np.minimum(np.maximum(x, lo, out=x), hi, out=x)
 
+    def encoder_resolutions(self) -> np.ndarray | None:
+        """One count [rad] per joint (0: that joint reads its angle ideally); None: no encoder."""
+        return None if self._enc_q is None else self._enc_q.copy()
+
+    def quantizer_arrays(self, stage: str) -> tuple[np.ndarray, np.ndarray, np.ndarray] | None:
+        """``(lo, hi, lsb)`` per joint of the ``'tach'`` or ``'dac'`` converters (lsb 0: that
+        joint ideal), the values :meth:`read`/:meth:`write` use; None: the stage is ideal."""
+        qs = {"tach": self.tach, "dac": self.dac}[stage]
+        if all(x is None for x in qs):
+            return None
+        fs = np.array([float(x.full_scale) if x is not None else 0.0 for x in qs])
+        lsb = np.array([x.lsb if x is not None else 0.0 for x in qs])
+        return -fs, fs, lsb
+
     def read(self, pos: np.ndarray, vel: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
         pos = self.pos_noise(pos)
         vel = self.vel_noise(vel)
@@ -150,32 +164,67 @@ class Reference:
 
 @dataclass
 class RunLog:
-    """Every recorded signal, arrays of shape (steps, batch, joints) unless noted."""
+    """Every recorded signal, arrays of shape (steps, batch, joints) unless noted.
+
+    A signal left out of ``run_loop(signals=...)`` is None.  ``path`` names the loop that ran:
+    ``'fused'`` (one C call per chunk of periods, :mod:`firmware_sim.fused`) or ``'reference'``
+    (the numpy loop of :func:`run_loop`).
+    """
 
     t: np.ndarray            # (steps,) control instants t_k [s]
     pos_d: np.ndarray
     vel_d: np.ndarray
     acc_d: np.ndarray
-    pos: np.ndarray          # true motor position at t_k [rad]
-    vel: np.ndarray          # true motor velocity at t_k [rad/s]
-    pos_meas: np.ndarray     # quantised measurement [rad]
-    vel_meas: np.ndarray     # quantised tachometer [rad/s]
-    pos_est: np.ndarray
-    vel_est: np.ndarray
-    acc_est: np.ndarray
-    ref_v: np.ndarray
-    ref_a: np.ndarray
-    u_cmd: np.ndarray        # servo command [V]
-    u_unsat: np.ndarray      # command before sat_u [V]
-    u_applied: np.ndarray    # what reached the motor on [t_k, t_k+1) [V]
+    pos: np.ndarray | None          # true motor position at t_k [rad]
+    vel: np.ndarray | None          # true motor velocity at t_k [rad/s]
+    pos_meas: np.ndarray | None     # quantised measurement [rad]
+    vel_meas: np.ndarray | None     # quantised tachometer [rad/s]
+    pos_est: np.ndarray | None
+    vel_est: np.ndarray | None
+    acc_est: np.ndarray | None
+    ref_v: np.ndarray | None
+    ref_a: np.ndarray | None
+    u_cmd: np.ndarray | None        # servo command [V]
+    u_unsat: np.ndarray | None      # command before sat_u [V]
+    u_applied: np.ndarray | None    # what reached the motor on [t_k, t_k+1) [V]
     v_ff: np.ndarray         # feedforward voltage fed to the servo [V]
-    status: np.ndarray       # servo status words (uint32)
+    status: np.ndarray | None       # servo status words (uint32)
     extra: dict[str, np.ndarray] = field(default_factory=dict)
+    path: str = "reference"
 
     @property
     def err(self) -> np.ndarray:
         """Tracking error pos_d - pos [rad, motor side]."""
+        if self.pos is None:
+            raise ValueError("the run did not record 'pos' (run_loop(signals=...))")
         return self.pos_d - self.pos
+
+
+#: the signals :func:`run_loop` can record (``signals=`` picks some; the default records all):
+#: RunLog fields of shape (steps, batch, joints), and ``'extra'`` for the servo output columns
+#: beyond the seven standard ones (adaptive diagnostics, into ``RunLog.extra`` by column name)
+SIGNALS = ("pos", "vel", "pos_meas", "vel_meas", "pos_est", "vel_est", "acc_est", "ref_v", "ref_a",
+           "u_cmd", "u_unsat", "u_applied", "status", "extra")
+#: RunLog field of each standard servo output column
+_OUT_SIGNAL = {"u": "u_cmd", "pos_est": "pos_est", "vel_est": "vel_est", "acc_est": "acc_est",
+               "ref_v": "ref_v", "ref_a": "ref_a", "u_unsat": "u_unsat"}
+
+
+class LogBuffers:
+    """Recording arrays kept between :func:`run_loop` calls (``buffers=``): a run of the same
+    shape writes into the arrays of the previous one instead of allocating (and first-touching)
+    fresh ones -- for benchmarks and sweeps that read each run's metrics before the next run.
+    A :class:`RunLog` recorded into a pool is overwritten by the next run using the pool."""
+
+    def __init__(self) -> None:
+        self._arrays: dict[str, np.ndarray] = {}
+
+    def get(self, name: str, shape: tuple[int, ...], dtype: Any = np.float64) -> np.ndarray:
+        """The pool's array ``name`` of ``shape`` and ``dtype`` (allocated when new or resized)."""
+        a = self._arrays.get(name)
+        if a is None or a.shape != tuple(shape) or a.dtype != np.dtype(dtype):
+            a = self._arrays[name] = np.empty(shape, dtype)
+        return a
 
 
 class Progress:
@@ -237,14 +286,23 @@ def run_loop(servos: Any, plant: Plant, ref: Reference, T: float,
              sensors: SensorSuite | None = None, v_ff: np.ndarray | None = None,
              disturbance: np.ndarray | Callable[[int], np.ndarray | None] | None = None,
              on_tick: Callable[[int], None] | None = None, progress: bool | str = False,
-             record_extra: Callable[[int], dict[str, np.ndarray]] | None = None) -> RunLog:
+             record_extra: Callable[[int], dict[str, np.ndarray]] | None = None,
+             arms: Sequence[tuple[int, Any]] = (), mode: str = "auto",
+             signals: Sequence[str] | None = None, buffers: LogBuffers | None = None) -> RunLog:
     """Run the fixed-rate loop for ``ref.steps`` control periods.
 
     ``servos``: a ServoBank (or anything with ``inputs``/``step``/``reset``) of
     ``batch * joints`` servos, row-major (scenario-major).  ``v_ff``: optional
     feedforward voltages (steps, batch, joints).  ``disturbance``: torque
     array (steps, batch, joints) or a callable k -> (batch, joints) | None.
-    ``on_tick(k)`` runs before each tick (e.g. payload change).
+    ``on_tick(k)`` runs before each tick (e.g. payload change); ``arms``: ``(k, arm)`` pairs,
+    ``plant.set_arm(arm)`` before period k (a payload grasp, without a Python callback).
+
+    ``mode``: ``'auto'`` runs the fused C period (:mod:`firmware_sim.fused`) when the loop allows
+    it (compiled Stanford plant, a servo bank with a C batch step, no callbacks) and this numpy
+    loop otherwise; ``'fused'`` insists (``ValueError`` naming why not); ``'reference'`` always
+    runs this loop.  Both give the same bits.  ``signals``: record only these (:data:`SIGNALS`;
+    default all); ``buffers``: a :class:`LogBuffers` pool to record into.
     """
     B, J = plant.batch, plant.n_joints
     N = ref.steps
@@ -254,17 +312,27 @@ def run_loop(servos: Any, plant: Plant, ref: Reference, T: float,
         raise ValueError(f"{len(servos)} servos for {B} scenarios x {J} joints")
     if not (math.isfinite(T) and T > 0):
         raise ValueError(f"control period T must be finite and > 0, got {T!r}")
+    if mode not in ("auto", "fused", "reference"):
+        raise ValueError(f"mode must be 'auto', 'fused' or 'reference', got {mode!r}")
+    want = set(SIGNALS if signals is None else signals)
+    unknown = sorted(want - set(SIGNALS))
+    if unknown:
+        raise ValueError(f"unknown signal {unknown[0]!r}; choose from {', '.join(SIGNALS)}")
     sens = (sensors or SensorSuite()).build(J)
     shape = (N, B, J)
     f = np.float64
+    pool = buffers if buffers is not None else LogBuffers()
+
+    def buf(name: str, dtype: Any = f) -> np.ndarray | None:
+        return pool.get(name, shape, dtype) if name in want else None
+
     log = RunLog(
         t=np.arange(N) * T, pos_d=ref.pos, vel_d=ref.vel, acc_d=ref.acc,
-        pos=np.empty(shape, f), vel=np.empty(shape, f), pos_meas=np.empty(shape, f),
-        vel_meas=np.empty(shape, f), pos_est=np.empty(shape, f), vel_est=np.empty(shape, f),
-        acc_est=np.empty(shape, f), ref_v=np.empty(shape, f), ref_a=np.empty(shape, f),
-        u_cmd=np.empty(shape, f), u_unsat=np.empty(shape, f), u_applied=np.empty(shape, f),
+        pos=buf("pos"), vel=buf("vel"), pos_meas=buf("pos_meas"), vel_meas=buf("vel_meas"),
+        pos_est=buf("pos_est"), vel_est=buf("vel_est"), acc_est=buf("acc_est"), ref_v=buf("ref_v"),
+        ref_a=buf("ref_a"), u_cmd=buf("u_cmd"), u_unsat=buf("u_unsat"), u_applied=buf("u_applied"),
         v_ff=np.zeros(shape, f) if v_ff is None else np.asarray(v_ff, f),
-        status=np.empty(shape, np.uint32))
+        status=buf("status", np.uint32))
     jerk = ref.jerk if ref.jerk is not None else np.zeros(shape)
     inp = servos.inputs.reshape(B, J, -1)
     # servos with a shared bus (adaptive models: other joints' signals) get the
@@ -272,9 +340,7 @@ def run_loop(servos: Any, plant: Plant, ref: Reference, T: float,
     bus_max = (inp.shape[-1] - _NI) // 2 if inp.shape[-1] > _NI else 0
     if bus_max and J > bus_max:
         raise ValueError(f"{J} joints exceed the servo bus size {bus_max}")
-    held = np.zeros((B, J))
     dist_arr = disturbance if isinstance(disturbance, np.ndarray) else None
-    dist_fn = disturbance if callable(disturbance) else None
     bar = Progress(N, progress if isinstance(progress, str) else "run") if progress else None
     # adaptive diagnostics beyond the 7 standard output columns (b0_est, eps, trace_f)
     # (the servo object names its output columns: ServoBank.out_fields; the rig knows no controller)
@@ -282,18 +348,66 @@ def run_loop(servos: Any, plant: Plant, ref: Reference, T: float,
     n_extra_out = max(servos.outputs.shape[-1] - _NO, 0)
     extra_out_names = tuple(out_names[_NO:_NO + n_extra_out]) if len(out_names) >= _NO + n_extra_out else tuple(
         f"out{_NO + i}" for i in range(n_extra_out))
+    why = None
+    if mode != "reference":
+        from . import fused
+        why = fused.why_not_fused(servos, plant, on_tick, disturbance, record_extra)
+        if why is None and dist_arr is not None and not np.all(np.isfinite(dist_arr)):
+            why = "the disturbance is not finite (the reference path names the period)"
+        if why is not None and mode == "fused":
+            raise ValueError(f"mode='fused' cannot run this loop: {why}")
+    if mode != "reference" and why is None:
+        c64 = np.ascontiguousarray
+        out_dest: list[np.ndarray | None] = [buf(_OUT_SIGNAL[n]) if n in _OUT_SIGNAL else None for n in RIG_OUT]
+        for name in extra_out_names:
+            out_dest.append(pool.get(f"extra:{name}", shape, f) if "extra" in want else None)
+        fused.run_fused(servos, plant, sens, N, Reference(c64(ref.pos, f), c64(ref.vel, f), c64(ref.acc, f)),
+                        c64(jerk, f), c64(log.v_ff, f), None if dist_arr is None else c64(dist_arr, f),
+                        {n: getattr(log, n) for n in ("pos", "vel", "pos_meas", "vel_meas", "u_applied", "status")},
+                        out_dest, bus_max, arms=arms, bar=bar)
+        for name, dest in zip(extra_out_names, out_dest[_NO:]):
+            if dest is not None:
+                log.extra[name] = dest
+        log.path = "fused"
+        if bar is not None:
+            bar.close()
+        return log
+    _reference_loop(servos, plant, ref, sens, log, jerk, inp, bus_max, disturbance, on_tick, record_extra,
+                    arms, bar, pool, want, extra_out_names)
+    if bar is not None:
+        bar.close()
+    return log
+
+
+def _reference_loop(servos: Any, plant: Plant, ref: Reference, sens: "_Sensors", log: RunLog, jerk: np.ndarray,
+                    inp: np.ndarray, bus_max: int, disturbance: Any, on_tick: Any, record_extra: Any,
+                    arms: Sequence[tuple[int, Any]], bar: "Progress | None", pool: LogBuffers, want: set[str],
+                    extra_out_names: tuple[str, ...]) -> None:
+    """The numpy loop of :func:`run_loop`: one Python iteration per control period."""
+    N = ref.steps
+    B, J = plant.batch, plant.n_joints
+    f = np.float64
+    held = np.zeros((B, J))
+    dist_arr = disturbance if isinstance(disturbance, np.ndarray) else None
+    dist_fn = disturbance if callable(disturbance) else None
+    switch = {int(k): arm for k, arm in arms}
     # the reference columns of the servo input: copied from their sources step by step
     # (no (N, B, J, 5) staging block: that cost more than the 5 small copies per step)
     ref_cols = tuple((_IN[col], val) for col, val in zip(("pos_d", "vel_d", "acc_d", "jerk_d", "v_ff"),
                                                            (ref.pos, ref.vel, ref.acc, jerk, log.v_ff)))
+    keep_out = bool(want & (set(_OUT_SIGNAL.values()) | {"extra"}))
     out_log: np.ndarray | None = None      # every servo output, one copy per step, split at the end
     delay = sens.cfg.delay
     for k in range(N):
+        if k in switch:
+            plant.set_arm(switch[k])  # type: ignore[attr-defined]
         if on_tick is not None:
             on_tick(k)
         pos, vel = plant.motor_state()
         pm, vm = sens.read(pos, vel)
-        log.pos[k], log.vel[k], log.pos_meas[k], log.vel_meas[k] = pos, vel, pm, vm
+        for dest, val in ((log.pos, pos), (log.vel, vel), (log.pos_meas, pm), (log.vel_meas, vm)):
+            if dest is not None:
+                dest[k] = val
         inp[..., _IN["pos"]] = pm
         inp[..., _IN["vel"]] = vm
         for col, val in ref_cols:
@@ -302,17 +416,20 @@ def run_loop(servos: Any, plant: Plant, ref: Reference, T: float,
             inp[..., _NI:_NI + J] = pm[:, None, :]
             inp[..., _NI + bus_max:_NI + bus_max + J] = vm[:, None, :]
         out, st = servos.step()
-        if out_log is None:
-            out_log = np.empty((N,) + np.shape(out), np.asarray(out).dtype)
-        out_log[k] = out
-        log.status[k] = st.reshape(B, J)
+        if keep_out:
+            if out_log is None:
+                out_log = pool.get("servo_out", (N,) + np.shape(out), np.asarray(out).dtype)
+            out_log[k] = out
+        if log.status is not None:
+            log.status[k] = st.reshape(B, J)
         u = out[:, _OUT["u"]].reshape(B, J).astype(f)
         uq = sens.write(u)
         if delay:
             applied, held = held, uq
         else:
             applied = uq
-        log.u_applied[k] = applied
+        if log.u_applied is not None:
+            log.u_applied[k] = applied
         d = dist_arr[k] if dist_arr is not None else (dist_fn(k) if dist_fn is not None else None)
         plant.step(applied, d)
         if record_extra is not None:
@@ -325,12 +442,10 @@ def run_loop(servos: Any, plant: Plant, ref: Reference, T: float,
             bar.update(k)
     if out_log is not None:
         o = out_log.reshape(N, B, J, -1)
-        for col, dest in (("u", log.u_cmd), ("pos_est", log.pos_est), ("vel_est", log.vel_est),
-                          ("acc_est", log.acc_est), ("ref_v", log.ref_v), ("ref_a", log.ref_a),
-                          ("u_unsat", log.u_unsat)):
-            dest[...] = o[..., _OUT[col]]
-        for i, name in enumerate(extra_out_names[:max(o.shape[-1] - _NO, 0)]):
-            log.extra[name] = o[..., _NO + i].astype(f)
-    if bar is not None:
-        bar.close()
-    return log
+        for col, name in _OUT_SIGNAL.items():
+            dest = getattr(log, name)
+            if dest is not None:
+                dest[...] = o[..., _OUT[col]]
+        if "extra" in want:
+            for i, name in enumerate(extra_out_names[:max(o.shape[-1] - _NO, 0)]):
+                log.extra[name] = o[..., _NO + i].astype(f)

@@ -140,7 +140,32 @@ class Noise:
         self.sigma = float(sigma)
         self._rng = np.random.default_rng(seed)
 
+    @property
+    def active(self) -> bool:
+        """True when the noise changes a signal (``sigma > 0``)."""
+        return self.sigma != 0.0
+
+    def draw(self, shape: tuple[int, ...]) -> np.ndarray:
+        """The next samples of the generator, an array of ``shape``.
+
+        ``draw((n,) + s)`` gives the same values, in the same order, as ``n`` successive calls on
+        a signal of shape ``s`` would add (numpy's ``Generator.normal`` fills its output in C order
+        from one stream), so the fused period (:mod:`firmware_sim.fused`) can draw a chunk of
+        periods at once and stay bit-identical to :meth:`__call__` period by period.
+
+        Parameters
+        ----------
+        shape : tuple of int
+            Shape of the samples.
+
+        Returns
+        -------
+        numpy.ndarray
+            Gaussian samples of standard deviation :attr:`sigma` [signal unit].
+        """
+        return self._rng.normal(0.0, self.sigma, size=shape)
+
     def __call__(self, x: np.ndarray) -> np.ndarray:
         if self.sigma == 0.0:
             return x
-        return x + self._rng.normal(0.0, self.sigma, size=np.shape(x))
+        return x + self.draw(np.shape(x))

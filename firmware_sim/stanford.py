@@ -255,12 +255,23 @@ class ClosedFormDynamics:
     code runs on Python floats (one scenario) or on (B,) arrays (a batch) with
     bit-identical results per scenario.  ``extra_diag`` (n,) is added to the diagonal of
     B (the reflected rotor inertia of the drives).
+
+    Attributes
+    ----------
+    consts : list of float or numpy.ndarray
+        The non-zero parameter-only coefficients ``k0, k1, ...`` of the kept terms (floats, or (B,)
+        arrays for per-scenario parameters): the trailing arguments of the kernels
+        :meth:`accel_kernel` and :meth:`accel_kernel_inplace` return.
+    coeff_rows : numpy.ndarray
+        Every term's coefficient, zeros kept, (n_terms,) or (B, n_terms): the compiled kernel's input.
+    uses_q1 : bool
+        Whether sin/cos q1 enter (gravity off the joint-1 axis).
     """
 
     def __init__(self, arm: SerialArm, extra_diag: ArrayLike | None = None) -> None:
         if not _cf_structure_ok(arm):
             raise ValueError(f"{arm!r} does not have the Stanford R-R-P structure")
-        ns: dict[str, object] = {"d2": float(arm._d0[1])}
+        ns: dict[str, object] = {"d2": float(arm.links[1].d)}   # the shoulder offset (DH d of link 2)
         gx, gy, gz = (float(v) for v in arm.gravity_vector)
         ns.update(gx=gx, gy=gy, gz=gz)
         comp = {"Ixx": (0, 0), "Iyy": (1, 1), "Izz": (2, 2), "Ixy": (0, 1), "Ixz": (0, 2), "Iyz": (1, 2)}
@@ -299,7 +310,7 @@ class ClosedFormDynamics:
                 consts.append(k)
                 rows.append((mono, f"k{len(consts) - 1}"))
             table[out] = rows
-        self._consts = consts
+        self.consts = consts
         self._table = table
         # coefficients of every table term, (n_terms,) or (B, n_terms) C-contiguous
         self.coeff_rows = np.ascontiguousarray(np.stack(np.broadcast_arrays(*full), axis=-1))
@@ -315,7 +326,7 @@ class ClosedFormDynamics:
         key = tuple(float(x) for x in damping)
         f = self._accel.get(key)
         if f is None:
-            f = self._accel[key] = self._compile(self._table, self._consts, damping=key)[0]
+            f = self._accel[key] = self._compile(self._table, self.consts, damping=key)[0]
         return f
 
     def accel_kernel_inplace(self, damping: tuple[float, float, float]) -> InplaceKernel:
@@ -326,7 +337,7 @@ class ClosedFormDynamics:
         key = ("inplace",) + tuple(float(x) for x in damping)
         f = self._accel.get(key)
         if f is None:
-            src = self._compile(self._table, self._consts, damping=key[1:])[1]
+            src = self._compile(self._table, self.consts, damping=key[1:])[1]
             f = self._accel[key] = compile_inplace(src)
         return f
 
@@ -382,7 +393,7 @@ class ClosedFormDynamics:
 
     def terms(self, c1, s1, c2, s2, q3, w1, w2, w3):  # type: ignore[no-untyped-def]
         """(B11, B12, B13, B22, B23, B33, h1, h2, h3) from sines/cosines, q3 and q̇."""
-        return self._kernel(c1, s1, c2, s2, q3, w1, w2, w3, *self._consts)
+        return self._kernel(c1, s1, c2, s2, q3, w1, w2, w3, *self.consts)
 
     def dynamics_terms(self, q: ArrayLike, qd: ArrayLike) -> tuple[NDArray, NDArray]:
         """``(B(q) [+ diag(extra)], h(q, q̇))`` like :meth:`SerialArm.dynamics_terms`."""

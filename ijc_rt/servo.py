@@ -196,6 +196,17 @@ class ServoBank:
         self._be.lib.ijc_servo_step_batch(self._servos, self.n, self._in_c, self._out_c, self._st_c)
         return self.outputs, self.status
 
+    def batch_step_pointer(self) -> tuple[int, int]:
+        """``(function, servos)`` addresses for a C caller that steps this bank itself: the
+        address of this build's ``ijc_servo_step_batch`` (``void (*)(void *, size_t, const void *,
+        void *, uint32_t *)``) and of the bank's ``ijc_servo_t`` array.  The caller passes
+        :attr:`inputs`, :attr:`outputs`, :attr:`status` (and fills the bus columns itself); both
+        addresses stay valid while the bank lives.  Used by the fused rig period
+        (``firmware_sim.fused``), which must not import this package."""
+        ffi, lib = self._be.ffi, self._be.lib
+        fn = ffi.cast("uintptr_t", ffi.addressof(lib, "ijc_servo_step_batch"))
+        return int(fn), int(ffi.cast("uintptr_t", self._servos))
+
     @property
     def faults(self) -> np.ndarray:
         """Latched fault bits per servo."""

@@ -19,10 +19,10 @@ def test_inplace_accel_kernel_is_bit_identical(seed, tilted, batched):
     damp = tuple(rng.uniform(0.0, 800.0, 3))
     args = [rng.uniform(-1, 1, B) for _ in range(4)] + [rng.uniform(0.1, 1.3, B)] + \
         [rng.uniform(-4, 4, B) for _ in range(6)]
-    ref = cf.accel_kernel(damp)(*args, *cf._consts)
+    ref = cf.accel_kernel(damp)(*args, *cf.consts)
     ik = cf.accel_kernel_inplace(damp)
     outs = [np.full(B, np.nan) for _ in range(3)]
-    ik.fn(*args, *cf._consts, *outs, *ik.rows(B))
+    ik.fn(*args, *cf.consts, *outs, *ik.rows(B))
     for o, r in zip(outs, ref):
         np.testing.assert_array_equal(o, r)
     assert ik.n_rows < 40      # rows are reused, not one per operation

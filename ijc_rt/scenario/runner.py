@@ -4,12 +4,12 @@ from __future__ import annotations
 import math
 import warnings
 from dataclasses import dataclass
-from typing import Any, Callable
+from typing import Any, Callable, Sequence
 
 import numpy as np
 
 from firmware_sim.plant import PlantLimitWarning
-from firmware_sim.rig import RunLog, run_loop
+from firmware_sim.rig import LogBuffers, RunLog, run_loop
 from firmware_sim.stanford import stanford_cube_payload
 
 from ..metrics import tracking_metrics
@@ -40,7 +40,8 @@ class Result:
 
 def run(s: Scenario, batch: int = 1, progress: bool = True,
         servo_factory: Callable[..., Any] | None = None, record_theta: bool = False,
-        max_memory: float | None = None) -> Result:
+        max_memory: float | None = None, mode: str = "auto", signals: Sequence[str] | None = None,
+        buffers: LogBuffers | None = None) -> Result:
     """Build and run ``s``.
 
     Parameters
@@ -57,6 +58,12 @@ def run(s: Scenario, batch: int = 1, progress: bool = True,
     max_memory : float, optional
         Refuse the run (:class:`ScenarioError` naming ``duration``) when its recording would
         exceed this many bytes; default half of MemAvailable (:mod:`.resources`).
+    mode : {'auto', 'fused', 'reference'}
+        The rig path (:func:`firmware_sim.rig.run_loop`): ``auto`` runs the fused C period when the
+        scenario allows it (decentralized servos on the compiled rigid plant), else the numpy loop.
+    signals, buffers : optional
+        Record only these signals (the metrics need ``pos``, ``u_applied``, ``status``) into a
+        reused :class:`firmware_sim.rig.LogBuffers` pool (see :func:`firmware_sim.rig.run_loop`).
 
     Returns
     -------
@@ -70,14 +77,12 @@ def run(s: Scenario, batch: int = 1, progress: bool = True,
     b = build(s, batch, servo_factory)
     assert s.drives is not None
     gear = np.asarray(s.drives.gear, float)
-    on_tick = None
-    if s.payload is not None:
+    if signals is not None:          # what the metrics below read
+        signals = sorted(set(signals) | {"pos", "u_applied", "status"})
+    arms: list[tuple[int, Any]] = []
+    if s.payload is not None:      # the grasp: the loaded arm from period k_pay on
         k_pay = int(math.ceil(s.payload.time / s.T - 1e-9))
-        loaded = stanford_cube_payload(s.arm, s.payload.mass, s.payload.side)
-
-        def on_tick(k: int) -> None:
-            if k == k_pay:
-                b.plant.set_arm(loaded)
+        arms.append((k_pay, stanford_cube_payload(s.arm, s.payload.mass, s.payload.side)))
 
     try:
         with warnings.catch_warnings():
@@ -89,8 +94,9 @@ def run(s: Scenario, batch: int = 1, progress: bool = True,
                 def rec(k: int) -> dict[str, np.ndarray]:
                     return {f"theta_j{i + 1}": b.servos.adaptive_state(i)["theta"] for i in ad}
             log = run_loop(b.servos, b.plant, b.ref, s.T, sensors=s.sensors, v_ff=b.v_ff,
-                           disturbance=b.dist, on_tick=on_tick, record_extra=rec,
-                           progress=f"{s.name}" if progress else False)
+                           disturbance=b.dist, arms=arms, record_extra=rec,
+                           progress=f"{s.name}" if progress else False, mode=mode, signals=signals,
+                           buffers=buffers)
     finally:
         close = getattr(b.servos, "close", None)
         if close is not None:
