@@ -26,7 +26,7 @@ def _fused_cdef() -> str:
         text = re.sub(r"/\*.*?\*/", "", fh.read(), flags=re.S)
     types = re.findall(r"typedef void \(\*fused_servo_step_fn\)[^;]*;|typedef struct \{.*?\} fused_\w+_t;", text, re.S)
     sig = re.search(r"long long fused_run\([^)]*\)", text).group(0)
-    return ("\n".join(types) + "\n" + sig + ";\n").replace("[FUSED_NJ]", "[3]").replace("[FUSED_MAX_OUT]", "[16]")
+    return ("\n".join(types) + "\n" + sig + ";\n").replace("[FUSED_NJ]", "[3]").replace("[FUSED_MAX_OUT]", "[16]").replace("[6]", "[6]")
 
 
 CDEF += _fused_cdef()

@@ -18,6 +18,7 @@
  * clamps are written as the comparisons numpy's maximum/minimum make (a NaN passes through).
  * No malloc, no I/O; the caller owns every buffer.
  */
+#include <stddef.h>
 #include <stdint.h>
 #include <string.h>
 
@@ -57,9 +58,11 @@ typedef struct {
     uint32_t *st;              /* (3 nb,) */
     int real_is_float;
     int in_cols, out_cols, bus_max;
-    /* per-run inputs (N, nb, 3) */
-    const double *ref_pos, *ref_vel, *ref_acc, *ref_jerk, *v_ff;
-    const double *dist;        /* motor-side load torque, NULL: none */
+    /* per-run inputs (N, nb, 3), in order pos_d, vel_d, acc_d, jerk_d, v_ff and the motor-side load
+     * torque (NULL: none); element (k, b, j) at src[a][k src_sk[a] + b src_sb[a] + j] (a batch
+     * stride of 0: one row shared by every scenario, as a broadcast reference is) */
+    const double *src[6];
+    ptrdiff_t src_sk[6], src_sb[6];
     /* logs (N, nb, 3) each; NULL: not recorded */
     double *log_pos, *log_vel, *log_pos_meas, *log_vel_meas, *log_u_applied;
     uint32_t *log_status;
@@ -136,13 +139,12 @@ long long fused_run(const fused_cfg_t *c, fused_state_t *s, size_t k0, size_t k1
                 if (c->log_vel_meas) c->log_vel_meas[e] = v;
                 {
                     const size_t r = i * (size_t)ic;
+                    int a;
                     fused_put(c->inp, fl, r + 0, p);
                     fused_put(c->inp, fl, r + 1, v);
-                    fused_put(c->inp, fl, r + 2, c->ref_pos[e]);
-                    fused_put(c->inp, fl, r + 3, c->ref_vel[e]);
-                    fused_put(c->inp, fl, r + 4, c->ref_acc[e]);
-                    fused_put(c->inp, fl, r + 5, c->ref_jerk[e]);
-                    fused_put(c->inp, fl, r + 6, c->v_ff[e]);
+                    for (a = 0; a < 5; ++a)
+                        fused_put(c->inp, fl, r + 2 + (size_t)a,
+                                  c->src[a][(ptrdiff_t)kk * c->src_sk[a] + (ptrdiff_t)b * c->src_sb[a] + j]);
                 }
             }
             if (c->bus_max) {
@@ -182,7 +184,9 @@ long long fused_run(const fused_cfg_t *c, fused_state_t *s, size_t k0, size_t k1
             if (c->drive) din = fused_clamp(c->amp_gain[jn] * applied, -c->amp_lim[jn], c->amp_lim[jn]);
             s->drive_in[b] = din;
             tq = din * c->torque_gain[jn];
-            if (c->dist) tq = tq + (-c->gear[jn]) * c->dist[base + b];
+            if (c->src[5])
+                tq = tq + (-c->gear[jn]) * c->src[5][(ptrdiff_t)kk * c->src_sk[5]
+                                                     + (ptrdiff_t)(b / FUSED_NJ) * c->src_sb[5] + jn];
             s->torque[b] = tq;
         }
         stanford_rk4(nb, c->k, c->h, c->coef, c->coef_stride, c->need_q1, c->damp, s->torque, s->q, s->qd);

@@ -212,6 +212,20 @@ class SerialArm:
             [lk.qlim if lk.qlim is not None else (-np.inf, np.inf) for lk in self.links], float
         )
 
+    def fingerprint(self) -> tuple:
+        """A hashable key of everything the dynamics depend on (DH geometry, joint types,
+        gravity, tool, limits, every link's mass, centroid and inertia, batched or not): two arms
+        with equal keys have equal kinematics and dynamics.  Computed from the current values each
+        call (a few microseconds), so per-process caches keyed by it (the closed form of
+        :func:`firmware_sim.stanford.closed_form_dynamics`) never see a stale arm."""
+        def b(x: ArrayLike) -> tuple:
+            a = np.asarray(x, float)
+            return a.shape, a.tobytes()
+        geom = tuple(b(x) for x in (self._theta0, self._d0, self._a, self._ca, self._sa, self.gravity_vector,
+                                     self.tool, self.qlim))
+        body = tuple(b(x) for i in range(self.n) for x in (self.masses[i], self.coms[i], self.inertias_com[i]))
+        return (self.n, tuple(bool(x) for x in self.is_prismatic)) + geom + body
+
     # ------------------------------------------------------------------ helpers
     def _check_q(self, q: ArrayLike, what: str = "q") -> NDArray:
         arr = np.asarray(q)

@@ -111,8 +111,17 @@ def run_fused(servos: Any, plant: Any, sens: Any, N: int, ref: Any, jerk: np.nda
         raise ValueError(f"servo buffers of dtype {inp.dtype}/{out.dtype}: float32 or float64 expected")
     cfg.in_cols, cfg.out_cols, cfg.bus_max = inp.shape[-1], out.shape[-1], bus_max
     # per-run inputs and logs
-    cfg.ref_pos, cfg.ref_vel, cfg.ref_acc = p(ref.pos), p(ref.vel), p(ref.acc)
-    cfg.ref_jerk, cfg.v_ff, cfg.dist = p(jerk), p(v_ff), p(dist)
+    for a, x in enumerate((ref.pos, ref.vel, ref.acc, jerk, v_ff, dist)):
+        if x is None:
+            cfg.src[a] = ffi.NULL
+            continue
+        x = np.asarray(x, float)
+        if x.shape != (N, B, 3) or x.strides[2] != 8 or x.strides[0] % 8 or x.strides[1] % 8:
+            x = np.ascontiguousarray(x)
+        keep.append(x)
+        # a (read-only, strided) broadcast view is only read: its data address, kept alive in ``keep``
+        cfg.src[a] = ffi.cast("double *", x.__array_interface__["data"][0]) if x.size else ffi.NULL
+        cfg.src_sk[a], cfg.src_sb[a] = x.strides[0] // 8, x.strides[1] // 8
     for name in ("pos", "vel", "pos_meas", "vel_meas", "u_applied"):
         setattr(cfg, f"log_{name}", p(logs.get(name)))
     cfg.log_status = p(logs.get("status"), "uint32_t *")

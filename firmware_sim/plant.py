@@ -47,6 +47,8 @@ from .stanford import closed_form_dynamics
 __all__ = ["ManipulatorPlant", "PeriodModel", "PlantLimitWarning", "validate_substeps", "motor_side_disturbance"]
 
 _RK4_STABILITY = 2.785  # real-axis stability limit of classical RK4
+#: least diagonal of B(q) over the batch, by (arm fingerprint, initial state): the stability check's input
+_LEAST_INERTIA: dict[tuple, NDArray] = {}
 
 
 class PlantLimitWarning(UserWarning):
@@ -374,7 +376,13 @@ class ManipulatorPlant:
     def _check_stability(self) -> None:
         if self.drives is None:
             return
-        diag = np.diagonal(self.arm.mass_matrix(self.q), axis1=-2, axis2=-1).min(axis=0)
+        key = (self.arm.fingerprint(), self.q.shape, self.q.tobytes())
+        diag = _LEAST_INERTIA.get(key)
+        if diag is None:             # RNE over the batch: ~1 ms; a rebuilt scenario asks again
+            diag = np.diagonal(self.arm.mass_matrix(self.q), axis1=-2, axis2=-1).min(axis=0)
+            if len(_LEAST_INERTIA) >= 64:
+                _LEAST_INERTIA.pop(next(iter(_LEAST_INERTIA)))
+            _LEAST_INERTIA[key] = diag
         rate = float(np.max(self.drives.stiffness_rate(diag)))
         if self.inductive:
             rate = max(rate, float(np.max(self.drives.R_a / self.drives.L_a)))

@@ -357,12 +357,10 @@ def run_loop(servos: Any, plant: Plant, ref: Reference, T: float,
         if why is not None and mode == "fused":
             raise ValueError(f"mode='fused' cannot run this loop: {why}")
     if mode != "reference" and why is None:
-        c64 = np.ascontiguousarray
         out_dest: list[np.ndarray | None] = [buf(_OUT_SIGNAL[n]) if n in _OUT_SIGNAL else None for n in RIG_OUT]
         for name in extra_out_names:
             out_dest.append(pool.get(f"extra:{name}", shape, f) if "extra" in want else None)
-        fused.run_fused(servos, plant, sens, N, Reference(c64(ref.pos, f), c64(ref.vel, f), c64(ref.acc, f)),
-                        c64(jerk, f), c64(log.v_ff, f), None if dist_arr is None else c64(dist_arr, f),
+        fused.run_fused(servos, plant, sens, N, ref, jerk, log.v_ff, dist_arr,
                         {n: getattr(log, n) for n in ("pos", "vel", "pos_meas", "vel_meas", "u_applied", "status")},
                         out_dest, bus_max, arms=arms, bar=bar)
         for name, dest in zip(extra_out_names, out_dest[_NO:]):

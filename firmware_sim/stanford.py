@@ -450,11 +450,32 @@ def _solve_lines(zero: set[str], damping: tuple[float, ...]) -> list[str]:
     return lines
 
 
+#: closed forms built in this process, by (arm fingerprint, extra diagonal): building one costs
+#: ~1 ms (126 coefficient evaluations and two kernel compilations), a lookup microseconds
+_CF_CACHE: dict[tuple, ClosedFormDynamics] = {}
+_CF_CACHE_MAX = 64
+
+
 def closed_form_dynamics(arm: SerialArm, extra_diag: ArrayLike | None = None) -> ClosedFormDynamics | None:
-    """The closed-form model of ``arm`` if it has the Stanford structure, else None."""
+    """The closed-form model of ``arm`` if it has the Stanford structure, else None.
+
+    Cached per process, keyed by :meth:`SerialArm.fingerprint` and ``extra_diag``: an arm with the
+    same parameters gets the same (read-only) :class:`ClosedFormDynamics` back."""
     if not _cf_structure_ok(arm):
         return None
-    return ClosedFormDynamics(arm, extra_diag)
+    extra = np.zeros(3) if extra_diag is None else np.asarray(extra_diag, float)
+    key = (arm.fingerprint(), extra.shape, extra.tobytes())
+    cf = _CF_CACHE.get(key)
+    if cf is None:
+        cf = ClosedFormDynamics(arm, extra_diag)
+        cf.coeff_rows.setflags(write=False)
+        for k in cf.consts:
+            if isinstance(k, np.ndarray):
+                k.setflags(write=False)
+        if len(_CF_CACHE) >= _CF_CACHE_MAX:
+            _CF_CACHE.pop(next(iter(_CF_CACHE)))
+        _CF_CACHE[key] = cf
+    return cf
 
 
 def solve3_sym(a, b, c, d, e, f, t1, t2, t3):  # type: ignore[no-untyped-def]

@@ -440,6 +440,19 @@ class Trajectory:
             (m, n) each [rad or m, /s, /s², /s³].
         """
         t = np.asarray(t, float)
+        # a rebuilt scenario samples the same path again (the Cartesian line: IK and two solves per
+        # sample): the last result is kept, keyed by the times and every segment's data -- its repr
+        # and the arm functions it calls, held in the key so that their identity cannot be reused
+        key = (t.shape, t.tobytes(), self.n, repr(self.q_start), repr(self.segments), self.duration,
+               tuple(getattr(seg, f, None) for seg in self.segments for f in ("ik", "jac", "jdot_qd")))
+        last = self.__dict__.get("_last_sample")
+        if last is not None and last[0] == key:
+            return tuple(x.copy() for x in last[1])  # type: ignore[return-value]
+        out = self._sample(t)
+        self.__dict__["_last_sample"] = (key, tuple(x.copy() for x in out))
+        return out
+
+    def _sample(self, t: np.ndarray) -> Arrays:
         Q = np.tile(np.asarray(self.q_start, float), (t.size, 1))
         V, A, Jk = np.zeros_like(Q), np.zeros_like(Q), np.zeros_like(Q)
         held = np.asarray(self.q_start, float)

@@ -303,6 +303,11 @@ class UnstableDesignError(ValueError):
         super().__init__(verdict.message)
 
 
+#: (stable, spectral radius, least damping, poles) of the sampled-data loops judged in this process,
+#: by (the config's repr -- every field, floats exact --, k_m, T_m, delay)
+_CHECKED: dict[tuple, Any] = {}
+
+
 def check(cfg: ServoConfig, k_m: float, T_m: float, delay: bool = False,
           min_damping: float = 0.3, on_fail: str = "raise") -> Verdict:
     """Judge the discrete loop: stable with every oscillatory pole damped at least ``min_damping``.
@@ -331,14 +336,23 @@ def check(cfg: ServoConfig, k_m: float, T_m: float, delay: bool = False,
     UnstableDesignError
         When the check fails and ``on_fail='raise'``.
     """
-    loop = sampled_loop(cfg, k_m, T_m, delay)
-    rho, zmin = loop.spectral_radius, loop.min_damping
-    ok = loop.stable and zmin >= min_damping
+    key = (repr(cfg), float(k_m), float(T_m), bool(delay))
+    judged = _CHECKED.get(key)
+    if judged is None:        # eigenvalues of the closed loop: ~1 ms; a rebuilt scenario asks again
+        loop = sampled_loop(cfg, k_m, T_m, delay)
+        poles = loop.poles
+        poles.setflags(write=False)
+        judged = (loop.stable, loop.spectral_radius, loop.min_damping, poles)
+        if len(_CHECKED) >= 256:
+            _CHECKED.pop(next(iter(_CHECKED)))
+        _CHECKED[key] = judged
+    stable, rho, zmin, poles = judged
+    ok = stable and zmin >= min_damping
     msg = (f"{scheme_name(cfg.scheme)} at T = {cfg.T} s{' with delay' if delay else ''}: "
-           f"spectral radius {rho:.4f} ({'stable' if loop.stable else 'UNSTABLE'}), "
+           f"spectral radius {rho:.4f} ({'stable' if stable else 'UNSTABLE'}), "
            f"least damping {zmin:.3f} (required {min_damping}"
-           f"{'' if ok or not loop.stable else ': FAILS the damping requirement'})")
-    v = Verdict(ok, loop.stable, rho, zmin, loop.poles, msg)
+           f"{'' if ok or not stable else ': FAILS the damping requirement'})")
+    v = Verdict(ok, stable, rho, zmin, poles, msg)
     if not ok:
         if on_fail == "raise":
             raise UnstableDesignError(v)

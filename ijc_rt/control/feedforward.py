@@ -22,6 +22,8 @@ from firmware_sim.arm import SerialArm
 from firmware_sim.drives import DriveParams
 
 MODES = ("none", "gravity", "gravity_inertia", "full")
+#: joint torques along desired paths, by (arm fingerprint, mode, b_bar, q, qd, qdd): per process
+_TORQUE: dict[tuple, np.ndarray] = {}
 
 
 def computed_torque_voltage(arm: SerialArm, drives: DriveParams, b_bar: np.ndarray,
@@ -58,13 +60,20 @@ def computed_torque_voltage(arm: SerialArm, drives: DriveParams, b_bar: np.ndarr
     if mode == "none":
         return np.zeros_like(q)
     gear = np.asarray(drives.gear, float)
-    g = arm.gravity(q)
-    tau = g.copy()
-    if mode in ("gravity_inertia", "full"):
-        B = arm.mass_matrix(q)
-        dB = B - np.diag(np.asarray(b_bar, float))
-        tau = tau + np.einsum("...ij,...j->...i", dB, np.asarray(qdd, float))
-    if mode == "full":
-        tau = tau + arm.coriolis_vector(q, np.asarray(qd, float))
+    qd_, qdd_, bb = np.asarray(qd, float), np.asarray(qdd, float), np.asarray(b_bar, float)
+    key = (arm.fingerprint(), mode) + tuple((x.shape, x.tobytes()) for x in (bb, q, qd_, qdd_))
+    tau = _TORQUE.get(key)
+    if tau is None:          # RNE along the path (~2 ms); a rebuilt scenario asks again
+        tau = arm.gravity(q).copy()
+        if mode in ("gravity_inertia", "full"):
+            B = arm.mass_matrix(q)
+            dB = B - np.diag(bb)
+            tau = tau + np.einsum("...ij,...j->...i", dB, qdd_)
+        if mode == "full":
+            tau = tau + arm.coriolis_vector(q, qd_)
+        tau.setflags(write=False)
+        if len(_TORQUE) >= 32:
+            _TORQUE.pop(next(iter(_TORQUE)))
+        _TORQUE[key] = tau
     d = tau / gear
     return np.asarray(drives.R_a, float) / np.asarray(drives.K_t, float) * d / np.asarray(drives.G_v, float)

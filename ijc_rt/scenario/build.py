@@ -30,9 +30,9 @@ class Built:
     Attributes
     ----------
     plant, servos : the plant and the servo bank (or centralized controller)
-    ref : motor-side references (steps, batch, joints)
+    ref : motor-side references (steps, batch, joints): read-only views, one path shared by the copies
     q_d, qd_d, qdd_d : desired joint trajectory (steps, joints), joint side
-    v_ff : computed-torque voltage [V] (steps, batch, joints)
+    v_ff : computed-torque voltage [V] (steps, batch, joints), a read-only view like ``ref``
     dist : motor-side load torque of the disturbances [N m] (steps, batch, joints) or None
     gains : designed gains per joint (None for explicit gains or adaptive joints)
     b_bar : link inertia per joint used for the design [kg m^2 or kg]
@@ -245,11 +245,11 @@ def build(s: Scenario, batch: int = 1, servo_factory: Callable[..., Any] | None 
         servos = CentralizedController(c.type, s.arm, s.drives, batch, c.Kp, c.Kd, c.sat_u)
 
     def tile(x: np.ndarray) -> np.ndarray:
-        return np.repeat((x * gear)[:, None, :], batch, axis=1)
+        # every copy follows the same path: a read-only view with batch stride 0, not batch copies
+        return np.broadcast_to(x[:, None, :], (N, batch, x.shape[-1]))
 
-    ref = Reference(tile(q_d), tile(qd_d), tile(qdd_d), tile(jerk_d))
-    v_ff = computed_torque_voltage(s.arm, s.drives, b_bar, q_d, qd_d, qdd_d, c.computed_torque)
-    v_ff = np.repeat(v_ff[:, None, :], batch, axis=1)
+    ref = Reference(tile(q_d * gear), tile(qd_d * gear), tile(qdd_d * gear), tile(jerk_d * gear))
+    v_ff = tile(computed_torque_voltage(s.arm, s.drives, b_bar, q_d, qd_d, qdd_d, c.computed_torque))
     dist = None
     if s.disturbances:
         dist = np.zeros((N, batch, N_JOINTS))

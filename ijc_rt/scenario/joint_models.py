@@ -20,6 +20,10 @@ from ijc_rt.design import Drive, drive_from_motor
 from firmware_sim.drives import DriveParams, mean_effective_inertia
 
 
+#: path-averaged inertias by (arm fingerprint, path): per process
+_TRAJ_INERTIA: dict[tuple, np.ndarray] = {}
+
+
 def effective_inertia(arm: Any, q: Any = None, average: str | None = None, q_traj: Any = None,
                       samples: int = 4000, seed: int = 1) -> np.ndarray:
     """b_ii per joint [kg m^2 or kg]."""
@@ -32,7 +36,16 @@ def effective_inertia(arm: Any, q: Any = None, average: str | None = None, q_tra
     if average == "trajectory":
         if q_traj is None:
             raise ValueError("average='trajectory' needs q_traj (steps, n)")
-        return np.diagonal(arm.mass_matrix(np.asarray(q_traj, float)), axis1=-2, axis2=-1).mean(axis=0)
+        qt = np.asarray(q_traj, float)
+        key = (arm.fingerprint(), qt.shape, qt.tobytes()) if hasattr(arm, "fingerprint") else None
+        b = _TRAJ_INERTIA.get(key) if key is not None else None
+        if b is None:             # RNE at every sample of the path; a rebuilt scenario asks again
+            b = np.diagonal(arm.mass_matrix(qt), axis1=-2, axis2=-1).mean(axis=0)
+            if key is not None:
+                if len(_TRAJ_INERTIA) >= 64:
+                    _TRAJ_INERTIA.pop(next(iter(_TRAJ_INERTIA)))
+                _TRAJ_INERTIA[key] = b
+        return b.copy()
     raise ValueError(f"average must be 'workspace' or 'trajectory', got {average!r}")
 
 
