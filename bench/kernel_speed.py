@@ -55,15 +55,15 @@ def bare_kernel(s: Any, B: int, repeat: int) -> tuple[float, float]:
     """(CPU s, wall s), best of ``repeat``: N calls of the compiled kernel for B scenarios."""
     from firmware_sim import ckernel
     from firmware_sim.plant import ManipulatorPlant
-    from firmware_sim._stanford_c import ffi, lib
 
+    assert ckernel.AVAILABLE, "the compiled kernel firmware_sim._stanford_c is not built"
+    ffi, lib = ckernel.FFI, ckernel.LIB
     with warnings.catch_warnings():
         warnings.simplefilter("ignore")
         p = ManipulatorPlant(s.arm, s.drives, batch=B, dt_control=s.T, substep=s.substep)
-    cf = p._cf_fast
-    d = s.drives
-    damp = np.ascontiguousarray(d.gear * d.K_t * d.K_B * d.gear / d.R_a + d.reflected_viscous, float)
-    K = np.ascontiguousarray(cf.coeff_rows)
+    m = p.period_model()               # the coefficients, damping and substeps the rig integrates with
+    damp = np.ascontiguousarray(m.damping, float)
+    K = np.ascontiguousarray(m.coef)
     stride = K.shape[-1] if K.ndim == 2 else 0
     u = np.full((B, 3), 0.5)
     q0 = np.tile(np.array([0.1, 1.2, 0.6]), (B, 1))
@@ -71,7 +71,7 @@ def bare_kernel(s: Any, B: int, repeat: int) -> tuple[float, float]:
     c = ffi.cast
     Kp, dp, up = c("double *", ffi.from_buffer(K)), c("double *", ffi.from_buffer(damp)), c("double *", ffi.from_buffer(u))
     qp, qdp = c("double *", ffi.from_buffer(q)), c("double *", ffi.from_buffer(qd))
-    k, h, N, need = int(round(s.T / s.substep)), s.T / round(s.T / s.substep), s.steps, int(cf.uses_q1)
+    k, h, N, need = m.k, m.h, s.steps, int(m.need_q1)
     fn = lib.stanford_rk4
     best_c = best_w = float("inf")
     for _ in range(repeat):
@@ -81,7 +81,6 @@ def bare_kernel(s: Any, B: int, repeat: int) -> tuple[float, float]:
         for _ in range(N):
             fn(B, k, h, Kp, stride, need, dp, up, qp, qdp)
         best_c, best_w = min(best_c, time.process_time() - c0), min(best_w, time.perf_counter() - w0)
-    assert ckernel.AVAILABLE
     return best_c, best_w
 
 

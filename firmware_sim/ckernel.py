@@ -18,9 +18,13 @@ try:
 except ImportError:  # pragma: no cover - only on a build without the extension
     _ffi = _lib = None
 
-__all__ = ["AVAILABLE", "rk4_stanford"]
+__all__ = ["AVAILABLE", "FFI", "LIB", "rk4_stanford"]
 
 AVAILABLE = _lib is not None
+#: the extension's cffi ``ffi`` and ``lib`` (None when not built): ``LIB.stanford_rk4`` is the bare C
+#: entry :func:`rk4_stanford` wraps, ``LIB.fused_run`` the fused period (:mod:`firmware_sim.fused`);
+#: ``bench/kernel_speed.py`` calls the former directly as the reference of its ratios
+FFI, LIB = _ffi, _lib
 
 
 def rk4_stanford(cf: Any, damping: tuple[float, float, float], u: NDArray, q: NDArray, qd: NDArray,

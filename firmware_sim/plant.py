@@ -41,6 +41,7 @@ from numpy.typing import ArrayLike, NDArray
 
 from . import ckernel
 from .arm import SerialArm
+from .closed_rk4 import rk4_closed_form_rows, rk4_closed_form_scalar
 from .drives import DriveParams
 from .stanford import closed_form_dynamics
 
@@ -246,104 +247,16 @@ class ManipulatorPlant:
         if self.batch != 1 or cf.batched:
             self._rk4_rows(cf, damping, u, k, h)
             return
-        kern, K = cf.accel_kernel(damping), cf.consts
-        sin, cos = np.sin, np.cos
-        U1, U2, U3 = u[0].tolist()
-        q1, q2, q3 = self.q[0].tolist()
-        w1, w2, w3 = self.qd[0].tolist()
-
-        def acc(q1, q2, q3, w1, w2, w3):  # type: ignore[no-untyped-def]
-            t = np.array((q1, q2))
-            s1, s2 = sin(t).tolist()
-            c1, c2 = cos(t).tolist()
-            return kern(c1, s1, c2, s2, q3, w1, w2, w3, U1, U2, U3, *K)
-
-        hh, h6 = 0.5 * h, h / 6.0
-        for _ in range(k):
-            a1, a2, a3 = acc(q1, q2, q3, w1, w2, w3)
-            v1, v2, v3 = w1 + hh * a1, w2 + hh * a2, w3 + hh * a3
-            b1, b2, b3 = acc(q1 + hh * w1, q2 + hh * w2, q3 + hh * w3, v1, v2, v3)
-            x1, x2, x3 = w1 + hh * b1, w2 + hh * b2, w3 + hh * b3
-            c1, c2, c3 = acc(q1 + hh * v1, q2 + hh * v2, q3 + hh * v3, x1, x2, x3)
-            y1, y2, y3 = w1 + h * c1, w2 + h * c2, w3 + h * c3
-            d1, d2, d3 = acc(q1 + h * x1, q2 + h * x2, q3 + h * x3, y1, y2, y3)
-            q1 = q1 + h6 * (w1 + 2.0 * v1 + 2.0 * x1 + y1)
-            q2 = q2 + h6 * (w2 + 2.0 * v2 + 2.0 * x2 + y2)
-            q3 = q3 + h6 * (w3 + 2.0 * v3 + 2.0 * x3 + y3)
-            w1 = w1 + h6 * (a1 + 2.0 * b1 + 2.0 * c1 + d1)
-            w2 = w2 + h6 * (a2 + 2.0 * b2 + 2.0 * c2 + d2)
-            w3 = w3 + h6 * (a3 + 2.0 * b3 + 2.0 * c3 + d3)
-        self.q = np.array(((q1, q2, q3),))
-        self.qd = np.array(((w1, w2, w3),))
+        self.q, self.qd = rk4_closed_form_scalar(cf, damping, u, self.q, self.qd, k, h)
 
     def _rk4_rows(self, cf: object, damping: tuple, u: NDArray, k: int, h: float) -> None:
-        """The batched branch of :meth:`_rk4_fast` on preallocated (3, B) rows, in place:
-        the same expression tree as the per-column code (every element bit-identical),
-        without a temporary per operation."""
+        """The batched branch of :meth:`_rk4_fast` (:func:`firmware_sim.closed_rk4.rk4_closed_form_rows`)."""
         B = self.batch
         kern = cf.accel_kernel_inplace(damping)  # type: ignore[attr-defined]
         buf = self._rk_rows
         if buf is None or buf[0] is not kern or buf[1] != B:
-            blk = np.empty((14, 3, B))
-            buf = self._rk_rows = (kern, B, blk, kern.rows(B))
-        _, _, blk, rows = buf
-        Q, W, U, QS, T, V, X, Y, A, Bk, C, D = blk[:12]       # (3, B) each
-        TR = blk[12:].reshape(-1, B)[:4]                         # sin q1, sin q2, cos q1, cos q2
-        mul, add, sin, cos = np.multiply, np.add, np.sin, np.cos
-        Q[...] = self.q.T
-        W[...] = self.qd.T
-        U[...] = u.T
-        K = cf.consts  # type: ignore[attr-defined]
-        need_q1 = cf.uses_q1  # type: ignore[attr-defined]
-        fn = kern.fn
-        S1, S2, C1, C2 = TR
-        U1, U2, U3 = U
-        z = 0.0
-
-        def acc(qs: NDArray, ws: NDArray, out: NDArray) -> None:
-            if need_q1:
-                sin(qs[:2], out=TR[:2])
-                cos(qs[:2], out=TR[2:])
-                fn(C1, S1, C2, S2, qs[2], ws[0], ws[1], ws[2], U1, U2, U3, *K, out[0], out[1], out[2], *rows)
-            else:                                   # vertical gravity: q1 does not enter
-                sin(qs[1], out=S2)
-                cos(qs[1], out=C2)
-                fn(z, z, C2, S2, qs[2], ws[0], ws[1], ws[2], U1, U2, U3, *K, out[0], out[1], out[2], *rows)
-
-        hh, h6 = 0.5 * h, h / 6.0
-        for _ in range(k):
-            acc(Q, W, A)
-            mul(hh, A, out=V)
-            add(W, V, out=V)                          # v = w + hh a
-            mul(hh, W, out=QS)
-            add(Q, QS, out=QS)                        # q + hh w
-            acc(QS, V, Bk)
-            mul(hh, Bk, out=X)
-            add(W, X, out=X)                          # x = w + hh b
-            mul(hh, V, out=QS)
-            add(Q, QS, out=QS)                        # q + hh v
-            acc(QS, X, C)
-            mul(h, C, out=Y)
-            add(W, Y, out=Y)                          # y = w + h c
-            mul(h, X, out=QS)
-            add(Q, QS, out=QS)                        # q + h x
-            acc(QS, Y, D)
-            mul(2.0, V, out=T)                        # q += h6 (w + 2 v + 2 x + y)
-            add(W, T, out=T)
-            mul(2.0, X, out=QS)
-            add(T, QS, out=T)
-            add(T, Y, out=T)
-            mul(h6, T, out=T)
-            add(Q, T, out=Q)
-            mul(2.0, Bk, out=T)                       # w += h6 (a + 2 b + 2 c + d)
-            add(A, T, out=T)
-            mul(2.0, C, out=QS)
-            add(T, QS, out=T)
-            add(T, D, out=T)
-            mul(h6, T, out=T)
-            add(W, T, out=W)
-        self.q = Q.T.copy()
-        self.qd = W.T.copy()
+            buf = self._rk_rows = (kern, B, np.empty((14, 3, B)), kern.rows(B))
+        self.q, self.qd = rk4_closed_form_rows(cf, kern, buf[2], buf[3], u, self.q, self.qd, k, h)
 
     # ------------------------------------------------------------------ state
     @property
