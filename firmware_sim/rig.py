@@ -314,7 +314,7 @@ def run_loop(servos: Any, plant: Plant, ref: Reference, T: float,
         raise ValueError(f"control period T must be finite and > 0, got {T!r}")
     if mode not in ("auto", "fused", "reference"):
         raise ValueError(f"mode must be 'auto', 'fused' or 'reference', got {mode!r}")
-    want = set(SIGNALS if signals is None else signals)
+    want = set(SIGNALS if signals is None else ((signals,) if isinstance(signals, str) else signals))
     unknown = sorted(want - set(SIGNALS))
     if unknown:
         raise ValueError(f"unknown signal {unknown[0]!r}; choose from {', '.join(SIGNALS)}")

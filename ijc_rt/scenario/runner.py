@@ -78,7 +78,7 @@ def run(s: Scenario, batch: int = 1, progress: bool = True,
     assert s.drives is not None
     gear = np.asarray(s.drives.gear, float)
     if signals is not None:          # what the metrics below read
-        signals = sorted(set(signals) | {"pos", "u_applied", "status"})
+        signals = sorted(({signals} if isinstance(signals, str) else set(signals)) | {"pos", "u_applied", "status"})
     arms: list[tuple[int, Any]] = []
     if s.payload is not None:      # the grasp: the loaded arm from period k_pay on
         k_pay = int(math.ceil(s.payload.time / s.T - 1e-9))
