@@ -197,12 +197,20 @@ class ServoBank:
         return self.outputs, self.status
 
     def batch_step_pointer(self) -> tuple[int, int]:
-        """``(function, servos)`` addresses for a C caller that steps this bank itself: the
-        address of this build's ``ijc_servo_step_batch`` (``void (*)(void *, size_t, const void *,
-        void *, uint32_t *)``) and of the bank's ``ijc_servo_t`` array.  The caller passes
-        :attr:`inputs`, :attr:`outputs`, :attr:`status` (and fills the bus columns itself); both
-        addresses stay valid while the bank lives.  Used by the fused rig period
-        (``firmware_sim.fused``), which must not import this package."""
+        """Addresses for a C caller that steps this bank itself.
+
+        The caller passes :attr:`inputs`, :attr:`outputs`, :attr:`status` (and fills the bus
+        columns itself); both addresses stay valid while the bank lives.  Used by the fused rig
+        period (``firmware_sim.fused``), which must not import this package.
+
+        Returns
+        -------
+        function : int
+            Address of this build's ``ijc_servo_step_batch``
+            (``void (*)(void *, size_t, const void *, void *, uint32_t *)``).
+        servos : int
+            Address of the bank's ``ijc_servo_t`` array.
+        """
         ffi, lib = self._be.ffi, self._be.lib
         fn = ffi.cast("uintptr_t", ffi.addressof(lib, "ijc_servo_step_batch"))
         return int(fn), int(ffi.cast("uintptr_t", self._servos))
