@@ -9,7 +9,9 @@ Each control period k (t_k = k T):
    (the command computed at t_k is applied on [t_{k+1}, t_{k+2}));
 4. advance the plant over [t_k, t_{k+1}) with the applied voltages held (ZOH).
 
-Everything is recorded into arrays of shape (steps, batch, joints).  The plant
+Everything is recorded into arrays of shape (steps, batch, joints) (``signals=`` picks which).
+Where no Python has to run inside the period, :func:`run_loop` runs the same steps in C, a chunk
+of periods per call (:mod:`firmware_sim.fused`); the numpy loop here is the reference.  The plant
 only has to offer ``batch``, ``n_joints``, ``motor_state() -> (pos, vel)`` of
 shape (batch, joints) and ``step(v, d)`` (v [V], d an extra disturbance torque
 [N m] or None, both (batch, joints)).
