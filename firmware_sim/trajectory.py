@@ -22,6 +22,8 @@ from typing import Any, Callable, Sequence
 
 import numpy as np
 
+from .keys import content_key
+
 Arrays = tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]
 
 
@@ -441,10 +443,9 @@ class Trajectory:
         """
         t = np.asarray(t, float)
         # a rebuilt scenario samples the same path again (the Cartesian line: IK and two solves per
-        # sample): the last result is kept, keyed by the times and every segment's data -- its repr
-        # and the arm functions it calls, held in the key so that their identity cannot be reused
-        key = (t.shape, t.tobytes(), self.n, repr(self.q_start), repr(self.segments), self.duration,
-               tuple(getattr(seg, f, None) for seg in self.segments for f in ("ik", "jac", "jdot_qd")))
+        # sample): the last result is kept, keyed by the times and the values of every field
+        # (the arm functions a segment calls by identity, held by the key)
+        key = (t.shape, t.tobytes(), content_key(self))
         last = self.__dict__.get("_last_sample")
         if last is not None and last[0] == key:
             return tuple(x.copy() for x in last[1])  # type: ignore[return-value]

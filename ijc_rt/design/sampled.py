@@ -304,7 +304,7 @@ class UnstableDesignError(ValueError):
 
 
 #: (stable, spectral radius, least damping, poles) of the sampled-data loops judged in this process,
-#: by (the config's repr -- every field, floats exact --, k_m, T_m, delay)
+#: by (the config's repr -- every field, floats exact, 30 us --, k_m, T_m, delay)
 _CHECKED: dict[tuple, Any] = {}
 
 
