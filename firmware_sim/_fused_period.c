@@ -53,6 +53,7 @@ typedef struct {
     /* servo bank */
     fused_servo_step_fn servo_step;
     void *servos;
+    size_t servo_size;         /* sizeof(ijc_servo_t) of the bank's build: row stride of servos */
     void *inp;                 /* (3 nb, in_cols) real_t */
     void *out;                 /* (3 nb, out_cols) real_t */
     uint32_t *st;              /* (3 nb,) */
@@ -106,106 +107,121 @@ static double fused_get(const void *buf, int is_float, size_t idx)
     return is_float ? (double)((const float *)buf)[idx] : ((const double *)buf)[idx];
 }
 
-/* Periods [k0, k1).  pos_noise / vel_noise: (k1 - k0, nb, 3) samples or NULL.
- * Returns 0, or 1 + the period index at which an applied command was not finite (the state is
- * then that of the period's start, as the reference path raises there). */
+/* One period for scenarios [b0, b1): sensors, servo step, DAC/hold, drive, RK4, log rows, and the
+ * running minimum/maximum of each joint over these scenarios (for the limit check).  Returns 0, or
+ * 1 when an applied command is not finite. */
+static int fused_block(const fused_cfg_t *c, fused_state_t *s, size_t kk, size_t k0, size_t b0, size_t b1,
+                       const double *pos_noise, const double *vel_noise, double *qmin, double *qmax)
+{
+    const size_t row = c->nb * FUSED_NJ, base = kk * row, i0 = b0 * FUSED_NJ, n = (b1 - b0) * FUSED_NJ;
+    const size_t rsz = c->real_is_float ? sizeof(float) : sizeof(double);
+    const int fl = c->real_is_float, ic = c->in_cols, oc = c->out_cols, NI = 7;
+    size_t b, i;
+    int j, col;
+    /* 1-3: sensors into the servo inputs */
+    for (b = b0; b < b1; ++b) {
+        double pm[FUSED_NJ], vm[FUSED_NJ];
+        for (j = 0; j < FUSED_NJ; ++j) {
+            const size_t e = base + b * FUSED_NJ + j, r = (b * FUSED_NJ + j) * (size_t)ic;
+            const size_t ii = b * FUSED_NJ + j;
+            const double pos = c->gear[j] * s->q[ii], vel = c->gear[j] * s->qd[ii];
+            double p = pos, v = vel;
+            int a;
+            if (pos_noise) p = p + pos_noise[(kk - k0) * row + ii];
+            if (vel_noise) v = v + vel_noise[(kk - k0) * row + ii];
+            if (c->enc_q && c->enc_q[j] > 0.0) p = nearbyint(p / c->enc_q[j]) * c->enc_q[j];
+            if (c->tach_lsb && c->tach_lsb[j] > 0.0)
+                v = fused_quant(v, c->tach_lo[j], c->tach_hi[j], c->tach_lsb[j]);
+            pm[j] = p;
+            vm[j] = v;
+            if (c->log_pos) c->log_pos[e] = pos;
+            if (c->log_vel) c->log_vel[e] = vel;
+            if (c->log_pos_meas) c->log_pos_meas[e] = p;
+            if (c->log_vel_meas) c->log_vel_meas[e] = v;
+            fused_put(c->inp, fl, r + 0, p);
+            fused_put(c->inp, fl, r + 1, v);
+            for (a = 0; a < 5; ++a)
+                fused_put(c->inp, fl, r + 2 + (size_t)a,
+                          c->src[a][(ptrdiff_t)kk * c->src_sk[a] + (ptrdiff_t)b * c->src_sb[a] + j]);
+        }
+        if (c->bus_max) {
+            int jj;
+            for (j = 0; j < FUSED_NJ; ++j) {
+                const size_t r = (b * FUSED_NJ + j) * (size_t)ic;
+                for (jj = 0; jj < FUSED_NJ; ++jj) {
+                    fused_put(c->inp, fl, r + NI + jj, pm[jj]);
+                    fused_put(c->inp, fl, r + NI + c->bus_max + jj, vm[jj]);
+                }
+            }
+        }
+    }
+    /* the servos of these scenarios: rows [i0, i0 + n) of the bank (servos are independent) */
+    c->servo_step((char *)c->servos + i0 * c->servo_size, n, (const char *)c->inp + i0 * (size_t)ic * rsz,
+                  (char *)c->out + i0 * (size_t)oc * rsz, c->st + i0);
+    if (c->log_status) memcpy(c->log_status + base + i0, c->st + i0, n * sizeof(uint32_t));
+    for (col = 0; col < oc && col < FUSED_MAX_OUT; ++col) {
+        double *dst = c->log_out[col];
+        if (!dst) continue;
+        for (i = i0; i < i0 + n; ++i) dst[base + i] = fused_get(c->out, fl, i * (size_t)oc + col);
+    }
+    /* 4-5: DAC, hold, amplifier, joint torque */
+    for (i = i0; i < i0 + n; ++i) {
+        const int jn = (int)(i % FUSED_NJ);
+        double u = fused_get(c->out, fl, i * (size_t)oc), applied, din, tq;
+        if (c->dac_lsb && c->dac_lsb[jn] > 0.0)
+            u = fused_quant(u, c->dac_lo[jn], c->dac_hi[jn], c->dac_lsb[jn]);
+        if (c->delay) {
+            applied = s->held[i];
+            s->held[i] = u;
+        } else {
+            applied = u;
+        }
+        if (!isfinite(applied)) return 1;
+        if (c->log_u_applied) c->log_u_applied[base + i] = applied;
+        din = applied;
+        if (c->drive) din = fused_clamp(c->amp_gain[jn] * applied, -c->amp_lim[jn], c->amp_lim[jn]);
+        s->drive_in[i] = din;
+        tq = din * c->torque_gain[jn];
+        if (c->src[5])
+            tq = tq + (-c->gear[jn]) * c->src[5][(ptrdiff_t)kk * c->src_sk[5]
+                                                 + (ptrdiff_t)(i / FUSED_NJ) * c->src_sb[5] + jn];
+        s->torque[i] = tq;
+    }
+    stanford_rk4(b1 - b0, c->k, c->h, c->coef + b0 * c->coef_stride, c->coef_stride, c->need_q1, c->damp,
+                 s->torque + i0, s->q + i0, s->qd + i0);
+    for (b = b0; b < b1; ++b)
+        for (j = 0; j < FUSED_NJ; ++j) {
+            const double x = s->q[b * FUSED_NJ + j];
+            if (x < qmin[j]) qmin[j] = x;
+            if (x > qmax[j]) qmax[j] = x;
+        }
+    return 0;
+}
+
+/* Periods [k0, k1).  pos_noise / vel_noise: (k1 - k0, nb, 3) samples or NULL.  Each period runs
+ * block by block (FUSED_BLK scenarios: their inputs, servo rows and state stay in cache); the
+ * scenarios are independent, so the blocking changes no result.  Returns 0, or 1 + the period
+ * index at which an applied command was not finite (the reference path raises there). */
 long long fused_run(const fused_cfg_t *c, fused_state_t *s, size_t k0, size_t k1,
                     const double *pos_noise, const double *vel_noise)
 {
-    const size_t nb = c->nb, row = nb * FUSED_NJ;
-    const int fl = c->real_is_float, ic = c->in_cols, oc = c->out_cols, NI = 7;
+    enum { FUSED_BLK = 64 };
     size_t kk;
     for (kk = k0; kk < k1; ++kk) {
-        const size_t base = kk * row;
-        size_t b;
-        int j, col;
-        /* 1-3: sensors into the servo inputs */
-        for (b = 0; b < nb; ++b) {
-            double pm[FUSED_NJ], vm[FUSED_NJ];
-            for (j = 0; j < FUSED_NJ; ++j) {
-                const size_t i = b * FUSED_NJ + j, e = base + i;
-                const double pos = c->gear[j] * s->q[i], vel = c->gear[j] * s->qd[i];
-                double p = pos, v = vel;
-                if (pos_noise) p = p + pos_noise[(kk - k0) * row + i];
-                if (vel_noise) v = v + vel_noise[(kk - k0) * row + i];
-                if (c->enc_q && c->enc_q[j] > 0.0) p = nearbyint(p / c->enc_q[j]) * c->enc_q[j];
-                if (c->tach_lsb && c->tach_lsb[j] > 0.0)
-                    v = fused_quant(v, c->tach_lo[j], c->tach_hi[j], c->tach_lsb[j]);
-                pm[j] = p;
-                vm[j] = v;
-                if (c->log_pos) c->log_pos[e] = pos;
-                if (c->log_vel) c->log_vel[e] = vel;
-                if (c->log_pos_meas) c->log_pos_meas[e] = p;
-                if (c->log_vel_meas) c->log_vel_meas[e] = v;
-                {
-                    const size_t r = i * (size_t)ic;
-                    int a;
-                    fused_put(c->inp, fl, r + 0, p);
-                    fused_put(c->inp, fl, r + 1, v);
-                    for (a = 0; a < 5; ++a)
-                        fused_put(c->inp, fl, r + 2 + (size_t)a,
-                                  c->src[a][(ptrdiff_t)kk * c->src_sk[a] + (ptrdiff_t)b * c->src_sb[a] + j]);
-                }
-            }
-            if (c->bus_max) {
-                int jj;
-                for (j = 0; j < FUSED_NJ; ++j) {
-                    const size_t r = (b * FUSED_NJ + j) * (size_t)ic;
-                    for (jj = 0; jj < FUSED_NJ; ++jj) {
-                        fused_put(c->inp, fl, r + NI + jj, pm[jj]);
-                        fused_put(c->inp, fl, r + NI + c->bus_max + jj, vm[jj]);
-                    }
-                }
-            }
+        double qmin[FUSED_NJ] = {INFINITY, INFINITY, INFINITY}, qmax[FUSED_NJ] = {-INFINITY, -INFINITY, -INFINITY};
+        size_t b0;
+        int j;
+        for (b0 = 0; b0 < c->nb; b0 += FUSED_BLK) {
+            const size_t b1 = c->nb - b0 < FUSED_BLK ? c->nb : b0 + FUSED_BLK;
+            if (fused_block(c, s, kk, k0, b0, b1, pos_noise, vel_noise, qmin, qmax)) return (long long)kk + 1;
         }
-        c->servo_step(c->servos, row, c->inp, c->out, c->st);
-        if (c->log_status) memcpy(c->log_status + base, c->st, row * sizeof(uint32_t));
-        for (col = 0; col < oc && col < FUSED_MAX_OUT; ++col) {
-            double *dst = c->log_out[col];
-            size_t i;
-            if (!dst) continue;
-            for (i = 0; i < row; ++i) dst[base + i] = fused_get(c->out, fl, i * (size_t)oc + col);
-        }
-        /* 4-5: DAC, hold, amplifier, joint torque */
-        for (b = 0; b < row; ++b) {
-            const int jn = (int)(b % FUSED_NJ);
-            double u = fused_get(c->out, fl, b * (size_t)oc), applied, din, tq;
-            if (c->dac_lsb && c->dac_lsb[jn] > 0.0)
-                u = fused_quant(u, c->dac_lo[jn], c->dac_hi[jn], c->dac_lsb[jn]);
-            if (c->delay) {
-                applied = s->held[b];
-                s->held[b] = u;
-            } else {
-                applied = u;
-            }
-            if (!isfinite(applied)) return (long long)kk + 1;
-            if (c->log_u_applied) c->log_u_applied[base + b] = applied;
-            din = applied;
-            if (c->drive) din = fused_clamp(c->amp_gain[jn] * applied, -c->amp_lim[jn], c->amp_lim[jn]);
-            s->drive_in[b] = din;
-            tq = din * c->torque_gain[jn];
-            if (c->src[5])
-                tq = tq + (-c->gear[jn]) * c->src[5][(ptrdiff_t)kk * c->src_sk[5]
-                                                     + (ptrdiff_t)(b / FUSED_NJ) * c->src_sb[5] + jn];
-            s->torque[b] = tq;
-        }
-        stanford_rk4(nb, c->k, c->h, c->coef, c->coef_stride, c->need_q1, c->damp, s->torque, s->q, s->qd);
         s->t += c->hk;
-        /* joint limits: the first period each joint leaves them (over the batch) */
+        /* joint limits: the first period each joint leaves them (over the batch); NaN never counts,
+         * as in the reference path's comparisons */
         for (j = 0; j < FUSED_NJ; ++j) {
-            double lo_min, hi_max;
-            int out_of = 0;
-            if (s->warned[j]) continue;
-            lo_min = s->q[j];
-            hi_max = s->q[j];
-            for (b = 0; b < nb; ++b) {
-                const double x = s->q[b * FUSED_NJ + j];
-                if (x < c->qlo[j] || x > c->qhi[j]) out_of = 1;
-                if (x < lo_min) lo_min = x;
-                if (x > hi_max) hi_max = x;
-            }
-            if (out_of) {
-                const double a = c->qlo[j] - lo_min, z = hi_max - c->qhi[j];
+            if (s->warned[j] || !(qmin[j] < c->qlo[j] || qmax[j] > c->qhi[j])) continue;
+            {
+                const double a = c->qlo[j] - qmin[j], z = qmax[j] - c->qhi[j];
                 s->warned[j] = 1;
                 s->lim_k[j] = (long long)kk;
                 s->lim_excess[j] = a > z ? a : z;

@@ -98,12 +98,13 @@ def run_fused(servos: Any, plant: Any, sens: Any, N: int, ref: Any, jerk: np.nda
         setattr(cfg, f"{name}_lsb", lsb)
     cfg.delay = int(bool(sens.cfg.delay))
     # servo bank
-    fn, state = servos.batch_step_pointer()
+    fn, state, size = servos.batch_step_pointer()
     inp, out, status = servos.inputs, servos.outputs, servos.status
     if not (inp.flags.c_contiguous and out.flags.c_contiguous and status.dtype == np.uint32):
         raise ValueError("servo buffers must be C-contiguous (inputs, outputs) and uint32 (status)")
     cfg.servo_step = ffi.cast("fused_servo_step_fn", fn)
     cfg.servos = ffi.cast("void *", state)
+    cfg.servo_size = size
     cfg.inp, cfg.out = p(inp, "void *"), p(out, "void *")
     cfg.st = p(status, "uint32_t *")
     cfg.real_is_float = int(inp.dtype == np.float32)

@@ -196,7 +196,7 @@ class ServoBank:
         self._be.lib.ijc_servo_step_batch(self._servos, self.n, self._in_c, self._out_c, self._st_c)
         return self.outputs, self.status
 
-    def batch_step_pointer(self) -> tuple[int, int]:
+    def batch_step_pointer(self) -> tuple[int, int, int]:
         """Addresses for a C caller that steps this bank itself.
 
         The caller passes :attr:`inputs`, :attr:`outputs`, :attr:`status` (and fills the bus
@@ -210,10 +210,13 @@ class ServoBank:
             (``void (*)(void *, size_t, const void *, void *, uint32_t *)``).
         servos : int
             Address of the bank's ``ijc_servo_t`` array.
+        size : int
+            ``sizeof(ijc_servo_t)`` in this build [B]: servo i is at ``servos + i * size`` (a caller
+            may step a contiguous range of servos).
         """
         ffi, lib = self._be.ffi, self._be.lib
         fn = ffi.cast("uintptr_t", ffi.addressof(lib, "ijc_servo_step_batch"))
-        return int(fn), int(ffi.cast("uintptr_t", self._servos))
+        return int(fn), int(ffi.cast("uintptr_t", self._servos)), int(ffi.sizeof("ijc_servo_t"))
 
     @property
     def faults(self) -> np.ndarray:
