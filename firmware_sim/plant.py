@@ -33,6 +33,7 @@ tests/test_compiled_kernel.py); ``use_compiled_kernel = False`` selects the nump
 from __future__ import annotations
 
 import warnings
+from dataclasses import dataclass
 from typing import Callable
 
 import numpy as np
@@ -40,12 +41,15 @@ from numpy.typing import ArrayLike, NDArray
 
 from . import ckernel
 from .arm import SerialArm
+from .closed_rk4 import rk4_closed_form_rows, rk4_closed_form_scalar
 from .drives import DriveParams
 from .stanford import closed_form_dynamics
 
-__all__ = ["ManipulatorPlant", "PlantLimitWarning", "validate_substeps", "motor_side_disturbance"]
+__all__ = ["ManipulatorPlant", "PeriodModel", "PlantLimitWarning", "validate_substeps", "motor_side_disturbance"]
 
 _RK4_STABILITY = 2.785  # real-axis stability limit of classical RK4
+#: least diagonal of B(q) over the batch, by (arm fingerprint, initial state): the stability check's input
+_LEAST_INERTIA: dict[tuple, NDArray] = {}
 
 
 class PlantLimitWarning(UserWarning):
@@ -100,6 +104,32 @@ def motor_side_disturbance(
     qdd_ = np.asarray(qdd, float)
     delta = mass - np.diag(np.asarray(b_bar, float))
     return (np.einsum("...ij,...j->...i", delta, qdd_) + bias) / gear_
+
+
+@dataclass(frozen=True)
+class PeriodModel:
+    """One control period of the compiled fast path, as numbers (:meth:`ManipulatorPlant.period_model`).
+
+    ``k`` RK4 substeps of ``h`` [s]; ``gear`` (3,) motor rad per joint unit (1 without drives);
+    ``drive`` 0 none (the input is the joint torque), 1 voltage, 2 current amplifier, whose output
+    is ``clip(amp_gain * u, -amp_lim, amp_lim)`` [V or A]; the joint torque is
+    ``torque_gain * (amplifier output) - gear * d`` and ``damping`` (3,) the joint damping of the
+    static drive [N m s/rad or N s/m]; ``coef`` the closed form's coefficient rows
+    (:attr:`firmware_sim.stanford.ClosedFormDynamics.coeff_rows`), ``need_q1`` whether sin/cos q1
+    enter; ``qlim`` (3, 2) the soft joint limits.
+    """
+
+    k: int
+    h: float
+    gear: NDArray
+    drive: int
+    amp_gain: NDArray
+    amp_lim: NDArray
+    torque_gain: NDArray
+    damping: NDArray
+    coef: NDArray
+    need_q1: bool
+    qlim: NDArray
 
 
 class ManipulatorPlant:
@@ -217,104 +247,16 @@ class ManipulatorPlant:
         if self.batch != 1 or cf.batched:
             self._rk4_rows(cf, damping, u, k, h)
             return
-        kern, K = cf.accel_kernel(damping), cf._consts
-        sin, cos = np.sin, np.cos
-        U1, U2, U3 = u[0].tolist()
-        q1, q2, q3 = self.q[0].tolist()
-        w1, w2, w3 = self.qd[0].tolist()
-
-        def acc(q1, q2, q3, w1, w2, w3):  # type: ignore[no-untyped-def]
-            t = np.array((q1, q2))
-            s1, s2 = sin(t).tolist()
-            c1, c2 = cos(t).tolist()
-            return kern(c1, s1, c2, s2, q3, w1, w2, w3, U1, U2, U3, *K)
-
-        hh, h6 = 0.5 * h, h / 6.0
-        for _ in range(k):
-            a1, a2, a3 = acc(q1, q2, q3, w1, w2, w3)
-            v1, v2, v3 = w1 + hh * a1, w2 + hh * a2, w3 + hh * a3
-            b1, b2, b3 = acc(q1 + hh * w1, q2 + hh * w2, q3 + hh * w3, v1, v2, v3)
-            x1, x2, x3 = w1 + hh * b1, w2 + hh * b2, w3 + hh * b3
-            c1, c2, c3 = acc(q1 + hh * v1, q2 + hh * v2, q3 + hh * v3, x1, x2, x3)
-            y1, y2, y3 = w1 + h * c1, w2 + h * c2, w3 + h * c3
-            d1, d2, d3 = acc(q1 + h * x1, q2 + h * x2, q3 + h * x3, y1, y2, y3)
-            q1 = q1 + h6 * (w1 + 2.0 * v1 + 2.0 * x1 + y1)
-            q2 = q2 + h6 * (w2 + 2.0 * v2 + 2.0 * x2 + y2)
-            q3 = q3 + h6 * (w3 + 2.0 * v3 + 2.0 * x3 + y3)
-            w1 = w1 + h6 * (a1 + 2.0 * b1 + 2.0 * c1 + d1)
-            w2 = w2 + h6 * (a2 + 2.0 * b2 + 2.0 * c2 + d2)
-            w3 = w3 + h6 * (a3 + 2.0 * b3 + 2.0 * c3 + d3)
-        self.q = np.array(((q1, q2, q3),))
-        self.qd = np.array(((w1, w2, w3),))
+        self.q, self.qd = rk4_closed_form_scalar(cf, damping, u, self.q, self.qd, k, h)
 
     def _rk4_rows(self, cf: object, damping: tuple, u: NDArray, k: int, h: float) -> None:
-        """The batched branch of :meth:`_rk4_fast` on preallocated (3, B) rows, in place:
-        the same expression tree as the per-column code (every element bit-identical),
-        without a temporary per operation."""
+        """The batched branch of :meth:`_rk4_fast` (:func:`firmware_sim.closed_rk4.rk4_closed_form_rows`)."""
         B = self.batch
         kern = cf.accel_kernel_inplace(damping)  # type: ignore[attr-defined]
         buf = self._rk_rows
         if buf is None or buf[0] is not kern or buf[1] != B:
-            blk = np.empty((14, 3, B))
-            buf = self._rk_rows = (kern, B, blk, kern.rows(B))
-        _, _, blk, rows = buf
-        Q, W, U, QS, T, V, X, Y, A, Bk, C, D = blk[:12]       # (3, B) each
-        TR = blk[12:].reshape(-1, B)[:4]                         # sin q1, sin q2, cos q1, cos q2
-        mul, add, sin, cos = np.multiply, np.add, np.sin, np.cos
-        Q[...] = self.q.T
-        W[...] = self.qd.T
-        U[...] = u.T
-        K = cf._consts  # type: ignore[attr-defined]
-        need_q1 = cf.uses_q1  # type: ignore[attr-defined]
-        fn = kern.fn
-        S1, S2, C1, C2 = TR
-        U1, U2, U3 = U
-        z = 0.0
-
-        def acc(qs: NDArray, ws: NDArray, out: NDArray) -> None:
-            if need_q1:
-                sin(qs[:2], out=TR[:2])
-                cos(qs[:2], out=TR[2:])
-                fn(C1, S1, C2, S2, qs[2], ws[0], ws[1], ws[2], U1, U2, U3, *K, out[0], out[1], out[2], *rows)
-            else:                                   # vertical gravity: q1 does not enter
-                sin(qs[1], out=S2)
-                cos(qs[1], out=C2)
-                fn(z, z, C2, S2, qs[2], ws[0], ws[1], ws[2], U1, U2, U3, *K, out[0], out[1], out[2], *rows)
-
-        hh, h6 = 0.5 * h, h / 6.0
-        for _ in range(k):
-            acc(Q, W, A)
-            mul(hh, A, out=V)
-            add(W, V, out=V)                          # v = w + hh a
-            mul(hh, W, out=QS)
-            add(Q, QS, out=QS)                        # q + hh w
-            acc(QS, V, Bk)
-            mul(hh, Bk, out=X)
-            add(W, X, out=X)                          # x = w + hh b
-            mul(hh, V, out=QS)
-            add(Q, QS, out=QS)                        # q + hh v
-            acc(QS, X, C)
-            mul(h, C, out=Y)
-            add(W, Y, out=Y)                          # y = w + h c
-            mul(h, X, out=QS)
-            add(Q, QS, out=QS)                        # q + h x
-            acc(QS, Y, D)
-            mul(2.0, V, out=T)                        # q += h6 (w + 2 v + 2 x + y)
-            add(W, T, out=T)
-            mul(2.0, X, out=QS)
-            add(T, QS, out=T)
-            add(T, Y, out=T)
-            mul(h6, T, out=T)
-            add(Q, T, out=Q)
-            mul(2.0, Bk, out=T)                       # w += h6 (a + 2 b + 2 c + d)
-            add(A, T, out=T)
-            mul(2.0, C, out=QS)
-            add(T, QS, out=T)
-            add(T, D, out=T)
-            mul(h6, T, out=T)
-            add(W, T, out=W)
-        self.q = Q.T.copy()
-        self.qd = W.T.copy()
+            buf = self._rk_rows = (kern, B, np.empty((14, 3, B)), kern.rows(B))
+        self.q, self.qd = rk4_closed_form_rows(cf, kern, buf[2], buf[3], u, self.q, self.qd, k, h)
 
     # ------------------------------------------------------------------ state
     @property
@@ -347,7 +289,13 @@ class ManipulatorPlant:
     def _check_stability(self) -> None:
         if self.drives is None:
             return
-        diag = np.diagonal(self.arm.mass_matrix(self.q), axis1=-2, axis2=-1).min(axis=0)
+        key = (self.arm.fingerprint(), self.q.shape, self.q.tobytes())
+        diag = _LEAST_INERTIA.get(key)
+        if diag is None:             # RNE over the batch: ~1 ms; a rebuilt scenario asks again
+            diag = np.diagonal(self.arm.mass_matrix(self.q), axis1=-2, axis2=-1).min(axis=0)
+            if len(_LEAST_INERTIA) >= 64:
+                _LEAST_INERTIA.pop(next(iter(_LEAST_INERTIA)))
+            _LEAST_INERTIA[key] = diag
         rate = float(np.max(self.drives.stiffness_rate(diag)))
         if self.inductive:
             rate = max(rate, float(np.max(self.drives.R_a / self.drives.L_a)))
@@ -493,16 +441,68 @@ class ManipulatorPlant:
         mask = self.arm.check_limits(self.q).any(axis=0)
         for j in np.flatnonzero(mask):
             if int(j) not in self._warned:
-                self._warned.add(int(j))
                 lo, hi = (float(v) for v in self.arm.qlim[j])
                 excess = float(max(lo - self.q[:, j].min(), self.q[:, j].max() - hi))
-                prism = bool(self.arm.is_prismatic[j])
-                unit, what = ("m", "stroke") if prism else ("rad", "range")
-                warnings.warn(PlantLimitWarning(
-                    f"joint {j + 1} left its {what} [{lo:.2f}, {hi:.2f}] {unit} by {_si(excess, unit)} "
-                    f"at t = {self.t:.3g} s (not clipped)",
-                    kind=f"joint {j + 1} limit", joint=int(j + 1), lo=lo, hi=hi, unit=unit,
-                    excess=excess, t=float(self.t)), stacklevel=3)
+                self.report_limit(int(j), excess, self.t, stacklevel=4)
+
+    def limit_reported(self, j: int) -> bool:
+        """True when joint ``j`` (0-based) has had its :class:`PlantLimitWarning` since the last reset."""
+        return int(j) in self._warned
+
+    def report_limit(self, j: int, excess: float, t: float, stacklevel: int = 3) -> None:
+        """Emit joint ``j``'s :class:`PlantLimitWarning` (0-based; once per reset): it left its
+        limits by ``excess`` [m or rad] at plant time ``t`` [s].  The step loop calls it, and so does
+        the fused period (:mod:`firmware_sim.fused`), which detects the crossing in C."""
+        j = int(j)
+        if j in self._warned:
+            return
+        self._warned.add(j)
+        lo, hi = (float(v) for v in self.arm.qlim[j])
+        prism = bool(self.arm.is_prismatic[j])
+        unit, what = ("m", "stroke") if prism else ("rad", "range")
+        warnings.warn(PlantLimitWarning(
+            f"joint {j + 1} left its {what} [{lo:.2f}, {hi:.2f}] {unit} by {_si(excess, unit)} "
+            f"at t = {t:.3g} s (not clipped)",
+            kind=f"joint {j + 1} limit", joint=j + 1, lo=lo, hi=hi, unit=unit,
+            excess=float(excess), t=float(t)), stacklevel=stacklevel)
+
+    # ------------------------------------------------------------------ fused period
+    def period_model(self) -> "PeriodModel | None":
+        """What the fused control period (:mod:`firmware_sim.fused`) needs to integrate this plant
+        in C, for the arm in use; None unless :meth:`step` would take the compiled fast path
+        (Stanford structure, static drive without Coulomb friction, compiled kernel built and
+        selected, no hook on ``_derivatives``)."""
+        if not (self.use_compiled_kernel and ckernel.AVAILABLE):
+            return None
+        fast = self._fast_terms()
+        if fast is None:
+            return None
+        cf, a, damping = fast
+        K = cf.coeff_rows
+        if K.ndim > 2 or (K.ndim == 2 and K.shape[0] != self.batch) or self.n != 3:
+            return None
+        d = self.drives
+        if d is None:
+            drive, gain, lim, gear = 0, np.ones(3), np.full(3, np.inf), np.ones(3)
+        elif d.control == "current":
+            drive, gain, lim, gear = 2, np.asarray(d.G_i, float), np.asarray(d.i_max, float), d.gear
+        else:
+            drive, gain, lim, gear = 1, np.asarray(d.G_v, float), np.asarray(d.v_supply, float), d.gear
+        k = self._k
+        return PeriodModel(k=k, h=self.dt_control / k, gear=np.asarray(gear, float), drive=drive,
+                           amp_gain=gain, amp_lim=lim, torque_gain=np.array(a, float),
+                           damping=np.array(damping, float), coef=K, need_q1=bool(cf.uses_q1),
+                           qlim=np.asarray(self.arm.qlim, float))
+
+    def adopt_state(self, q: NDArray, qd: NDArray, drive_in: NDArray, t: float) -> None:
+        """Take over the state a fused run ended in: joint state ``q``, ``qd`` (B, n), the last
+        drive input (amplifier output, B x n) and the plant time ``t`` [s] -- what :meth:`step`
+        leaves after the same periods (the armature current follows from them)."""
+        self.q = np.array(q, float).reshape(self.batch, self.n)
+        self.qd = np.array(qd, float).reshape(self.batch, self.n)
+        self._last_input = np.array(drive_in, float).reshape(self.batch, self.n)
+        self.t = float(t)
+        self.current = self.armature_current()
 
     # ------------------------------------------------------------------ outputs
     @property

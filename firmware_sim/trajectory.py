@@ -22,6 +22,8 @@ from typing import Any, Callable, Sequence
 
 import numpy as np
 
+from .keys import content_key
+
 Arrays = tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]
 
 
@@ -440,6 +442,18 @@ class Trajectory:
             (m, n) each [rad or m, /s, /s², /s³].
         """
         t = np.asarray(t, float)
+        # a rebuilt scenario samples the same path again (the Cartesian line: IK and two solves per
+        # sample): the last result is kept, keyed by the times and the values of every field
+        # (the arm functions a segment calls by identity, held by the key)
+        key = (t.shape, t.tobytes(), content_key(self))
+        last = self.__dict__.get("_last_sample")
+        if last is not None and last[0] == key:
+            return tuple(x.copy() for x in last[1])  # type: ignore[return-value]
+        out = self._sample(t)
+        self.__dict__["_last_sample"] = (key, tuple(x.copy() for x in out))
+        return out
+
+    def _sample(self, t: np.ndarray) -> Arrays:
         Q = np.tile(np.asarray(self.q_start, float), (t.size, 1))
         V, A, Jk = np.zeros_like(Q), np.zeros_like(Q), np.zeros_like(Q)
         held = np.asarray(self.q_start, float)

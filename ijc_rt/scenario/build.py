@@ -33,9 +33,9 @@ class Built:
     Attributes
     ----------
     plant, servos : the plant and the servo bank (or centralized controller)
-    ref : motor-side references (steps, batch, joints)
+    ref : motor-side references (steps, batch, joints): read-only views, one path shared by the copies
     q_d, qd_d, qdd_d : desired joint trajectory (steps, joints), joint side
-    v_ff : computed-torque voltage [V] (steps, batch, joints)
+    v_ff : computed-torque voltage [V] (steps, batch, joints), a read-only view like ``ref``
     dist : motor-side load torque of the disturbances [N m] (steps, batch, joints) or None
     gains : designed gains per joint (None for explicit gains or adaptive joints)
     b_bar : link inertia per joint used for the design [kg m^2 or kg]
@@ -272,6 +272,9 @@ class GainSchedule:
     the integrators re-scaled) or a plain re-initialisation (``transfer = 'reinit'``).  Everything
     else is the wrapped bank's (``inputs``, ``outputs``, ``reset``, ...)."""
 
+    #: no C batch step of its own: the fused rig period would step the wrapped bank and skip the switch
+    batch_step_pointer = None
+
     def __init__(self, bank: Any, configs: Sequence[ServoConfig], k_switch: int, transfer: str) -> None:
         self.bank, self.configs_after, self.k_switch, self.transfer = bank, list(configs), k_switch, transfer
         self.k = 0
@@ -373,7 +376,8 @@ def build(s: Scenario, batch: int = 1, servo_factory: Callable[..., Any] | None 
         servos = CentralizedController(c.type, s.arm, s.drives, batch, c.Kp, c.Kd, c.sat_u)
 
     def tile(x: np.ndarray) -> np.ndarray:
-        return np.repeat((x * gear)[:, None, :], batch, axis=1)
+        # every copy follows the same path: a read-only view with batch stride 0, not batch copies
+        return np.broadcast_to(x[:, None, :], (N, batch, x.shape[-1]))
 
     if progress is not None:
         progress.phase("feedforward", N)
@@ -382,8 +386,8 @@ def build(s: Scenario, batch: int = 1, servo_factory: Callable[..., Any] | None 
                        (q_d, qd_d, qdd_d), progress)
     if progress is not None:
         progress.phase("allocating")
-    ref = Reference(tile(q_d), tile(qd_d), tile(qdd_d), tile(jerk_d))
-    v_ff = np.repeat(v_ff[:, None, :], batch, axis=1)
+    ref = Reference(tile(q_d * gear), tile(qd_d * gear), tile(qdd_d * gear), tile(jerk_d * gear))
+    v_ff = tile(v_ff)
     dist = None
     if s.disturbances:
         dist = np.zeros((N, batch, N_JOINTS))

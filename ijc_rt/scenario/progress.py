@@ -79,6 +79,11 @@ class RunProgress:
         self._done = k
         self._draw()
 
+    def update(self, k: int) -> None:
+        """Step ``k`` (0-based) of the current phase is done: the progress-bar protocol of
+        :func:`firmware_sim.rig.run_loop`, which calls it from both rig paths (fused and reference)."""
+        self.tick(k + 1)
+
     def line(self) -> str:
         """The current line (without the carriage return)."""
         now = self.clock()

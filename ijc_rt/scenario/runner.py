@@ -3,19 +3,18 @@ from __future__ import annotations
 
 import warnings
 from dataclasses import dataclass
-from typing import Any, Callable
+from typing import Any, Callable, Sequence
 
 import numpy as np
 
 from firmware_sim.plant import PlantLimitWarning
-from firmware_sim.rig import RunLog, run_loop
+from firmware_sim.rig import LogBuffers, RunLog, run_loop
 from firmware_sim.stanford import stanford_cube_payload
-from firmware_sim.timing import sample_index
 
 from ..design.metrics import tracking_metrics
 from .build import Built, build, payload_tick
 from .model import Scenario
-from .progress import RunProgress, chain
+from .progress import RunProgress
 from .resources import check_memory
 
 JOINT_UNITS = ("rad", "rad", "m")
@@ -41,7 +40,8 @@ class Result:
 
 def run(s: Scenario, batch: int = 1, progress: bool = True,
         servo_factory: Callable[..., Any] | None = None, record_theta: bool = False,
-        max_memory: float | None = None) -> Result:
+        max_memory: float | None = None, mode: str = "auto", signals: Sequence[str] | None = None,
+        buffers: LogBuffers | None = None) -> Result:
     """Build and run ``s``.
 
     Parameters
@@ -59,6 +59,12 @@ def run(s: Scenario, batch: int = 1, progress: bool = True,
     max_memory : float, optional
         Refuse the run (:class:`ScenarioError` naming ``duration``) when its recording would
         exceed this many bytes; default half of MemAvailable (:mod:`.resources`).
+    mode : {'auto', 'fused', 'reference'}
+        The rig path (:func:`firmware_sim.rig.run_loop`): ``auto`` runs the fused C period when the
+        scenario allows it (decentralized servos on the compiled rigid plant), else the numpy loop.
+    signals, buffers : optional
+        Record only these signals (the metrics need ``pos``, ``u_applied``, ``status``) into a
+        reused :class:`firmware_sim.rig.LogBuffers` pool (see :func:`firmware_sim.rig.run_loop`).
 
     Returns
     -------
@@ -70,24 +76,22 @@ def run(s: Scenario, batch: int = 1, progress: bool = True,
         from .soft_run import run_soft
         return run_soft(s, batch, progress, servo_factory)  # type: ignore[return-value]
     if not progress:
-        return _run_rigid(s, batch, servo_factory, record_theta, None)
+        return _run_rigid(s, batch, servo_factory, record_theta, None, mode, signals, buffers)
     with RunProgress(s.name) as bar:
-        return _run_rigid(s, batch, servo_factory, record_theta, bar)
+        return _run_rigid(s, batch, servo_factory, record_theta, bar, mode, signals, buffers)
 
 
 def _run_rigid(s: Scenario, batch: int, servo_factory: Callable[..., Any] | None, record_theta: bool,
-               bar: RunProgress | None) -> Result:
+               bar: RunProgress | None, mode: str, signals: Sequence[str] | None,
+               buffers: LogBuffers | None) -> Result:
     b = build(s, batch, servo_factory, progress=bar)
     assert s.drives is not None
     gear = np.asarray(s.drives.gear, float)
-    on_tick = None
-    if s.payload is not None:
-        k_pay = payload_tick(s)
-        loaded = stanford_cube_payload(s.arm, s.payload.mass, s.payload.side)
-
-        def on_tick(k: int) -> None:
-            if k == k_pay:
-                b.plant.set_arm(loaded)
+    if signals is not None:          # what the metrics below read
+        signals = sorted(({signals} if isinstance(signals, str) else set(signals)) | {"pos", "u_applied", "status"})
+    arms: list[tuple[int, Any]] = []
+    if s.payload is not None:      # the grasp: the loaded arm from period k_pay on
+        arms.append((payload_tick(s), stanford_cube_payload(s.arm, s.payload.mass, s.payload.side)))
 
     try:
         with warnings.catch_warnings():
@@ -101,8 +105,9 @@ def _run_rigid(s: Scenario, batch: int, servo_factory: Callable[..., Any] | None
             if bar is not None:
                 bar.phase("running", s.steps)
             log = run_loop(b.servos, b.plant, b.ref, s.T, sensors=s.sensors, v_ff=b.v_ff,
-                           disturbance=b.dist, on_tick=chain(on_tick, bar.tick if bar else None),
-                           record_extra=rec)
+                           disturbance=b.dist, arms=arms, record_extra=rec,
+                           progress=bar if bar is not None else False, mode=mode, signals=signals,
+                           buffers=buffers)
     finally:
         close = getattr(b.servos, "close", None)
         if close is not None:
