@@ -131,14 +131,32 @@ def c_float(v: float, field: str = "value") -> str:
     return s + "f"
 
 
+def c_double(v: float, field: str = "value") -> str:
+    """A binary64 value as a C double constant that converts back to exactly ``v`` (``repr``).
+
+    Raises
+    ------
+    NotExportable
+        Naming ``field`` when ``v`` is not finite.
+    """
+    if not math.isfinite(v):
+        raise NotExportable(f"{field} = {v} is not finite: no C constant is exported for it")
+    s = repr(float(v))
+    if not any(ch in s for ch in ".e"):
+        s += ".0"
+    return s
+
+
 def c_literal(t: Any, v: Any, field: str) -> str:
     """The C constant of the leaf ``field`` of cffi type ``t`` holding ``v``."""
     if t.kind == "enum":
         if int(v) not in t.elements:
             raise NotExportable(f"{field} = {v} is no enumerator of {t.cname}")
         return str(t.elements[int(v)])
-    if t.kind == "primitive" and t.cname in ("float", "double"):
+    if t.kind == "primitive" and t.cname == "float":
         return c_float(float(v), field)
+    if t.kind == "primitive" and t.cname == "double":
+        return c_double(float(v), field)
     if t.kind == "primitive" and t.cname == "_Bool":
         return "true" if v else "false"
     if t.kind == "primitive" and t.cname.startswith("uint"):
@@ -277,7 +295,8 @@ def _fmt_poles(p: np.ndarray | None) -> str:
     return ", ".join(seen)
 
 
-def _comment(je: JointExport) -> list[str]:
+def design_comment(je: JointExport) -> list[str]:
+    """The comment lines of joint ``je``: scheme, drive, design figures, predicted poles, check verdict."""
     cfg, g, v = je.config, je.gains, je.verdict
     lines = [f"joint {je.joint}: scheme {cfg.scheme}, T = {cfg.T} s, drive k_m = {je.k_m:.6g} rad/(V s), "
              f"T_m = {je.T_m:.6g} s"]
@@ -307,14 +326,24 @@ def scenario_file_text(source: str) -> str:
         return str(source)
 
 
-def render(s: Any, joints: list[JointExport], forced: bool = False) -> str:
-    """The header text for scenario ``s`` (loaded from a file) and its :func:`joints_of`."""
+def render(s: Any, joints: list[JointExport], forced: bool = False, precision: str = "float") -> str:
+    """The header text for scenario ``s`` (loaded from a file) and its :func:`joints_of`.
+
+    ``precision='float'`` (the firmware's): float values, ``%.9g``; ``'double'`` (the host double
+    build, e.g. inside a double FMU): double values, ``repr``, and an ``#error`` in a float build."""
     from . import __version__
 
-    fb = backend("float")
+    fb = backend(precision)
     lib = fb.lib
     digest = hashlib.sha256(Path(s.source).read_bytes()).hexdigest()
-    cfgs = [validated_float_cfg(je) for je in joints]
+    if fb.precision == "float":
+        cfgs = [validated_float_cfg(je) for je in joints]
+        values = "values of the float build (real_t = float), %.9g: exact binary32"
+    else:
+        for je in joints:
+            validated_float_cfg(je)          # the same checks in both builds
+        cfgs = [je.config.to_c(fb) for je in joints]
+        values = "values of the double build (real_t = double), repr: exact binary64"
     n_leaf = len(leaf_fields(fb.ffi))
     adaptive = sum(1 << (je.joint - 1) for je in joints if je.config.scheme == "adaptive")
     top = [
@@ -322,8 +351,7 @@ def render(s: Any, joints: list[JointExport], forced: bool = False) -> str:
         f"scenario: {s.name}" + (f", variant {s.variant}" if s.variant else ""),
         f"file:     {scenario_file_text(s.source)}",
         f"sha256:   {digest}",
-        f"core:     ijc_rt.h {int(lib.IJC_VERSION_MAJOR)}.{int(lib.IJC_VERSION_MINOR)}; values of the float "
-        f"build (real_t = float), %.9g: exact binary32",
+        f"core:     ijc_rt.h {int(lib.IJC_VERSION_MAJOR)}.{int(lib.IJC_VERSION_MINOR)}; {values}",
         f"Every one of the {n_leaf} members of {CTYPE} is set, for every joint; each config passed",
         "ijc_servo_validate in the double and the float build before this file was written.",
     ]
@@ -331,11 +359,14 @@ def render(s: Any, joints: list[JointExport], forced: bool = False) -> str:
         top.append("WARNING: exported with --force although a discrete check FAILED (see the joints).")
     out = ["/*"] + [f" * {ln}".rstrip() for ln in top] + [" */", f"#ifndef {GUARD}", f"#define {GUARD}",
                                                            '#include "ijc_rt.h"', ""]
+    if fb.precision == "double":
+        out += ["#if IJC_REAL_IS_FLOAT", '#error "these configs hold double values: build with real_t = double"',
+                "#endif", ""]
     out += [f"#define IJC_JOINT_CONFIG_N {len(joints)}u",
             f"#define IJC_JOINT_CONFIG_ADAPTIVE_MASK 0x{adaptive:x}u   /* bit j: joint j+1 is adaptive */",
             "", f"static const {CTYPE} {ARRAY}[IJC_JOINT_CONFIG_N] = {{"]
     for je, cf in zip(joints, cfgs):
-        out += ["    /*"] + [f"     * {ln}" for ln in _comment(je)] + ["     */"]
+        out += ["    /*"] + [f"     * {ln}" for ln in design_comment(je)] + ["     */"]
         out.append(f"    [{je.joint - 1}] = {initializer(fb, cf[0], '    ')},")
     out += ["};", "", f"#endif /* {GUARD} */", ""]
     return "\n".join(out)
