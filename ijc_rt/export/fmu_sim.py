@@ -15,7 +15,7 @@ from typing import Any, Callable, Sequence
 
 import numpy as np
 
-from .servo import IN_FIELDS, OUT_FIELDS
+from ..core.servo import IN_FIELDS, OUT_FIELDS
 
 _IN_COL = {n: k for k, n in enumerate(IN_FIELDS)}
 _OUT_COL = {n: k for k, n in enumerate(OUT_FIELDS)}

@@ -31,8 +31,8 @@ from xml.sax.saxutils import quoteattr
 
 import numpy as np
 
-from ._lib import backend
-from .export import CTYPE, JointExport, NotExportable, cfg_values, design_comment, joints_of, render
+from ..core._lib import backend
+from .c_header import CTYPE, JointExport, NotExportable, cfg_values, design_comment, joints_of, render
 
 FMI_VERSION = "2.0"
 #: FMI 2 platform folder of this machine's binary
@@ -41,7 +41,7 @@ PLATFORM = "linux64"
 #: computes bit for bit what ServoBank computes, plus what a shared object needs
 CFLAGS = ("-std=c99", "-O2", "-ffp-contract=off", "-fno-fast-math", "-fPIC", "-shared", "-fvisibility=hidden")
 #: the wrapper's source, copied into every FMU
-WRAPPER = Path(__file__).with_name("export_fmu_c") / "ijc_fmu2.c"
+WRAPPER = Path(__file__).with_name("fmu_c") / "ijc_fmu2.c"
 UNITY = "ijc_fmu_all.c"
 FMI_HEADERS = ("fmi2Functions.h", "fmi2FunctionTypes.h", "fmi2TypesPlatform.h")
 #: input columns every scheme reads (ijc_servo_in_t before the bus)
@@ -260,7 +260,7 @@ def _c_string(s: str) -> str:
 
 def model_header(vs: list[Var], joints: list[JointExport], precision: str, T: float, guid: str) -> str:
     """``ijc_fmu_model.h``: the generated part of the FMU's C code."""
-    from . import __version__
+    from .. import __version__
 
     is_f = precision == "float"
     kinds = {"IN": "IJC_FMU_K_IN", "OUT": "IJC_FMU_K_OUT", "STATUS": "IJC_FMU_K_STATUS", "BIT": "IJC_FMU_K_BIT",
@@ -327,7 +327,7 @@ def _fmt(v: Any, typ: str) -> str:
 def model_description(vs: list[Var], *, model_name: str, model_id: str, guid: str, description: str,
                       T: float, stop: float, sources: list[str], enum_types: dict[str, dict[int, str]]) -> str:
     """``modelDescription.xml`` (FMI 2.0 co-simulation) of the variables ``vs``."""
-    from . import __version__
+    from .. import __version__
 
     units = sorted({v.unit for v in vs if v.unit})
     q = quoteattr
@@ -461,8 +461,8 @@ def export_fmu(scenario: str, output: str, variant: str | None = None, precision
     CheckFailed
         A joint's discrete check failed and not ``force`` (exit 1).
     """
-    from . import scenario as S
-    from .export import CheckFailed
+    from .. import scenario as S
+    from .c_header import CheckFailed
 
     if precision not in ("double", "float"):
         raise ValueError(f"--precision must be 'double' or 'float', got {precision!r}")
