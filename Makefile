@@ -31,7 +31,7 @@ $(STAMP): pyproject.toml setup.py ijc_rt/core/_build.py $(CSRC) $(CHDR)
 	@command -v $(CC) >/dev/null || { \
 	  echo "installing a C compiler"; (apt-get update -qq && apt-get install -y -qq gcc) >/dev/null; }
 	@test -x $(PY) || $(PYTHON) -m venv $(VENV)
-	$(PIP) install -q --disable-pip-version-check -e '.[test,sweep]'
+	$(PIP) install -q --disable-pip-version-check -e '.[test,sweep,fmu]'
 	@touch $@
 
 install: $(STAMP)  ## create .venv and build the C core (double + float)

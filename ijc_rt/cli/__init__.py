@@ -12,11 +12,11 @@ import sys
 import warnings
 from typing import Sequence
 
-from . import adaptive_report, compare, demo, design, export_c, run, scenarios, sweep
+from . import adaptive_report, compare, demo, design, export_c, export_fmu, run, scenarios, sweep
 from ._user import EXTRAS, MissingExtra, UserError, WarningLog
 
 #: the subcommand modules, in the order ``ijc-rt --help`` lists them
-COMMANDS = (scenarios, run, demo, compare, adaptive_report, design, sweep, export_c)
+COMMANDS = (scenarios, run, demo, compare, adaptive_report, design, sweep, export_c, export_fmu)
 
 #: exit status -> meaning (``ijc-rt --help`` and the README list them)
 EXIT_CODES = {

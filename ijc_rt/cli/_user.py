@@ -18,7 +18,7 @@ from typing import Any
 #: optional module -> the extra of ``pyproject.toml`` that installs it
 EXTRAS: dict[str, str] = {"matplotlib": "plot", "control": "control", "scipy": "test", "sympy": "test",
                           "pdoc": "docs", "hypothesis": "test", "pyarrow": "sweep", "dask": "sweep",
-                          "distributed": "sweep"}
+                          "distributed": "sweep", "fmpy": "fmu"}
 
 
 class UserError(Exception):

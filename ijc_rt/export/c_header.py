@@ -232,10 +232,10 @@ def joints_of(s: Any) -> list[JointExport]:
     if c.type != "decentralized":
         raise NotExportable(f"controller.type = {c.type!r}: a centralized controller computes every joint's "
                             "torque together from the arm model; it has no per-joint ijc_servo_cfg_t "
-                            "to export (export-c needs controller.type = 'decentralized')")
+                            "to export (export-c and export-fmu need controller.type = 'decentralized')")
     if s.plant.type != "rigid":
         raise NotExportable(f"plant.type = {s.plant.type!r}: soft-joint scenarios build their servos in the "
-                            "soft-joint runner; export-c exports rigid-arm scenarios only")
+                            "soft-joint runner; export-c and export-fmu export rigid-arm scenarios only")
     t = np.arange(s.steps) * s.T
     q_d = s.trajectory.sample(t)[0]
     b_bar = effective_inertia(s, q_d)

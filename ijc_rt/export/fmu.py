@@ -53,12 +53,12 @@ STEP_RTOL = 1e-9
 # ---- csrc/ and its documentation ---------------------------------------------------------------
 def core_dir() -> Path:
     """The folder of the C core: ``csrc/`` of a checkout, else the copy an installed wheel ships."""
-    here = Path(__file__).resolve().parent
-    for d in (here.parent / "csrc", here / "pil" / "_src" / "csrc"):
+    pkg = Path(__file__).resolve().parents[1]          # ijc_rt/
+    tried = (pkg.parent / "csrc", pkg / "pil" / "_src" / "csrc")
+    for d in tried:
         if (d / "ijc_rt.h").is_file():
             return d
-    raise NotExportable(f"the C sources of the core are not found (looked in {here.parent / 'csrc'} and "
-                        f"{here / 'pil' / '_src' / 'csrc'})")
+    raise NotExportable(f"the C sources of the core are not found (looked in {tried[0]} and {tried[1]})")
 
 
 @dataclass

@@ -60,7 +60,8 @@ class FmuServos:
         from fmpy.fmi2 import FMU2Slave
 
         self.md = md = read_model_description(path)
-        self._dir = extract(path) if not _is_dir(path) else path
+        self._extracted = not _is_dir(path)
+        self._dir = extract(path) if self._extracted else path
         self.fmu = FMU2Slave(guid=md.guid, unzipDirectory=self._dir,
                              modelIdentifier=md.coSimulation.modelIdentifier, instanceName=instance_name)
         self.fmu.instantiate(callbacks=callbacks, loggingOn=logging_on)
@@ -151,6 +152,69 @@ class FmuServos:
             finally:
                 self.fmu.freeInstance()
                 self.fmu = None
+                if self._extracted:
+                    import shutil
+
+                    shutil.rmtree(self._dir, ignore_errors=True)
+
+
+class FmuLog:
+    """FMI 2 callbacks that keep the FMU's log messages and count its memory requests.
+
+    Pass :attr:`callbacks` to :class:`FmuServos` (or fmpy's ``instantiate``).  Messages are
+    formatted by fmpy's native logger proxy (the FMU's printf-style arguments).
+
+    Attributes
+    ----------
+    messages : list of (int, str, str)
+        (fmi2Status, category, message) of every log call.
+    allocs : list of int
+        Bytes of every ``allocateMemory`` call.
+    frees : int
+        Number of ``freeMemory`` calls with a non-NULL pointer.
+    """
+
+    def __init__(self, echo: bool = False) -> None:
+        from fmpy import calloc, free
+        from fmpy.fmi2 import (fmi2CallbackAllocateMemoryTYPE, fmi2CallbackFreeMemoryTYPE,
+                               fmi2CallbackFunctions, fmi2CallbackLoggerTYPE)
+        from fmpy.logging import addLoggerProxy
+
+        self.messages: list[tuple[int, str, str]] = []
+        self.allocs: list[int] = []
+        self.frees = 0
+
+        def log(env: Any, name: Any, status: int, category: Any, message: Any) -> None:
+            text = message.decode("utf-8", "replace") if message else ""
+            self.messages.append((int(status), category.decode() if category else "", text))
+            if echo:
+                print(f"[{status}] {text}")
+
+        def alloc(n: int, size: int) -> Any:
+            self.allocs.append(int(n) * int(size))
+            return calloc(n, size)
+
+        def release(ptr: Any) -> None:
+            if ptr:
+                self.frees += 1
+            free(ptr)
+
+        cb = fmi2CallbackFunctions()
+        self._keep = (fmi2CallbackLoggerTYPE(log), fmi2CallbackAllocateMemoryTYPE(alloc),
+                      fmi2CallbackFreeMemoryTYPE(release))
+        cb.logger, cb.allocateMemory, cb.freeMemory = self._keep
+        addLoggerProxy(byref(cb))
+        self.callbacks = cb
+
+    def text(self) -> str:
+        """Every message, one per line."""
+        return "\n".join(m for _, _, m in self.messages)
+
+
+def byref(x: Any) -> Any:
+    import ctypes
+
+    return ctypes.byref(x)
 
 
 def _is_dir(path: str) -> bool:

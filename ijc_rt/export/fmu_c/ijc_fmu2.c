@@ -360,8 +360,8 @@ static void report_fault(ijc_fmu_t *c, size_t j, double t)
     size_t m;
     if (!c->cb.logger) return;
     c->cb.logger(c->cb.componentEnvironment, c->name, fmi2Warning, "logFault",
-                 "joint %d: fault latched in the period ending at t = %.9g s: status 0x%08lx%s%s%s; the servo holds "
-                 "its safe output until fmi2Reset", (int)j + 1, t, (unsigned long)w,
+                 "joint %d: fault latched in the communication step from t = %.9g s: status 0x%08lx%s%s%s; the "
+                 "servo holds its safe output until fmi2Reset", (int)j + 1, t, (unsigned long)w,
                  (w & IJC_ST_FAULT_INPUT) ? " fault_input (a non-finite or out-of-range input)" : "",
                  (w & IJC_ST_FAULT_NUMERIC) ? " fault_numeric (a non-finite intermediate)" : "",
                  (w & IJC_ST_FAULT_CONFIG) ? " fault_config" : "");
@@ -408,7 +408,7 @@ fmi2Status fmi2DoStep(fmi2Component comp, fmi2Real t, fmi2Real h, fmi2Boolean no
     c->k += n;
     for (j = 0; j < IJC_FMU_N_JOINTS; ++j) {
         if ((c->st[j] & IJC_ST_FAULT) && !(c->fault[j] & IJC_ST_FAULT)) {
-            report_fault(c, j, c->t0 + (double)c->k * T);
+            report_fault(c, j, c->t0 + (double)(c->k - n) * T);
             ret = fmi2Warning;
         }
         c->fault[j] |= c->st[j] & IJC_ST_FAULT_ANY;
