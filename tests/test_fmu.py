@@ -415,3 +415,89 @@ def test_cli_exports_a_valid_fmu_and_refuses_bad_input(tmp_path: Path) -> None:
         assert len(r.stderr.strip().splitlines()) == 1
     assert not (tmp_path / "a.fmu").exists()
     assert "docs/fmu.md" in _cli("export-fmu", "--help").stdout
+
+
+DRIVER = r"""
+#include <math.h>
+#include <stdarg.h>
+#include <stdio.h>
+#include <stdlib.h>
+#include "fmi2Functions.h"
+static int n_alloc, n_free, n_err;
+static void *alloc(size_t n, size_t s) { ++n_alloc; return calloc(n, s); }
+static void release(void *p) { if (p) ++n_free; free(p); }
+static void logger(fmi2ComponentEnvironment e, fmi2String name, fmi2Status st, fmi2String cat, fmi2String msg, ...)
+{
+    va_list ap; (void)e; (void)cat;
+    if (st == fmi2Error) ++n_err;
+    va_start(ap, msg); printf("[%s %d] ", name, (int)st); vprintf(msg, ap); printf("\n"); va_end(ap);
+}
+int main(int argc, char **argv)
+{
+    fmi2CallbackFunctions cb = { logger, alloc, release, NULL, NULL };
+    fmi2Component a, b;
+    fmi2ValueReference vr_pos = 0, vr_u = 7 + NBUS_VALUE;   /* joint 1: pos, then u after its inputs */
+    fmi2Real x, u = 0.0;
+    int k, bad = 0;
+    (void)argc;
+    a = fmi2Instantiate("a", fmi2CoSimulation, argv[1], "", &cb, fmi2False, fmi2False);
+    b = fmi2Instantiate("b", fmi2CoSimulation, argv[1], "", &cb, fmi2False, fmi2False);
+    if (!a || !b || fmi2Instantiate("c", fmi2CoSimulation, "{wrong}", "", &cb, 0, 0) != NULL) return 2;
+    fmi2SetupExperiment(a, fmi2False, 0.0, 0.0, fmi2False, 0.0);
+    fmi2EnterInitializationMode(a); fmi2ExitInitializationMode(a);
+    fmi2EnterInitializationMode(b); fmi2ExitInitializationMode(b);
+    for (k = 0; k < 200; ++k) {
+        x = (k == 150) ? NAN : (k == 160 ? 1e308 : 0.001 * k);
+        fmi2SetReal(a, &vr_pos, 1, &x);
+        fmi2SetReal(b, &vr_pos, 1, &x);
+        if (fmi2DoStep(a, 0.01 * k, 0.01, fmi2True) > fmi2Warning) return 3;
+        if (fmi2DoStep(b, 0.01 * k, 0.02, fmi2True) > fmi2Warning) return 4;
+        if (fmi2DoStep(a, 0.01 * k, 0.013, fmi2True) != fmi2Error) return 5;
+        fmi2GetReal(a, &vr_u, 1, &u);
+        if (!isfinite(u)) bad = 1;
+    }
+    if (fmi2Reset(a) != fmi2OK || fmi2GetReal(a, &vr_u, 1, &u) != fmi2OK || u != 0.0) return 6;
+    if (fmi2SetReal(a, &vr_u, 1, &u) != fmi2Error) return 7;          /* outputs are read-only */
+    x = 1.0;
+    { fmi2ValueReference big = 100000u; if (fmi2GetReal(a, &big, 1, &x) != fmi2Error) return 8; }
+    fmi2FreeInstance(a); fmi2FreeInstance(b);
+    printf("allocs %d frees %d errors %d bad %d\n", n_alloc, n_free, n_err, bad);
+    return (n_alloc == 2 && n_free == 2 && !bad) ? 0 : 9;
+}
+"""
+
+
+@pytest.mark.parametrize("precision", PRECISIONS)
+def test_wrapper_under_address_and_undefined_behaviour_sanitizers(fmu_dir: Path, tmp_path: Path,
+                                                                  precision: str) -> None:
+    p = fmu(fmu_dir, "thesis_5_2", "control1", precision)        # adaptive, model 1: 6 bus inputs per joint
+    md = read_model_description(p)
+    names = [v.name for v in md.modelVariables]
+    nbus = sum(n.startswith("joint1.bus_") for n in names)
+    assert names[0] == "joint1.pos" and names[7 + nbus] == "joint1.u"
+    with zipfile.ZipFile(p) as zf:
+        zf.extractall(tmp_path)
+    src = tmp_path / "sources"
+    (tmp_path / "driver.c").write_text(DRIVER.replace("NBUS_VALUE", str(nbus)))
+    exe = tmp_path / "driver"
+    subprocess.run(["cc", "-std=c99", "-g", "-O1", "-ffp-contract=off", "-fsanitize=address,undefined",
+                    "-fno-sanitize-recover=all", "-fno-omit-frame-pointer", "-I", str(src),
+                    str(src / "ijc_fmu_all.c"), str(tmp_path / "driver.c"), "-o", str(exe), "-lm"], check=True)
+    env = dict(os.environ, ASAN_OPTIONS="detect_leaks=1:abort_on_error=1", UBSAN_OPTIONS="print_stacktrace=1")
+    r = subprocess.run([str(exe), md.guid], capture_output=True, text=True, env=env)
+    assert r.returncode == 0, r.stdout[-2000:] + r.stderr[-2000:]
+    assert "allocs 2 frees 2 errors" in r.stdout
+    assert "GUID {wrong} does not match" in r.stdout
+    assert "[a 1] joint 1: input pos = nan is not finite" in r.stdout
+
+
+def test_the_variables_docs_fmu_md_names_exist(fmu_dir: Path) -> None:
+    names = {v.name for v in read_model_description(fmu(fmu_dir, "thesis_5_2", "control1", "double")).modelVariables}
+    text = (Path(__file__).parents[1] / "docs" / "fmu.md").read_text()
+    shown = set(re.findall(r"`(joint[N1]\.[A-Za-z0-9_.\[\]]+)`", text))
+    assert len(shown) > 20
+    for n in shown:
+        n1 = n.replace("jointN.", "joint1.")
+        if n1.endswith("[i]"):
+            n1 = n1[:-3] + "[1]"
+        assert n1 in names, n

@@ -178,6 +178,8 @@ class FmuLog:
         from fmpy import calloc, free
         from fmpy.fmi2 import (fmi2CallbackAllocateMemoryTYPE, fmi2CallbackFreeMemoryTYPE,
                                fmi2CallbackFunctions, fmi2CallbackLoggerTYPE)
+        from ctypes import byref
+
         from fmpy.logging import addLoggerProxy
 
         self.messages: list[tuple[int, str, str]] = []
@@ -209,12 +211,6 @@ class FmuLog:
     def text(self) -> str:
         """Every message, one per line."""
         return "\n".join(m for _, _, m in self.messages)
-
-
-def byref(x: Any) -> Any:
-    import ctypes
-
-    return ctypes.byref(x)
 
 
 def _is_dir(path: str) -> bool:
