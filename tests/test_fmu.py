@@ -30,7 +30,7 @@ from ijc_rt.core.servo import IN_FIELDS, OUT_FIELDS, ServoBank
 from ijc_rt.export.c_header import leaf_fields
 from ijc_rt.export.fmu import export_fmu, header_docs, step_count
 from ijc_rt.export.fmu_sim import FmuLog, FmuServos, fmu_servo_factory
-from ijc_rt.core._lib import backend
+from ijc_rt import backend
 from ijc_rt.scenario.shipped import shipped
 
 #: every shipped scenario variant an FMU is exported from (decentralized servos on the rigid arm);
@@ -278,7 +278,6 @@ def test_step_that_is_not_a_multiple_of_T_is_refused_and_changes_nothing(fmu_dir
         s.reset(pos0)
         s.inputs[...] = x[0]
         for h in (0.015, 0.005, 0.0, -0.01, float("nan"), 0.01 * (1 + 1e-6)):
-            s.fmu.setReal(s._in_vr, s.inputs.reshape(-1)[s._in_idx_a].tolist())
             with pytest.raises(FMICallException, match="status 3"):
                 s.fmu.doStep(0.0, h)
         assert "is not a whole multiple of the control period T = 0.01" in log.text()
@@ -320,9 +319,7 @@ def test_nan_input_latches_the_core_fault_reported_in_status_and_log(fmu_dir: Pa
     s = FmuServos(p, callbacks=log.callbacks)
     try:
         o, st = fmu_run(s, res.built.ref.pos[0, 0, :], x)
-        s.fmu.setReal(s._in_vr, [1e308] * len(s._in_vr))
-        s.fmu.doStep(s.t, s.T)                                # every joint faults: still no NaN out
-        after = np.array(s.fmu.getReal(s._out_vr))
+        after = s.step(np.full_like(s.inputs, 1e308))[0].copy()   # every joint faults: still no NaN out
     finally:
         s.close()
     assert np.array_equal(bits(o), bits(ref_o)) and np.array_equal(st, ref_st)
@@ -501,3 +498,15 @@ def test_the_variables_docs_fmu_md_names_exist(fmu_dir: Path) -> None:
         if n1.endswith("[i]"):
             n1 = n1[:-3] + "[1]"
         assert n1 in names, n
+
+
+def test_cli_without_the_extra_or_a_compiler_says_what_is_missing(tmp_path: Path) -> None:
+    out = str(tmp_path / "a.fmu")
+    r = subprocess.run([sys.executable, "-c", "import sys; sys.modules['fmpy'] = None\n"
+                        "from ijc_rt.cli import main; sys.exit(main(['export-fmu', 'default', '-o', sys.argv[1]]))",
+                        out], capture_output=True, text=True)
+    assert r.returncode == 2 and "needs fmpy, which is not installed: pip install 'ijc_rt[fmu]'" in r.stderr
+    r = subprocess.run([sys.executable, "-m", "ijc_rt", "export-fmu", "default", "-o", out], capture_output=True,
+                       text=True, env=dict(os.environ, CC="/nonexistent/cc"))
+    assert r.returncode == 2 and "no C compiler '/nonexistent/cc'" in r.stderr and "Traceback" not in r.stderr
+    assert not os.path.exists(out) and os.listdir(tmp_path) == []     # no partial file left
