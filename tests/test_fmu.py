@@ -76,7 +76,13 @@ def recorded(name: str, variant: str | None):
         x[:, :, b:b + J] = lg.pos_meas[:, 0, None, :]
         b = IN_FIELDS.index("bus_vel0")
         x[:, :, b:b + J] = lg.vel_meas[:, 0, None, :]
-        _RUNS[key] = (x, res)
+        # then a stress tail, so that the comparison also covers the limiters and the fault latch:
+        # the reference jumps by 50 rad (motor side) for 40 periods (voltage and reference
+        # saturation, rate limits), and joint 2's acc_d reads NaN once, 10 periods before the end
+        tail = np.repeat(x[-1:], 50, axis=0)
+        tail[:, :, IN_FIELDS.index("pos_d")] += 50.0
+        tail[40, 1, IN_FIELDS.index("acc_d")] = np.nan
+        _RUNS[key] = (np.concatenate([x, tail]), res)
     return _RUNS[key]
 
 
@@ -189,6 +195,8 @@ def test_bit_identical_to_servobank(fmu_dir: Path, name: str, variant: str | Non
     assert np.array_equal(bits(o), bits(o_ref))
     assert np.array_equal(st, st_ref)
     assert np.any(o_ref[:, :, OUT_FIELDS.index("u")] != 0.0)      # the servos acted
+    seen = int(np.bitwise_or.reduce(st_ref.ravel()))               # ... saturated and latched a fault
+    assert seen & St.SAT_U_HI and st_ref[-1, 1] & St.FAULT_INPUT and not st_ref[-11, 1] & St.FAULT
 
 
 # ---- instances ----------------------------------------------------------------------------------
