@@ -287,7 +287,7 @@ def log_bytes(steps: float, batch: int, joints: int) -> float:
 def run_loop(servos: Any, plant: Plant, ref: Reference, T: float,
              sensors: SensorSuite | None = None, v_ff: np.ndarray | None = None,
              disturbance: np.ndarray | Callable[[int], np.ndarray | None] | None = None,
-             on_tick: Callable[[int], None] | None = None, progress: bool | str = False,
+             on_tick: Callable[[int], None] | None = None, progress: Any = False,
              record_extra: Callable[[int], dict[str, np.ndarray]] | None = None,
              arms: Sequence[tuple[int, Any]] = (), mode: str = "auto",
              signals: Sequence[str] | None = None, buffers: LogBuffers | None = None) -> RunLog:
