@@ -244,7 +244,7 @@ KEYS: tuple[Key, ...] = (
     _k("controller", "schedule_time", "num", "s", 0.0, "switch instant of `schedule = \"time\"` "
        "(rounded to a control period)", **NONNEG, hi=DAY),
     _k("controller", "schedule_omega_n", "joint", "rad/s", None, "closed-loop ω_n of the gains after the "
-       "switch", nullable=True, default_doc="omega_n", **POS, hi=1e4),
+       "switch", default_doc="omega_n", **POS, hi=1e4),
     _k("controller", "schedule_transfer", "str", "-", "bumpless", "how the gains change: `bumpless` "
        "(integrator re-scaled, ijc_servo_set_gains) or `reinit` (plain re-initialisation: a bump)",
        choices=("bumpless", "reinit")),
