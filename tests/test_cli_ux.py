@@ -100,6 +100,24 @@ def test_a_run_reports_every_phase_from_the_build_on(monkeypatch: pytest.MonkeyP
     assert "default: running [" in text and "eta" in text and text.endswith("\n")
 
 
+def test_a_long_run_draws_its_first_phase_at_once(monkeypatch: pytest.MonkeyPatch) -> None:
+    seen: dict[str, float] = {}
+
+    class Stop(Exception):
+        pass
+
+    def make(label: str, min_time: float = 0.5) -> P.RunProgress:
+        seen["min_time"] = min_time
+        raise Stop
+
+    monkeypatch.setattr(runner, "RunProgress", make)
+    s = S.load(SHIPPED / "default.toml")
+    for steps, want in ((runner.LONG_RUN_STEPS - 1, 0.5), (runner.LONG_RUN_STEPS, 0.0)):
+        with pytest.raises(Stop):
+            S.run(s.replace(duration=steps * s.T), max_memory=float("inf"))
+        assert seen["min_time"] == want, steps
+
+
 def test_the_chunked_build_gives_the_same_bits(monkeypatch: pytest.MonkeyPatch) -> None:
     """Inertia along the path and feedforward, in chunks of 7 samples, equal one whole-path call."""
     from ijc_rt.control.feedforward import computed_torque_voltage

@@ -19,6 +19,8 @@ from .progress import RunProgress, chain
 from .resources import check_memory
 
 JOINT_UNITS = ("rad", "rad", "m")
+#: control periods (times the batch) from which the progress line is drawn from the first phase on
+LONG_RUN_STEPS = 100_000
 
 
 @dataclass
@@ -71,7 +73,8 @@ def run(s: Scenario, batch: int = 1, progress: bool = True,
         return run_soft(s, batch, progress, servo_factory)  # type: ignore[return-value]
     if not progress:
         return _run_rigid(s, batch, servo_factory, record_theta, None)
-    with RunProgress(s.name) as bar:
+    # a run this long takes seconds whatever the machine: its line starts at once, before the path
+    with RunProgress(s.name, min_time=0.0 if s.steps * batch >= LONG_RUN_STEPS else 0.5) as bar:
         return _run_rigid(s, batch, servo_factory, record_theta, bar)
 
 
