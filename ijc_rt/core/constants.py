@@ -82,6 +82,9 @@ VsaCmd = _enum("VsaCmd", {"preset": "IJC_VSA_CMD_PRESET", "stiffness": "IJC_VSA_
                doc="Coactivation input kind of the VSA command block (``ijc_vsa_cmd_t``).")
 VsaFlag = _enum("VsaFlag", {"LO": "IJC_VSA_LO", "HI": "IJC_VSA_HI", "FAULT": "IJC_VSA_FAULT"}, enum.IntFlag,
                 doc="VSA command block flags: request clamped up (LO) / down (HI), fault (non-finite).")
+RelayFlag = _enum("RelayFlag", {k: f"IJC_RELAY_{k}" for k in ("RUNNING", "DONE", "ABORT_LIMIT", "ABORT_TIME",
+                                                               "FAULT")}, enum.IntFlag,
+                  doc="Relay autotune flags (``IJC_RELAY_*``): running, done, aborted (limit / time), fault.")
 St = _enum("St", _prefixed("IJC_ST_"), enum.IntFlag,
              doc='Servo status word bits (``IJC_ST_*``): saturation, adaptive and fault bits (+ the ``*_ANY`` masks).')
 SatFlag = _enum("SatFlag", {"HI": "IJC_SAT_HI", "LO": "IJC_SAT_LO", "RATE": "IJC_SAT_RATE",

@@ -199,6 +199,13 @@ def _fixed_config(s: Scenario, j: int, k_m: float, T_m: float) -> tuple[ServoCon
     return cfg, g
 
 
+def fixed_config(s: Scenario, j: int, k_m: float, T_m: float) -> tuple[ServoConfig, Gains | None]:
+    """Fixed-gain servo of joint ``j`` (from 0) designed by the scenario's rules on the drive
+    ``(k_m [rad/(V s)], T_m [s])`` instead of the scenario's own drive model (``ijc-rt tune``
+    designs on an identified drive this way).  Same checks as :func:`servo_configs`."""
+    return _fixed_config(s, j, k_m, T_m)
+
+
 def _knobs(s: Scenario, j: int) -> list[Knob]:
     """The settings of joint j a refusal may suggest changing, with their schema domains."""
     def kn(key: str, name: str, value: float) -> Knob:
