@@ -87,7 +87,7 @@ def test_progress_is_not_drawn_into_a_pipe_and_a_warning_gets_its_own_line(monke
 def test_a_run_reports_every_phase_from_the_build_on(monkeypatch: pytest.MonkeyPatch) -> None:
     bars: list[P.RunProgress] = []
 
-    def make(label: str) -> P.RunProgress:
+    def make(label: str, min_time: float = 0.5) -> P.RunProgress:
         bars.append(P.RunProgress(label, stream=io.StringIO(), min_time=0.0, every=0.0))
         return bars[-1]
 

@@ -6,7 +6,7 @@ import json
 import sys
 
 from ._common import jsonable
-from ._user import UserError
+from ._user import UserError, plot_file
 from .design import number
 
 
@@ -38,8 +38,8 @@ def cmd(a: argparse.Namespace) -> int:
     from ..ident.model import IdentificationError
     from ..ident.report import format_report, identify, plot
 
-    if a.plot is not None and (not a.plot.strip() or not a.plot.lower().endswith((".png", ".pdf", ".svg"))):
-        raise UserError(f"--plot {a.plot!r}: give a file name ending in .png, .pdf or .svg")
+    if a.plot is not None:            # checked before the work, as every --plot: format, folder, extra
+        a.plot = plot_file(a.plot)
     log = load_log(a)
     try:
         r = identify(log, holdout=a.holdout, coulomb=a.coulomb, motor=_motor(a.motor))
@@ -50,7 +50,7 @@ def cmd(a: argparse.Namespace) -> int:
         print(json.dumps(jsonable(out), indent=2))
     else:
         print(format_report(r))
-    if a.plot:
+    if a.plot is not None:
         plot(r, a.plot)
         print(f"plot written to {a.plot}", file=sys.stderr)
     return 1 if r["warnings"] else 0
