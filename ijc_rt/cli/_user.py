@@ -175,3 +175,27 @@ def write_report(a: argparse.Namespace, command: str, run: Callable[[], str]) ->
         print(text)
     print(f"report written to {a.out}/report.md", file=sys.stderr)
     return 0
+
+
+def write_output(out: str, text: str, option: str) -> None:
+    """Write ``text`` to ``out`` (checked before by :func:`output_file`), or to standard output when
+    ``out`` is ``-``; a file goes through a temporary file in its folder (never half written)."""
+    if out == "-":
+        sys.stdout.write(text)
+        sys.stdout.flush()
+        return
+    d = os.path.dirname(os.path.abspath(out))
+    try:
+        fd, tmp = tempfile.mkstemp(prefix=".ijc-rt-out-", dir=d)
+    except OSError as exc:
+        raise UserError(f"{option} {out}: cannot write in {d}: {exc.strerror}") from None
+    try:
+        with os.fdopen(fd, "w", encoding="utf-8") as fh:
+            fh.write(text)
+        umask = os.umask(0)
+        os.umask(umask)
+        os.chmod(tmp, 0o666 & ~umask)
+        os.replace(tmp, out)
+    finally:
+        if os.path.exists(tmp):
+            os.unlink(tmp)

@@ -2,11 +2,9 @@
 from __future__ import annotations
 
 import argparse
-import os
 import sys
-import tempfile
 
-from ._user import UserError, output_file
+from ._user import output_file, write_output
 
 
 def cmd(a: argparse.Namespace) -> int:
@@ -20,35 +18,12 @@ def cmd(a: argparse.Namespace) -> int:
     except CheckFailed as exc:
         print(f"ijc-rt: export-c: the discrete check failed: {exc}", file=sys.stderr)
         return 1
-    if to_stdout:
-        sys.stdout.write(text)
-        sys.stdout.flush()
-    else:
-        _write_atomic(out, text)
+    write_output(out, text, "-o")
     if not a.quiet:
         kinds = ", ".join(f"{je.joint}: {je.config.scheme}" for je in joints)
         where = "standard output" if to_stdout else out
         print(f"wrote {where}: {len(joints)} joint configs ({kinds})", file=sys.stderr)
     return 0
-
-
-def _write_atomic(out: str, text: str) -> None:
-    """Write ``text`` to ``out`` through a temporary file in the same folder (no half-written header)."""
-    d = os.path.dirname(os.path.abspath(out))
-    try:
-        fd, tmp = tempfile.mkstemp(prefix=".export_c_", suffix=".h", dir=d)
-    except OSError as exc:
-        raise UserError(f"-o {out}: cannot write in {d}: {exc.strerror}") from None
-    try:
-        with os.fdopen(fd, "w", encoding="ascii") as fh:
-            fh.write(text)
-        umask = os.umask(0)
-        os.umask(umask)
-        os.chmod(tmp, 0o666 & ~umask)
-        os.replace(tmp, out)
-    finally:
-        if os.path.exists(tmp):
-            os.unlink(tmp)
 
 
 def add_parser(sub: argparse._SubParsersAction) -> None:

@@ -9,7 +9,7 @@ import sys
 from pathlib import Path
 
 from ._common import jsonable
-from ._user import UserError, output_file
+from ._user import UserError, output_file, write_output
 from .design import number
 from .identify import add_log_options, load_log
 
@@ -50,10 +50,7 @@ def cmd(a: argparse.Namespace) -> int:
         print(f"ijc-rt: tune: the discrete check failed for joint {t.joint + 1}: {t.verdict.message}",
               file=sys.stderr)
         return 1
-    if out == "-":
-        sys.stdout.write(text)
-    else:
-        Path(out).write_text(text, encoding="ascii")
+    write_output(out, text, "-o")
     if a.json:
         print(json.dumps(jsonable(why), indent=2), file=sys.stderr if out == "-" else sys.stdout)
     else:
