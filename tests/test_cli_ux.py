@@ -87,7 +87,7 @@ def test_progress_is_not_drawn_into_a_pipe_and_a_warning_gets_its_own_line(monke
 def test_a_run_reports_every_phase_from_the_build_on(monkeypatch: pytest.MonkeyPatch) -> None:
     bars: list[P.RunProgress] = []
 
-    def make(label: str) -> P.RunProgress:
+    def make(label: str, min_time: float = 0.5) -> P.RunProgress:
         bars.append(P.RunProgress(label, stream=io.StringIO(), min_time=0.0, every=0.0))
         return bars[-1]
 
@@ -98,6 +98,24 @@ def test_a_run_reports_every_phase_from_the_build_on(monkeypatch: pytest.MonkeyP
                           "allocating", "running", "metrics"]
     text = bar.stream.getvalue()  # type: ignore[attr-defined]
     assert "default: running [" in text and "eta" in text and text.endswith("\n")
+
+
+def test_a_long_run_draws_its_first_phase_at_once(monkeypatch: pytest.MonkeyPatch) -> None:
+    seen: dict[str, float] = {}
+
+    class Stop(Exception):
+        pass
+
+    def make(label: str, min_time: float = 0.5) -> P.RunProgress:
+        seen["min_time"] = min_time
+        raise Stop
+
+    monkeypatch.setattr(runner, "RunProgress", make)
+    s = S.load(SHIPPED / "default.toml")
+    for steps, want in ((runner.LONG_RUN_STEPS - 1, 0.5), (runner.LONG_RUN_STEPS, 0.0)):
+        with pytest.raises(Stop):
+            S.run(s.replace(duration=steps * s.T), max_memory=float("inf"))
+        assert seen["min_time"] == want, steps
 
 
 def test_the_chunked_build_gives_the_same_bits(monkeypatch: pytest.MonkeyPatch) -> None:
