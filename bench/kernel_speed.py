@@ -2,7 +2,7 @@
 """The rig against its plant kernel: ``ijc_rt.scenario.run`` of the thesis 5.2 line vs the bare
 compiled Stanford kernel, measured in the same process at each batch size.
 
-For every batch B (default 1 10 100 1000 3000) it times, best of ``--repeat`` (CPU time
+For every batch B (default 1 10 100 1000 3000) it times, interleaved and best of ``--repeat`` (CPU time
 ``time.process_time``, which does not count the time the process waits for a core, so the figure
 holds on a loaded machine; wall time ``time.perf_counter`` printed beside it):
 
@@ -84,15 +84,14 @@ def bare_kernel(s: Any, B: int, repeat: int) -> tuple[float, float]:
     return best_c, best_w
 
 
-def full_run(s: Any, B: int, repeat: int, mode: str, lean: bool = False) -> tuple[float, float]:
-    """(CPU s, wall s), best of ``repeat``: ``scenario.run`` (build included).  ``lean``: record
-    only the signals the metrics read, into a reused :class:`firmware_sim.rig.LogBuffers` pool."""
+def full_run(s: Any, B: int, repeat: int, mode: str, pool: Any = None) -> tuple[float, float]:
+    """(CPU s, wall s), best of ``repeat``: ``scenario.run`` (build included).  ``pool``: a
+    :class:`firmware_sim.rig.LogBuffers` -- record only the signals the metrics read, into it."""
     from ijc_rt import scenario as sc
 
     kw: dict[str, Any] = {} if mode == "legacy" else {"mode": mode}
-    if lean:
-        from firmware_sim.rig import LogBuffers
-        kw.update(signals=("pos", "u_applied", "status"), buffers=LogBuffers())
+    if pool is not None:
+        kw.update(signals=("pos", "u_applied", "status"), buffers=pool)
     best_c = best_w = float("inf")
     with warnings.catch_warnings():
         warnings.simplefilter("ignore")
@@ -112,9 +111,20 @@ def measure(batches: list[int], repeat: int, mode: str, duration: float) -> dict
     load0 = os.getloadavg()
     for B in batches:
         rep = repeat if B <= 1000 else max(1, repeat - 1)
-        fc, fw = full_run(s, B, rep, mode)
-        lc, lw = (fc, fw) if mode == "legacy" else full_run(s, B, rep, mode, lean=True)
-        bc, bw = bare_kernel(s, B, rep)
+        # interleaved, best of rep each: the three see the same quiet and busy moments of the machine
+        fc = fw = lc = lw = bc = bw = float("inf")
+        pool = None
+        if mode != "legacy":
+            from firmware_sim.rig import LogBuffers
+            pool = LogBuffers()              # the lean runs' arrays, reused from the second run on
+            full_run(s, B, 1, mode, pool)
+        for _ in range(rep):
+            c, w = full_run(s, B, 1, mode)
+            fc, fw = min(fc, c), min(fw, w)
+            c, w = (fc, fw) if pool is None else full_run(s, B, 1, mode, pool)
+            lc, lw = min(lc, c), min(lw, w)
+            c, w = bare_kernel(s, B, 1)
+            bc, bw = min(bc, c), min(bw, w)
         N = s.steps
         rows.append({"batch": B, "periods": N, "full_cpu_s": fc, "full_wall_s": fw, "bare_cpu_s": bc,
                      "bare_wall_s": bw, "ratio": bc / fc, "x_bare": fc / bc,
@@ -139,7 +149,7 @@ def readme_region(res: dict[str, Any]) -> str:
     m = res["machine"]
     lines = [BEGIN, "",
              f"Thesis 5.2 line, {res['duration_s']:g} s ({res['rows'][0]['periods']} control periods), "
-             f"`--mode {res['mode']}`, best of {res['repeat']}; {m['cores']} cores ({m['cpu']}), "
+             f"`--mode {res['mode']}`, interleaved, best of {res['repeat']}; {m['cores']} cores ({m['cpu']}), "
              f"load average {' / '.join(map(str, res['loadavg_before']))} before, "
              f"{' / '.join(map(str, res['loadavg_after']))} after (shared machine: the ratios, measured in "
              f"one process, are the figures that count).", "",

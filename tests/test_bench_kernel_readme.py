@@ -36,6 +36,6 @@ def test_region_rewrite_replaces_only_the_region(tmp_path):
     m.write_readme(res, p)
     m.write_readme({**res, "repeat": 5}, p)
     t = p.read_text()
-    assert t.startswith("head\n") and t.count(m.BEGIN) == 1 and "best of 5" in t and "best of 3" not in t
+    assert t.startswith("head\n") and t.count(m.BEGIN) == 1 and "interleaved, best of 5" in t and "best of 3" not in t
     assert "| 7 | 0.5000 | 0.7500 | 0.2500 | 0.3000 | 0.2000 | 0.4000 | 0.40 | 0.80 | 2.5x | 1.2x |" in t
     assert "load average 1.0 / 2.0 / 3.0 before, 4.0 / 5.0 / 6.0 after" in t
