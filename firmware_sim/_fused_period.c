@@ -14,7 +14,7 @@
  *                   (stanford_rk4 above), t += h k; joint-limit detection      (plant.step)
  *   6. log row      every requested signal of period k (NULL: not recorded).
  *
- * Rounding: nearbyint() in the default rounding mode is round-half-to-even, numpy's np.round;
+ * Rounding: rint() in the default rounding mode is round-half-to-even, numpy's np.round;
  * clamps are written as the comparisons numpy's maximum/minimum make (a NaN passes through).
  * No malloc, no I/O; the caller owns every buffer.
  */
@@ -90,7 +90,7 @@ static double fused_clamp(double x, double lo, double hi)
 static double fused_quant(double x, double lo, double hi, double lsb)
 {
     x = fused_clamp(x, lo, hi);
-    x = nearbyint(x / lsb) * lsb;
+    x = rint(x / lsb) * lsb;
     return fused_clamp(x, lo, hi);
 }
 
@@ -129,7 +129,7 @@ static int fused_block(const fused_cfg_t *c, fused_state_t *s, size_t kk, size_t
             int a;
             if (pos_noise) p = p + pos_noise[(kk - k0) * row + ii];
             if (vel_noise) v = v + vel_noise[(kk - k0) * row + ii];
-            if (c->enc_q && c->enc_q[j] > 0.0) p = nearbyint(p / c->enc_q[j]) * c->enc_q[j];
+            if (c->enc_q && c->enc_q[j] > 0.0) p = rint(p / c->enc_q[j]) * c->enc_q[j];
             if (c->tach_lsb && c->tach_lsb[j] > 0.0)
                 v = fused_quant(v, c->tach_lo[j], c->tach_hi[j], c->tach_lsb[j]);
             pm[j] = p;
