@@ -518,3 +518,12 @@ def test_cli_without_the_extra_or_a_compiler_says_what_is_missing(tmp_path: Path
                        text=True, env=dict(os.environ, CC="/nonexistent/cc"))
     assert r.returncode == 2 and "no C compiler '/nonexistent/cc'" in r.stderr and "Traceback" not in r.stderr
     assert not os.path.exists(out) and os.listdir(tmp_path) == []     # no partial file left
+
+
+def test_export_is_reproducible(tmp_path: Path) -> None:
+    a, b = tmp_path / "a.fmu", tmp_path / "b.fmu"
+    ra = export_fmu("thesis_5_4_2", str(a), variant="control2", precision="float")
+    rb = export_fmu("thesis_5_4_2", str(b), variant="control2", precision="float")
+    assert ra.guid == rb.guid and a.read_bytes() == b.read_bytes()
+    rd = export_fmu("thesis_5_4_2", str(tmp_path / "d.fmu"), variant="control2", precision="double")
+    assert rd.guid != ra.guid and rd.model_identifier == "ijc_thesis_5_4_2_control2_double"

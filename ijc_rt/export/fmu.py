@@ -429,8 +429,9 @@ def compile_binary(src: Path, dest: Path, cc: str | None = None) -> None:
         raise NotExportable(f"no C compiler {cc!r} on PATH: the FMU's binary is built here "
                             "(install gcc, or set CC)")
     dest.parent.mkdir(parents=True, exist_ok=True)
-    cmd = [cc, *CFLAGS, "-I", str(src), str(src / UNITY), "-o", str(dest), "-lm"]
-    r = subprocess.run(cmd, capture_output=True, text=True)
+    # run in the sources folder with relative names: no temporary path ends up in the binary
+    cmd = [cc, *CFLAGS, "-I", ".", UNITY, "-o", str(dest.resolve()), "-lm"]
+    r = subprocess.run(cmd, capture_output=True, text=True, cwd=src)
     if r.returncode:
         raise NotExportable(f"compiling the FMU failed ({' '.join(cmd)}): {r.stderr.strip()[:2000]}")
 
@@ -486,8 +487,10 @@ def export_fmu(scenario: str, output: str, variant: str | None = None, precision
     enum_types = {v.declared: dict(be.ffi.typeof(v.declared).elements) for v in vs if v.declared}
     csrc = core_dir()
     core_files = sorted(p.name for p in csrc.glob("*.c"))
-    digest = hashlib.sha256(header.encode() + "".join(v.name for v in vs).encode()
-                            + WRAPPER.read_bytes()).hexdigest()
+    h = hashlib.sha256(header.encode() + "".join(v.name for v in vs).encode() + WRAPPER.read_bytes())
+    for f in sorted(csrc.glob("*.[ch]")):
+        h.update(f.read_bytes())
+    digest = h.hexdigest()                   # same inputs, same GUID: the export is reproducible
     guid = "{" + str(uuid.UUID(digest[:32])) + "}"
     desc = (f"ijc_rt servo core, scenario {s.name}" + (f" variant {s.variant}" if s.variant else "")
             + f": {len(joints)} joint servos ({', '.join(je.config.scheme for je in joints)}), real_t = {precision},"

@@ -11,6 +11,7 @@ against the FMU instead of the cffi build.
 from __future__ import annotations
 
 import re
+import weakref
 from typing import Any, Callable, Sequence
 
 import numpy as np
@@ -158,11 +159,43 @@ class FmuServos:
                     shutil.rmtree(self._dir, ignore_errors=True)
 
 
+#: live FmuLog objects by the id they pass as componentEnvironment (see :func:`_logger`)
+_LOGS: "weakref.WeakValueDictionary[int, FmuLog]" = weakref.WeakValueDictionary()
+_LOGGER: list[Any] = []          # the one logger thunk of the process, kept alive for good
+
+
+def _logger() -> Any:
+    """The process's one Python logger for :class:`FmuLog`.
+
+    fmpy's native proxy (``addLoggerProxy``), which formats the FMU's printf-style arguments, keeps
+    ONE target logger for the whole process: every registration replaces it, also for fmpy's own
+    default callbacks.  So one thunk is registered once and never freed; it hands a message to the
+    FmuLog whose id is the componentEnvironment, and prints the others as fmpy does.
+    """
+    if not _LOGGER:
+        from fmpy.fmi2 import fmi2CallbackLoggerTYPE
+
+        def log(env: Any, name: Any, status: int, category: Any, message: Any) -> None:
+            text = message.decode("utf-8", "replace") if message else ""
+            target = _LOGS.get(int(env or 0))
+            if target is None:
+                label = ["OK", "WARNING", "DISCARD", "ERROR", "FATAL", "PENDING"][status] if 0 <= status < 6 else status
+                print(f"[{label}] {text}")
+            else:
+                target.messages.append((int(status), category.decode() if category else "", text))
+                if target.echo:
+                    print(f"[{status}] {text}")
+
+        _LOGGER.append(fmi2CallbackLoggerTYPE(log))
+    return _LOGGER[0]
+
+
 class FmuLog:
     """FMI 2 callbacks that keep the FMU's log messages and count its memory requests.
 
     Pass :attr:`callbacks` to :class:`FmuServos` (or fmpy's ``instantiate``).  Messages are
-    formatted by fmpy's native logger proxy (the FMU's printf-style arguments).
+    formatted by fmpy's native logger proxy (the FMU's printf-style arguments).  Keep the FmuLog
+    alive as long as an instance that uses its callbacks.
 
     Attributes
     ----------
@@ -174,23 +207,22 @@ class FmuLog:
         Number of ``freeMemory`` calls with a non-NULL pointer.
     """
 
-    def __init__(self, echo: bool = False) -> None:
-        from fmpy import calloc, free
-        from fmpy.fmi2 import (fmi2CallbackAllocateMemoryTYPE, fmi2CallbackFreeMemoryTYPE,
-                               fmi2CallbackFunctions, fmi2CallbackLoggerTYPE)
-        from ctypes import byref
+    _next_id = 1
 
+    def __init__(self, echo: bool = False) -> None:
+        from ctypes import byref, c_void_p
+
+        from fmpy import calloc, free
+        from fmpy.fmi2 import fmi2CallbackAllocateMemoryTYPE, fmi2CallbackFreeMemoryTYPE, fmi2CallbackFunctions
         from fmpy.logging import addLoggerProxy
 
         self.messages: list[tuple[int, str, str]] = []
         self.allocs: list[int] = []
         self.frees = 0
-
-        def log(env: Any, name: Any, status: int, category: Any, message: Any) -> None:
-            text = message.decode("utf-8", "replace") if message else ""
-            self.messages.append((int(status), category.decode() if category else "", text))
-            if echo:
-                print(f"[{status}] {text}")
+        self.echo = echo
+        self.id = FmuLog._next_id
+        FmuLog._next_id += 1
+        _LOGS[self.id] = self
 
         def alloc(n: int, size: int) -> Any:
             self.allocs.append(int(n) * int(size))
@@ -202,9 +234,10 @@ class FmuLog:
             free(ptr)
 
         cb = fmi2CallbackFunctions()
-        self._keep = (fmi2CallbackLoggerTYPE(log), fmi2CallbackAllocateMemoryTYPE(alloc),
-                      fmi2CallbackFreeMemoryTYPE(release))
-        cb.logger, cb.allocateMemory, cb.freeMemory = self._keep
+        self._keep = (fmi2CallbackAllocateMemoryTYPE(alloc), fmi2CallbackFreeMemoryTYPE(release))
+        cb.logger = _logger()
+        cb.allocateMemory, cb.freeMemory = self._keep
+        cb.componentEnvironment = c_void_p(self.id)
         addLoggerProxy(byref(cb))
         self.callbacks = cb
 
