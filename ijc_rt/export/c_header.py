@@ -326,8 +326,10 @@ def scenario_file_text(source: str) -> str:
         return str(source)
 
 
-def render(s: Any, joints: list[JointExport], forced: bool = False, precision: str = "float") -> str:
-    """The header text for scenario ``s`` (loaded from a file) and its :func:`joints_of`.
+def render(s: Any, joints: list[JointExport], forced: bool = False, precision: str = "float",
+           notes: tuple[str, ...] = ()) -> str:
+    """The header text for scenario ``s`` (loaded from a file) and its :func:`joints_of`
+    (``notes``: extra lines for the file comment, e.g. where a tuned joint's model came from).
 
     ``precision='float'`` (the firmware's): float values, ``%.9g``; ``'double'`` (the host double
     build, e.g. inside a double FMU): double values, ``repr``, and an ``#error`` in a float build."""
@@ -355,6 +357,7 @@ def render(s: Any, joints: list[JointExport], forced: bool = False, precision: s
         f"Every one of the {n_leaf} members of {CTYPE} is set, for every joint; each config passed",
         "ijc_servo_validate in the double and the float build before this file was written.",
     ]
+    top += list(notes)
     if forced:
         top.append("WARNING: exported with --force although a discrete check FAILED (see the joints).")
     out = ["/*"] + [f" * {ln}".rstrip() for ln in top] + [" */", f"#ifndef {GUARD}", f"#define {GUARD}",
