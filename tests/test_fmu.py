@@ -156,6 +156,13 @@ def test_variables_come_from_the_header_and_the_struct_walk(fmu_dir: Path) -> No
     assert v["joint1.cfg.T"].causality == "calculatedParameter" and v["joint1.cfg.T"].start == "0.01"
     assert "design:" in v["joint1.cfg.K_P"].description and "adaptive velocity loop" in v["joint1.cfg.K_P"].description
     assert v["joint1.cfg.scheme"].type == "Enumeration"
+    # a unit is the member's own: K_P's depends on the scheme ("units above"), k_tp is [-], T_P is [s]
+    assert v["joint1.cfg.K_P"].unit is None and v["joint1.cfg.k_tp"].unit is None
+    assert v["joint1.cfg.adaptive.J"].unit == "kg m^2" and v["joint1.cfg.adaptive.R_m"].unit == "Ohm"
+    assert v["joint1.cfg.adaptive.b0_min"].unit is None          # "[coordinate unit/(s V)]": no SI unit
+    fixed = {x.name: x for x in read_model_description(fmu(fmu_dir, "thesis_5_2", "fixed", "double")).modelVariables}
+    assert fixed["joint1.cfg.T_P"].unit == "s" and fixed["joint1.cfg.K_A"].unit == "V s/rad"
+    assert fixed["joint1.cfg.K_V"].unit is None and "omega_n" in fixed["joint1.cfg.K_V"].description
     # every output member and status bit of the header, for every joint
     bits_c = {n.name.lower() for n in St if n.value and not n.value & (n.value - 1)}
     for j in (1, 2, 3):

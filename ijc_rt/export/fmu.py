@@ -91,7 +91,8 @@ def header_docs(text: str | None = None) -> HeaderDocs:
 
 # SI base-unit exponents (FMI 2 BaseUnit attributes) of the unit atoms the header uses
 _ATOMS = {"rad": {"rad": 1}, "s": {"s": 1}, "V": {"kg": 1, "m": 2, "s": -3, "A": -1}, "m": {"m": 1},
-          "N": {"kg": 1, "m": 1, "s": -2}, "A": {"A": 1}, "kg": {"kg": 1}, "1": {}}
+          "N": {"kg": 1, "m": 1, "s": -2}, "A": {"A": 1}, "kg": {"kg": 1},
+          "Ohm": {"kg": 1, "m": 2, "s": -3, "A": -2}, "1": {}}
 
 
 def _base_units(unit: str) -> dict[str, int] | None:
@@ -206,7 +207,7 @@ def variables(joints: list[JointExport], precision: str, pos0: np.ndarray,
                     continue
             d = in_doc.get(member, "")
             if member in BUS_MEMBERS:
-                d = f"joint {k + 1} on the shared bus: {d}"
+                d = f"bus entry of joint {k + 1}: {d}"
             out.append(Var(p + _one_based(path), "Real", "IN", j, "input", "continuous", None, 0.0, d,
                            unit_of(d), col=col))
         for col, (path, _t, _par, member) in enumerate(_leaves(ffi, "ijc_servo_out_t")):
@@ -232,6 +233,7 @@ def variables(joints: list[JointExport], precision: str, pos0: np.ndarray,
             if path.startswith("adaptive.") and not adaptive:
                 continue
             d = docs.members.get(parent, {}).get(member, "")
+            unit = unit_of(d)                      # the member's own unit, not one of the design comment
             if path in GAIN_MEMBERS:
                 d = f"{d} -- design: {comment}"
             v = cvals[path]
@@ -241,7 +243,7 @@ def variables(joints: list[JointExport], precision: str, pos0: np.ndarray,
                                int(v), d, cpath=path, ival=int(v), declared=t.cname))
             elif t.cname in ("float", "double"):
                 out.append(Var(name, "Real", "CFG", j, "calculatedParameter", "fixed", "approx", float(v), d,
-                               unit_of(d), cpath=path))
+                               unit, cpath=path))
             elif t.cname == "_Bool":
                 out.append(Var(name, "Boolean", "CFG", j, "calculatedParameter", "fixed", "approx", bool(v), d,
                                cpath=path, ival=int(bool(v))))
