@@ -189,6 +189,7 @@ def test_fixed_gain_fmu_has_no_bus_and_no_adaptive_config(fmu_dir: Path) -> None
 
 
 # ---- bit identity with ServoBank ------------------------------------------------------------------
+@pytest.mark.slow
 @pytest.mark.parametrize("precision", PRECISIONS)
 @pytest.mark.parametrize("name,variant", EXPORTABLE, ids=[f"{n}-{v or 'base'}" for n, v in EXPORTABLE])
 def test_bit_identical_to_servobank(fmu_dir: Path, name: str, variant: str | None, precision: str) -> None:
@@ -348,6 +349,7 @@ def test_nan_input_latches_the_core_fault_reported_in_status_and_log(fmu_dir: Pa
 
 
 # ---- co-simulation against the project's plant ----------------------------------------------------
+@pytest.mark.slow
 @pytest.mark.parametrize("name,variant,precision", [("thesis_5_3", "control1", "double"),
                                                     ("default", None, "float"),
                                                     ("thesis_5_4_2", "fixed", "float")])
