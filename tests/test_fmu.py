@@ -156,6 +156,13 @@ def test_variables_come_from_the_header_and_the_struct_walk(fmu_dir: Path) -> No
     assert v["joint1.cfg.T"].causality == "calculatedParameter" and v["joint1.cfg.T"].start == "0.01"
     assert "design:" in v["joint1.cfg.K_P"].description and "adaptive velocity loop" in v["joint1.cfg.K_P"].description
     assert v["joint1.cfg.scheme"].type == "Enumeration"
+    # a unit is the member's own: K_P's depends on the scheme ("units above"), k_tp is [-], T_P is [s]
+    assert v["joint1.cfg.K_P"].unit is None and v["joint1.cfg.k_tp"].unit is None
+    assert v["joint1.cfg.adaptive.J"].unit == "kg m^2" and v["joint1.cfg.adaptive.R_m"].unit == "Ohm"
+    assert v["joint1.cfg.adaptive.b0_min"].unit is None          # "[coordinate unit/(s V)]": no SI unit
+    fixed = {x.name: x for x in read_model_description(fmu(fmu_dir, "thesis_5_2", "fixed", "double")).modelVariables}
+    assert fixed["joint1.cfg.T_P"].unit == "s" and fixed["joint1.cfg.K_A"].unit == "V s/rad"
+    assert fixed["joint1.cfg.K_V"].unit is None and "omega_n" in fixed["joint1.cfg.K_V"].description
     # every output member and status bit of the header, for every joint
     bits_c = {n.name.lower() for n in St if n.value and not n.value & (n.value - 1)}
     for j in (1, 2, 3):
@@ -182,6 +189,7 @@ def test_fixed_gain_fmu_has_no_bus_and_no_adaptive_config(fmu_dir: Path) -> None
 
 
 # ---- bit identity with ServoBank ------------------------------------------------------------------
+@pytest.mark.slow
 @pytest.mark.parametrize("precision", PRECISIONS)
 @pytest.mark.parametrize("name,variant", EXPORTABLE, ids=[f"{n}-{v or 'base'}" for n, v in EXPORTABLE])
 def test_bit_identical_to_servobank(fmu_dir: Path, name: str, variant: str | None, precision: str) -> None:
@@ -341,6 +349,7 @@ def test_nan_input_latches_the_core_fault_reported_in_status_and_log(fmu_dir: Pa
 
 
 # ---- co-simulation against the project's plant ----------------------------------------------------
+@pytest.mark.slow
 @pytest.mark.parametrize("name,variant,precision", [("thesis_5_3", "control1", "double"),
                                                     ("default", None, "float"),
                                                     ("thesis_5_4_2", "fixed", "float")])
@@ -518,3 +527,12 @@ def test_cli_without_the_extra_or_a_compiler_says_what_is_missing(tmp_path: Path
                        text=True, env=dict(os.environ, CC="/nonexistent/cc"))
     assert r.returncode == 2 and "no C compiler '/nonexistent/cc'" in r.stderr and "Traceback" not in r.stderr
     assert not os.path.exists(out) and os.listdir(tmp_path) == []     # no partial file left
+
+
+def test_export_is_reproducible(tmp_path: Path) -> None:
+    a, b = tmp_path / "a.fmu", tmp_path / "b.fmu"
+    ra = export_fmu("thesis_5_4_2", str(a), variant="control2", precision="float")
+    rb = export_fmu("thesis_5_4_2", str(b), variant="control2", precision="float")
+    assert ra.guid == rb.guid and a.read_bytes() == b.read_bytes()
+    rd = export_fmu("thesis_5_4_2", str(tmp_path / "d.fmu"), variant="control2", precision="double")
+    assert rd.guid != ra.guid and rd.model_identifier == "ijc_thesis_5_4_2_control2_double"

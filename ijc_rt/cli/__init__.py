@@ -12,11 +12,13 @@ import sys
 import warnings
 from typing import NoReturn, Sequence
 
-from . import adaptive_report, compare, demo, design, excite, export_c, export_fmu, identify, run, scenarios, sweep, tune
+from . import (adaptive_report, compare, demo, design, excite, export_c, export_fmu, identify, run, scenarios,
+               sweep, tune)
 from ._user import EXTRAS, MissingExtra, UserError, WarningLog, fresh_line
 
 #: the subcommand modules, in the order ``ijc-rt --help`` lists them
-COMMANDS = (scenarios, run, demo, compare, adaptive_report, design, sweep, export_c, export_fmu, excite, identify, tune)
+COMMANDS = (scenarios, run, demo, compare, adaptive_report, design, sweep, export_c, export_fmu, excite, identify,
+            tune)
 
 #: exit status -> meaning (``ijc-rt --help`` and the README list them)
 EXIT_CODES = {

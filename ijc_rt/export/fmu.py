@@ -91,7 +91,8 @@ def header_docs(text: str | None = None) -> HeaderDocs:
 
 # SI base-unit exponents (FMI 2 BaseUnit attributes) of the unit atoms the header uses
 _ATOMS = {"rad": {"rad": 1}, "s": {"s": 1}, "V": {"kg": 1, "m": 2, "s": -3, "A": -1}, "m": {"m": 1},
-          "N": {"kg": 1, "m": 1, "s": -2}, "A": {"A": 1}, "kg": {"kg": 1}, "1": {}}
+          "N": {"kg": 1, "m": 1, "s": -2}, "A": {"A": 1}, "kg": {"kg": 1},
+          "Ohm": {"kg": 1, "m": 2, "s": -3, "A": -2}, "1": {}}
 
 
 def _base_units(unit: str) -> dict[str, int] | None:
@@ -206,7 +207,7 @@ def variables(joints: list[JointExport], precision: str, pos0: np.ndarray,
                     continue
             d = in_doc.get(member, "")
             if member in BUS_MEMBERS:
-                d = f"joint {k + 1} on the shared bus: {d}"
+                d = f"bus entry of joint {k + 1}: {d}"
             out.append(Var(p + _one_based(path), "Real", "IN", j, "input", "continuous", None, 0.0, d,
                            unit_of(d), col=col))
         for col, (path, _t, _par, member) in enumerate(_leaves(ffi, "ijc_servo_out_t")):
@@ -232,6 +233,7 @@ def variables(joints: list[JointExport], precision: str, pos0: np.ndarray,
             if path.startswith("adaptive.") and not adaptive:
                 continue
             d = docs.members.get(parent, {}).get(member, "")
+            unit = unit_of(d)                      # the member's own unit, not one of the design comment
             if path in GAIN_MEMBERS:
                 d = f"{d} -- design: {comment}"
             v = cvals[path]
@@ -241,7 +243,7 @@ def variables(joints: list[JointExport], precision: str, pos0: np.ndarray,
                                int(v), d, cpath=path, ival=int(v), declared=t.cname))
             elif t.cname in ("float", "double"):
                 out.append(Var(name, "Real", "CFG", j, "calculatedParameter", "fixed", "approx", float(v), d,
-                               unit_of(d), cpath=path))
+                               unit, cpath=path))
             elif t.cname == "_Bool":
                 out.append(Var(name, "Boolean", "CFG", j, "calculatedParameter", "fixed", "approx", bool(v), d,
                                cpath=path, ival=int(bool(v))))
@@ -429,8 +431,9 @@ def compile_binary(src: Path, dest: Path, cc: str | None = None) -> None:
         raise NotExportable(f"no C compiler {cc!r} on PATH: the FMU's binary is built here "
                             "(install gcc, or set CC)")
     dest.parent.mkdir(parents=True, exist_ok=True)
-    cmd = [cc, *CFLAGS, "-I", str(src), str(src / UNITY), "-o", str(dest), "-lm"]
-    r = subprocess.run(cmd, capture_output=True, text=True)
+    # run in the sources folder with relative names: no temporary path ends up in the binary
+    cmd = [cc, *CFLAGS, "-I", ".", UNITY, "-o", str(dest.resolve()), "-lm"]
+    r = subprocess.run(cmd, capture_output=True, text=True, cwd=src)
     if r.returncode:
         raise NotExportable(f"compiling the FMU failed ({' '.join(cmd)}): {r.stderr.strip()[:2000]}")
 
@@ -486,8 +489,10 @@ def export_fmu(scenario: str, output: str, variant: str | None = None, precision
     enum_types = {v.declared: dict(be.ffi.typeof(v.declared).elements) for v in vs if v.declared}
     csrc = core_dir()
     core_files = sorted(p.name for p in csrc.glob("*.c"))
-    digest = hashlib.sha256(header.encode() + "".join(v.name for v in vs).encode()
-                            + WRAPPER.read_bytes()).hexdigest()
+    h = hashlib.sha256(header.encode() + "".join(v.name for v in vs).encode() + WRAPPER.read_bytes())
+    for f in sorted(csrc.glob("*.[ch]")):
+        h.update(f.read_bytes())
+    digest = h.hexdigest()                   # same inputs, same GUID: the export is reproducible
     guid = "{" + str(uuid.UUID(digest[:32])) + "}"
     desc = (f"ijc_rt servo core, scenario {s.name}" + (f" variant {s.variant}" if s.variant else "")
             + f": {len(joints)} joint servos ({', '.join(je.config.scheme for je in joints)}), real_t = {precision},"
