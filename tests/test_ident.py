@@ -296,6 +296,9 @@ def test_relay_experiment_predicts_the_identified_model():
     for j in range(3):
         rr = run_relay(s, j, RelayConfig(d=10.0, u_max=150.0, hyst=5.0, e_max=200.0, max_steps=1500, tol=0.02))
         assert rr.flags == RelayFlag.DONE, (j, rr.flags)
+        # the log runs to the stop plus the 100-period tail: a relay cycle spans 30-90 periods,
+        # and skip 2 + 1 + 4 steady cycles come first
+        assert len(rr.u) >= 7 * 30 + 100, (j, len(rr.u))
         f_relay = fit(rr.u, rr.q, s.T)
         pl = play(s, j, signal("prbs", 1500, s.T, 10.0, bit=3))
         f_prbs = fit(pl.u, pl.q, s.T)

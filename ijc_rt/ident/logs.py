@@ -19,9 +19,10 @@ import numpy as np
 #: accepted spellings of each column (first match wins)
 ALIASES = {"t": ("t", "time", "time_s"), "u": ("u", "voltage", "u_applied", "v_cmd"),
            "q": ("q", "pos", "position", "q_meas", "counts"), "v": ("v", "vel", "velocity", "qd")}
-#: fewest samples a log must have (5 parameters; 100 periods per parameter is the least that
-#: gives intervals worth reading)
-MIN_SAMPLES = 500
+#: fewest samples a log must have: 40 periods per parameter (5).  A relay experiment on the
+#: Stanford joint 1 stops after ~230 periods and its 330-row log (with the 100-period tail) gives
+#: k_m and T_m within 0.3 % of a 2 000-row PRBS identification (docs/tuning.md)
+MIN_SAMPLES = 200
 
 
 class LogError(ValueError):

@@ -63,7 +63,8 @@ class RelayBank:
         out = np.array(out, copy=True)
         self.e_seen.append(e)
         u, self.flags = self.relay.step(e)
-        if self.k_stop is None and not (self.flags & RelayFlag.RUNNING) and self.k > 0:
+        stopped = RelayFlag.DONE | RelayFlag.ABORT_LIMIT | RelayFlag.ABORT_TIME | RelayFlag.FAULT
+        if self.k_stop is None and self.flags & stopped:
             self.k_stop = self.k
         self.k += 1
         out[self.joint, OUT["u"]] = u
