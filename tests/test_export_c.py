@@ -170,7 +170,8 @@ def test_unknown_scenario_and_bad_output(tmp_path, capsys):
 
 @pytest.mark.parametrize("name, why", [("centralized_pd_gravity", "centralized"),
                                        ("centralized_op_space_pd", "centralized"),
-                                       ("sea_stanford", "soft-joint")])
+                                       ("sea_stanford", "soft-joint"),
+                                       ("gain_schedule", "the gains change at run time")])
 def test_not_exportable(name, why, tmp_path, capsys):
     assert main(["export-c", name, "-o", str(tmp_path / "a.h")]) == 2
     assert why in capsys.readouterr().err

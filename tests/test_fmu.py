@@ -37,7 +37,7 @@ from ijc_rt.scenario.shipped import shipped
 #: pinned so that a scenario that stops being exportable fails here instead of dropping out
 EXPORTABLE = [("default", None)] + [(f"thesis_{n}", v) for n in ("5_2", "5_3", "5_4_1", "5_4_2")
                                     for v in (None, "fixed", "control1", "control2", "control3")] + [
-    ("thesis_5_4_1", "control1_runA"), ("thesis_5_4_1", "control1_runB")]
+    ("thesis_5_4_1", "control1_runA"), ("thesis_5_4_1", "control1_runB"), ("gain_schedule", "unscheduled")]
 PRECISIONS = ("double", "float")
 _FMUS: dict[tuple[str, str | None, str], str] = {}
 _RUNS: dict[tuple[str, str | None], object] = {}
@@ -117,8 +117,9 @@ def test_the_pinned_list_is_every_exportable_shipped_variant() -> None:
         s = S.load(path)
         if s.controller.type != "decentralized" or s.plant.type != "rigid":
             continue
-        found.append((name, None))
-        found += [(name, v) for v in tomllib.loads(path.read_text()).get("variants", {})]
+        for v in [None, *tomllib.loads(path.read_text()).get("variants", {})]:
+            if S.load(path, variant=v).controller.schedule == "none":   # a schedule is not one config
+                found.append((name, v))
     assert sorted(found, key=str) == sorted(EXPORTABLE, key=str)
 
 

@@ -236,6 +236,10 @@ def joints_of(s: Any) -> list[JointExport]:
     if s.plant.type != "rigid":
         raise NotExportable(f"plant.type = {s.plant.type!r}: soft-joint scenarios build their servos in the "
                             "soft-joint runner; export-c and export-fmu export rigid-arm scenarios only")
+    if getattr(c, "schedule", "none") != "none":
+        raise NotExportable(f"controller.schedule = {c.schedule!r}: the gains change at run time "
+                            "(ijc_servo_set_gains), and a header holds one configuration per joint; export "
+                            "the gains before or after the switch as their own scenario (schedule = 'none')")
     t = np.arange(s.steps) * s.T
     q_d = s.trajectory.sample(t)[0]
     b_bar = effective_inertia(s, q_d)
