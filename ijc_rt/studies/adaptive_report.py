@@ -40,6 +40,9 @@ STRUCTURAL: tuple[tuple[str, dict[str, Any]], ...] = (
     ("R_a 2 Ω", {"drives": {"R_a": 2.0}}),
     ("ideal sensors", {"sensors": {"encoder_cpr": 0.0, "tach_bits": 24, "dac_bits": 0}}),
     ("initial J x 2", {"controller": {"adaptive": {"init_J_scale": 2.0}}}),
+    ("learning signal 0.1 V", {"controller": {"adaptive": {"learn_amp": 0.1}}}),
+    ("learning signal 1 V", {"controller": {"adaptive": {"learn_amp": 1.0}}}),
+    ("learning signal open loop", {"controller": {"adaptive": {"learn_closed": False}}}),
     ("learning signal off", {"controller": {"adaptive": {"learn_amp": 0.0}}}),
 )
 #: alternatives the audit of issue 20 tried that have no scenario key here (not re-run by the report)
