@@ -1,5 +1,5 @@
 /* ijc_adaptive.c -- decentralized model-reference adaptive velocity loop
- * (THEORY section 7, thesis chapter 4): regressors of models 1/2/3, crude
+ * (docs/theory.md §7, thesis chapter 4): regressors of models 1/2/3, crude
  * initial estimate, PRBS learning signal, control law T4.3.10. */
 #include "ijc_internal.h"
 

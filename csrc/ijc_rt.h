@@ -5,7 +5,7 @@
  *   - saturation block with optional rate limit            (ijc_sat_*)
  *   - discrete PI  K (1 + s Ti) / s with anti-windup       (ijc_pi_*)
  *   - state variable filter for velocity / acceleration    (ijc_svf_*)
- *   - joint servo: nested schemes 1/2/3 of THEORY section 2, the equivalent
+ *   - joint servo: nested schemes 1/2/3 of docs/theory.md §2, the equivalent
  *     PI / PID / PIDD2 regulators of section 5, decentralized feedforward
  *     (section 4) and a computed-torque feedforward voltage input (section 6),
  *     with fault latching and a batch step                 (ijc_servo_*)
@@ -261,7 +261,7 @@ void      ijc_pi_update(const ijc_pi_t *pi, ijc_pi_state_t *st, real_t e,
 void      ijc_pi_run(ijc_pi_t *pi, const real_t *e, real_t *u, uint32_t *flags, size_t n);
 
 /* ------------------------------------------------------------------------ */
-/* State variable filter (THEORY section 3)                                  */
+/* State variable filter (docs/theory.md §3)                                 */
 /*   x1' = x2,  x2' = wn^2 (w - x1) - 2 zeta wn x2                            */
 /*   outputs: x1 (filtered input), x2 (its derivative),                       */
 /*            wn^2 (w - x1) - 2 zeta wn x2 (its second derivative)            */
@@ -327,7 +327,7 @@ bool      ijc_svf_apply(const ijc_svf_t *f, ijc_svf_state_t *st, real_t w, real_
 size_t    ijc_svf_run(ijc_svf_t *f, const real_t *w, real_t *y, size_t n);
 
 /* ------------------------------------------------------------------------ */
-/* Recursive least squares with forgetting factor (THEORY section 7)         */
+/* Recursive least squares with forgetting factor (docs/theory.md §7)        */
 /*                                                                            */
 /* One update, given the regressor phi = phi(k-1) and the measured target     */
 /* y = y(k) (for the adaptive loop y = C_R ydot(k)):                          */
@@ -476,7 +476,7 @@ size_t    ijc_rls_run(ijc_rls_t *r, const real_t *phi, const real_t *y, size_t m
 real_t    ijc_rls_trace(const ijc_rls_t *r);
 
 /* ------------------------------------------------------------------------ */
-/* Decentralized adaptive velocity loop (THEORY section 7, thesis ch. 4)     */
+/* Decentralized adaptive velocity loop (docs/theory.md §7, thesis ch. 4)    */
 /*                                                                            */
 /* Coordinates: the loop works on whatever coordinate the servo is fed.  The */
 /* rig feeds MOTOR-side angles theta = n q [rad] and the bus carries the      */
@@ -622,7 +622,7 @@ typedef enum {
     IJC_REG_PI = 11,    /**< scheme-1 equivalent:  K_P k_tp (1 + s T_P)/s on e                 */
     IJC_REG_PID = 12,   /**< scheme-2 equivalent:  K_V (1 + s T_V)(K_P k_tp + k_tv s)/s on e   */
     IJC_REG_PIDD2 = 13, /**< scheme-3 equivalent:  K_A (1 + s T_A)(K_V K_P k_tp + K_V k_tv s + k_ta s^2)/s */
-    IJC_SCHEME_ADAPTIVE = 20 /* P position (c = K_P k_tp [1/s]) + adaptive velocity loop (THEORY 7) */
+    IJC_SCHEME_ADAPTIVE = 20 /* P position (c = K_P k_tp [1/s]) + adaptive velocity loop (docs/theory.md §7) */
 } ijc_scheme_t;
 
 typedef enum { IJC_FF_NONE = 0, IJC_FF_DECENTRALIZED = 1 } ijc_ff_mode_t;
@@ -691,7 +691,7 @@ typedef struct {
     real_t acc_d;    /**< desired motor acceleration [rad/s^2] */
     real_t jerk_d;   /**< desired motor jerk [rad/s^3] (reserved for reference-form feedforward) */
     real_t v_ff;     /**< additive feedforward voltage at the innermost point [V]
-                        (computed-torque (R_a/k_t) d_d of THEORY section 6; 0 if unused) */
+                        (computed-torque (R_a/k_t) d_d of docs/theory.md §6; 0 if unused) */
     real_t bus_pos[IJC_MAX_JOINTS]; /**< positions of all joints of the arm, as on a shared
                         bus [rad, same coordinate as pos]; used by the adaptive scheme
                         (models 1), the own entry is ignored (pos is used) */
@@ -845,7 +845,7 @@ void      ijc_servo_reset_batch(ijc_servo_t *s, size_t n, const real_t *pos0);
 
 /* ------------------------------------------------------------------------ */
 /* Antagonistic variable-stiffness joint: reciprocal / coactivation commands */
-/* (THEORY section 9, seed 003).  One block per VSA joint.                    */
+/* (docs/theory.md §9, soft-robots lecture [S]).  One block per VSA joint.  */
 /*                                                                            */
 /* Two motor-gearbox units drive the link through nonlinear springs; the      */
 /* static external torque that holds the link at q = qbar + x is              */

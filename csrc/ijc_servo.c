@@ -526,7 +526,7 @@ uint32_t ijc_servo_step(ijc_servo_t *s, const ijc_servo_in_t *in, ijc_servo_out_
     } else {
         real_t uP = c->kpp * e;
         if (law == LAW_ADAPT) {
-            /* THEORY 7: wd(k+1) = w_r(k+1) + c (y_r(k) - y(k)), w_r one sample ahead */
+            /* docs/theory.md §7: wd(k+1) = w_r(k+1) + c (y_r(k) - y(k)), w_r one sample ahead */
             real_t wr = in->vel_d + c->T * in->acc_d + R(0.5) * c->T * c->T * in->jerk_d;
             uP = uP + wr;
         } else {

@@ -1,5 +1,5 @@
 /* ijc_vsa.c -- antagonistic variable-stiffness joint: reciprocal/coactivation
- * commands, closed-form stiffness at equilibrium and its inverse (THEORY 9). */
+ * commands, closed-form stiffness at equilibrium and its inverse (docs/theory.md §9). */
 #include "ijc_internal.h"
 
 #ifdef IJC_REAL_FLOAT

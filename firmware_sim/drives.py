@@ -1,4 +1,4 @@
-"""Armature-controlled DC motors driving the joints through gears (THEORY §1, thesis 2.1).
+"""Armature-controlled DC motors driving the joints through gears (docs/theory.md §1, thesis 2.1).
 
 Per joint ``i`` (all parameters are arrays of shape (n,); motor-side quantities)::
 
@@ -9,7 +9,7 @@ Per joint ``i`` (all parameters are arrays of shape (n,); motor-side quantities)
 
 so the arm sees the reflected rotor inertia ``n² J_m`` added to the diagonal of ``B(q)``
 and the reflected viscous friction ``n² B_v``.  The gyroscopic coupling of the spinning
-rotors is neglected (as in THEORY §1 and the thesis).
+rotors is neglected (as in docs/theory.md §1 and the thesis).
 
 * Coulomb friction (optional, default 0 — the thesis simulated viscous friction only) is
   regularised, ``σ(ω) = tanh(ω / ω_c)`` with ``coulomb_speed`` ``ω_c`` (motor rad/s), so the
@@ -17,7 +17,7 @@ rotors is neglected (as in THEORY §1 and the thesis).
   ``n² F_c / ω_c`` is an extra viscous term for stability purposes (see
   :meth:`DriveParams.stiffness_rate`).
 * Amplifier: voltage-controlled (default) ``v_a = sat_{±v_supply}(G_v v_c)``, or
-  current-controlled ``i = sat_{±i_max}(G_i v_c)`` (THEORY §1 last line: torque control).
+  current-controlled ``i = sat_{±i_max}(G_i v_c)`` (docs/theory.md §1 last line: torque control).
 """
 
 from __future__ import annotations
@@ -354,7 +354,7 @@ class DriveParams:
 def drive_constants(R_a: ArrayLike, K_t: ArrayLike, K_B: ArrayLike, J_m: ArrayLike, B_v: ArrayLike,
                     gear: ArrayLike, b_ii: ArrayLike, G_v: ArrayLike = 1.0,
                     friction: bool = True) -> tuple[NDArray, NDArray]:
-    """THEORY §1 (B6.8): the motor-side first-order drive ``M(s) = k_m / (s (1 + s T_m))``.
+    """docs/theory.md §1 (B6.8): the motor-side first-order drive ``M(s) = k_m / (s (1 + s T_m))``.
 
     ``k_m = G_v K_t / (R_a B_v + K_B K_t)``, ``T_m = R_a I / (R_a B_v + K_B K_t)``,
     ``I = J_m + b_ii / n²``.  (B6.8) itself neglects the viscous friction ``B_v``

@@ -1,4 +1,4 @@
-"""Series-elastic joints (Spong's model, THEORY §9, seed 003) and the reduced model.
+"""Series-elastic joints (Spong's model, docs/theory.md §9, the soft-robots lecture [S]) and the reduced model.
 
 Full model, any joint of a :class:`~firmware_sim.arm.SerialArm` elastic (the others rigid)::
 

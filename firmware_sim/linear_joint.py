@@ -1,4 +1,4 @@
-"""Single-joint linear drive  M(s) = k_m / (s (1 + s T_m))  (THEORY section 1).
+"""Single-joint linear drive  M(s) = k_m / (s (1 + s T_m))  (docs/theory.md §1).
 
 The input is the control voltage v_c; the disturbance torque d enters as the
 voltage (R_a/k_t) d subtracted at the motor input.  Angles are motor-side [rad].

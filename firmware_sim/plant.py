@@ -94,7 +94,7 @@ def validate_substeps(dt_control: float, substep: float, tol: float = 1e-9) -> i
 def motor_side_disturbance(
     arm: SerialArm, gear: ArrayLike, q: ArrayLike, qd: ArrayLike, qdd: ArrayLike, b_bar: ArrayLike
 ) -> NDArray:
-    """THEORY §1 disturbance at the motor shafts, ``d = K_r⁻¹ (ΔB q̈ + C q̇ + g)``, ΔB = B − diag(b̄)."""
+    """docs/theory.md §1 disturbance at the motor shafts, ``d = K_r⁻¹ (ΔB q̈ + C q̇ + g)``, ΔB = B − diag(b̄)."""
     gear_ = np.asarray(gear, float)
     mass, bias = arm.dynamics_terms(q, qd)
     qdd_ = np.asarray(qdd, float)
@@ -433,7 +433,7 @@ class ManipulatorPlant:
 
         ``u``: control voltage v_c (voltage drive), current command (current drive) or joint
         torque (no drives), shape (n,) or (B, n).  ``d``: optional extra load torque at the
-        motor shafts (N·m, opposing the motor, THEORY §1 sign; enters the joint as ``−n d``),
+        motor shafts (N·m, opposing the motor, docs/theory.md §1 sign; enters the joint as ``−n d``),
         the ``step(v, d)`` protocol of :mod:`firmware_sim.rig`.  ``tau_ext``: optional
         external joint-side torque (N·m / N, aiding).  Returns copies of ``(q, qd)``.
         """

@@ -1,10 +1,10 @@
-"""Antagonistic variable-stiffness joint (THEORY §9, seed 003): a single-joint test bench.
+"""Antagonistic variable-stiffness joint (docs/theory.md §9, the soft-robots lecture [S]): a single-joint test bench.
 
     I q̈ + F_v q̇ + m g l sin q = τ_s1 + τ_s2 + τ_ext
     J_i θ̈_i + N_i θ̇_i + τ_si = τ_mi          (i = 1, 2; the seed's J θ̈ + N θ̇ + f_i = τ_i)
 
 τ_si is the torque spring i exerts on the link (its reaction −τ_si acts on motor unit i;
-THEORY §9 prints the motor equation with ``− τ_si``, the seed's own form has ``+ f_i``,
+an earlier digest printed the motor equation with ``− τ_si``; the source's own form has ``+ f_i``,
 which is what energy conservation requires).  θ_i are gearbox-output positions; each
 motor unit is a DC drive (:class:`~firmware_sim.drives.DriveParams` with 2 entries), so
 the rig servos the two motors (``n_joints = 2``, ``motor_state() = (n θ, n θ̇)``).

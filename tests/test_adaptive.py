@@ -1,4 +1,4 @@
-"""The adaptive velocity loop in the joint servo (scheme 'adaptive', THEORY section 7).
+"""The adaptive velocity loop in the joint servo (scheme 'adaptive', docs/theory.md §7).
 
 * crude initial estimate (T4.2.4-7), r0 = c_R1 - a1, parameter counts;
 * exact first-sample control law (T4.3.10);
@@ -49,7 +49,7 @@ def test_crude_estimate_and_initial_theta(precision):
     np.testing.assert_allclose(got, (a1, b0), rtol=rt)
     # joint coordinates: alpha = K_t / (n J R_m) (thesis T4.2.6), b0 / n
     np.testing.assert_allclose(AdaptiveConfig(joint_side=True, **kw).crude(T, precision), (a1, b0 / 100.0), rtol=rt)
-    # with C_R != 1 the crude r0 is c_R1 - a1 (THEORY 7), b0 interval [b0/10, 10 b0]
+    # with C_R != 1 the crude r0 is c_R1 - a1 (docs/theory.md §7), b0 interval [b0/10, 10 b0]
     bank = ServoBank(adaptive_servo(AdaptiveConfig(model="model3", n_joints=3, joint=1, c_R1=-0.3, **kw)),
                      precision=precision)
     s = bank.adaptive_state(0)

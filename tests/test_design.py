@@ -1,4 +1,4 @@
-"""Gain design and predictions (THEORY section 2); the sampled-data check is in test_sampled.py."""
+"""Gain design and predictions (docs/theory.md §2); the sampled-data check is in test_sampled.py."""
 from __future__ import annotations
 
 import math

@@ -66,7 +66,7 @@ def test_reduced_model_energy_conserved():
 
 
 def test_static_hold_is_an_exact_equilibrium():
-    """θ = q + K⁻¹ g(q) with motor torque g(q): nothing moves (closed form of THEORY §9)."""
+    """θ = q + K⁻¹ g(q) with motor torque g(q): nothing moves (closed form of docs/theory.md §9)."""
     el = ElasticParams(stiffness=(1e4, 2e4, 1e5), motor_inertia=J_REFL)
     p = ElasticJointPlant(ARM, None, el, dt_control=0.01, substep=0.001, q0=Q0)
     g = ARM.gravity(Q0)

@@ -104,7 +104,7 @@ def test_energy_drift_grows_with_step_size() -> None:
 # ---------------------------------------------------------------- drive models
 @pytest.mark.parametrize("b_v", [0.0, 5e-3])
 def test_single_joint_step_matches_first_order_motor_model(b_v: float) -> None:
-    """THEORY §1 M(s) = k_m / (s (1 + s T_m)) (exact for B_v = 0); thesis (A.10) for B_v > 0.
+    """docs/theory.md §1 M(s) = k_m / (s (1 + s T_m)) (exact for B_v = 0); thesis (A.10) for B_v > 0.
 
     RK4 error is 4th order: halving the substep must shrink it ~16x.
     """

@@ -1,4 +1,4 @@
-"""The C recursive-least-squares block (csrc/ijc_rls.c, THEORY section 7).
+"""The C recursive-least-squares block (csrc/ijc_rls.c, docs/theory.md §7).
 
 * lambda = 1: equals the batch least-squares solution regularized by F(0)^-1 (numpy);
 * lambda < 1: the EXACT form equals exponentially weighted batch LS, the
@@ -32,7 +32,7 @@ def batch_ls(P, Y, theta0, sigma, lam):
 
 
 def landau_recursion(P, Y, theta0, sigma, lam):
-    """The a priori form exactly as THEORY 7 writes it (T4.3.14-15), in numpy."""
+    """The a priori form exactly as docs/theory.md §7 writes it (T4.3.14-15), in numpy."""
     n = P.shape[1]
     th = np.array(theta0, float)
     F = sigma * np.eye(n)
@@ -93,7 +93,7 @@ def test_apriori_form_equals_documented_recursion_and_differs_from_weighted_ls(p
     th, F = landau_recursion(P, Y, th0, 10.0, lam)
     np.testing.assert_allclose(r.theta, th, atol=TOL[precision], rtol=TOL[precision])
     np.testing.assert_allclose(r.F, F, atol=1e-12 if precision == "double" else 1e-5, rtol=TOL[precision])
-    if lam == 0.8 and precision == "double":   # THEORY 7: ~1e-3 apart at lambda = 0.8
+    if lam == 0.8 and precision == "double":   # docs/theory.md §7: ~1e-3 apart at lambda = 0.8
         ref, _ = batch_ls(P, Y, th0, 10.0, lam)
         assert 1e-5 < np.max(np.abs(th - ref)) < 1e-1
 

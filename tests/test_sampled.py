@@ -1,6 +1,6 @@
 """The sampled-data check (``ijc_rt.design.sampled``): the discrete model of the C servo on the
 ZOH drive reproduces the simulation, its stability verdict agrees with it, refusals and
-warnings quote the numbers, the largest omega_n is the stability boundary (THEORY section 2).
+warnings quote the numbers, the largest omega_n is the stability boundary (docs/theory.md §2).
 """
 from __future__ import annotations
 

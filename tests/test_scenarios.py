@@ -32,7 +32,7 @@ def test_scenario_round_trip_within_predicted_bound(results, name):
     """The plant follows the linear theory: measured max error <= 1.5 x the
     exact sampled-data LINEAR prediction (scenario.linear_prediction: the
     designed loop, the feedforward and the disturbance voltage (R_a/k_t) d of
-    THEORY section 1 along the desired path) + 2 encoder counts + one
+    docs/theory.md §1 along the desired path) + 2 encoder counts + one
     tachometer LSB.  The 1.5 covers what the linear model leaves out (d on the
     actual rather than the desired path, configuration-dependent inertia); the
     measured/predicted ratios are 0.8-1.3 here.  With computed torque the

@@ -1,5 +1,5 @@
 """The joint servo (ijc_servo_*, ``ijc_rt.ServoBank``): schemes, feedforward, faults,
-closed-loop equivalents (THEORY sections 2, 5).
+closed-loop equivalents (docs/theory.md §2, 5).
 
 * hand-computed steps of every scheme (all-zero case, zero error at an offset,
   scheme 1 = hand PI, schemes 2 and 3, voltage limit, decentralized feedforward);
@@ -425,7 +425,7 @@ def test_nested_equals_equivalent_regulator_closed_loop_with_feedforward(scheme,
 
 
 def disturbance_peak_prediction(gains, d: float) -> float:
-    """Peak |theta| of the continuous disturbance response (THEORY S1/S2/S3)
+    """Peak |theta| of the continuous disturbance response (docs/theory.md §2 S1/S2/S3)
     to a step torque d, computed independently with scipy.signal."""
     km, Tm, c = DRV.k_m, DRV.T_m, DRIVE.Ra_over_kt
     if gains.scheme == "scheme1":

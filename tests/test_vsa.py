@@ -18,7 +18,7 @@ PREC = ("double", "float")
 TOL = {"double": 1e-12, "float": 3e-6}
 
 
-def ref_growth(law: str, p):            # independent numpy closed forms (THEORY §9)
+def ref_growth(law: str, p):            # independent numpy closed forms (docs/theory.md §9)
     return 2 * K * (np.cosh(A * p) if law == "sinh" else np.exp(A * p))
 
 
@@ -35,7 +35,7 @@ BLOCKS = {(law, prec): VsaCommand(VsaConfig(law=law), precision=prec) for law in
 def test_stiffness_range_is_the_closed_form(law, prec):
     lo, hi = BLOCKS[law, prec].sigma_range
     np.testing.assert_allclose([lo, hi], [2 * K * A, A * ref_growth(law, DEFL)], rtol=TOL[prec])
-    if law == "sinh":   # THEORY §9: ~[0.30, 32.6] N m/rad
+    if law == "sinh":   # docs/theory.md §9: ~[0.30, 32.6] N m/rad
         assert round(lo, 2) == 0.30 and round(hi, 1) == 32.6
 
 

@@ -1,4 +1,4 @@
-"""Centralized reference controllers (THEORY section 6, last lines), for comparison.
+"""Centralized reference controllers (docs/theory.md §6, last lines), for comparison.
 
 * ``pd_gravity``   joint space:        tau = g(q) + K_P (q_d - q) - K_D q'
 * ``op_space_pd``  operational space:  tau = g(q) + J^T K_P (p_d - p) - J^T K_D J q'

@@ -1,4 +1,4 @@
-"""Computed-torque feedforward d_d along the desired trajectory (THEORY section 6).
+"""Computed-torque feedforward d_d along the desired trajectory (docs/theory.md §6).
 
     d_d = K_r^-1 dB(q_d) K_r^-1 q''_md + K_r^-1 C(q_d, q'_d) K_r^-1 q'_md + K_r^-1 g(q_d)
         = (dB(q_d) q''_d + C(q_d, q'_d) q'_d + g(q_d)) / n          (motor-side torque)

@@ -1,4 +1,4 @@
-"""Recursive least squares and the adaptive velocity loop (THEORY section 7).
+"""Recursive least squares and the adaptive velocity loop (docs/theory.md §7).
 
 * :mod:`ijc_rt.core.rls` -- the C estimator ``ijc_rls_*`` (:class:`~ijc_rt.core.rls.RLS`) with numpy
   in/out (``update`` one sample, ``run`` m samples in one C call).
@@ -115,7 +115,7 @@ class AdaptiveConfig:
 
     @classmethod
     def from_linear_drive(cls, k_m: float, T_m: float, **kw: Any) -> "AdaptiveConfig":
-        """Crude model of the linear drive k_m/(s(1+s T_m)) (THEORY 1).
+        """Crude model of the linear drive k_m/(s(1+s T_m)) (docs/theory.md §1).
 
         K_B = K_t = 1/k_m, R_m = 1, J = T_m / k_m^2, no friction -- then alpha/beta = k_m,
         beta = 1/T_m.

@@ -207,7 +207,7 @@ class PI:
 
 
 class StateVariableFilter:
-    """Second-order state variable filter ``ijc_svf_t`` (THEORY section 3).
+    """Second-order state variable filter ``ijc_svf_t`` (docs/theory.md §3).
 
     ``wn^2 / (s^2 + 2 zeta wn s + wn^2)`` with its first and second derivative: per sample the
     filtered signal and its estimated derivatives (w~, w~', w~'').

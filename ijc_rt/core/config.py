@@ -14,7 +14,7 @@ from .adaptive import AdaptiveConfig
 from .constants import AntiWindup, Disc, FFMode, SafeMode, Scheme, SvfDisc, SvfInput, VelSource, enum_value
 from .errors import IjcConfigError, as_real, raise_for_code
 
-#: nested scheme -> its equivalent position-only regulator (THEORY section 5)
+#: nested scheme -> its equivalent position-only regulator (docs/theory.md §5)
 EQUIVALENT = {Scheme.scheme1: Scheme.pi, Scheme.scheme2: Scheme.pid, Scheme.scheme3: Scheme.pidd2}
 
 
@@ -154,7 +154,7 @@ def _fill_limit(c: Any, lim: "Limit | None", name: str) -> None:
 
 @dataclass
 class SVFConfig:
-    """State variable filter of a servo (``ijc_svf_cfg_t``, THEORY section 3).
+    """State variable filter of a servo (``ijc_svf_cfg_t``, docs/theory.md §3).
 
     Parameters
     ----------
@@ -200,7 +200,7 @@ class ServoConfig:
     Gain units depend on the scheme (transducer constants dimensionless):
     scheme1/pi: K_P [V/(rad s)], T_P [s]; scheme2/pid: K_P [1/s], K_V [V/rad],
     T_V [s]; scheme3/pidd2: K_P [1/s], K_V [1/s], K_A [V s/rad], T_A [s];
-    adaptive: K_P k_tp = c [1/s] (position gain of THEORY 7); ``adaptive`` is
+    adaptive: K_P k_tp = c [1/s] (position gain of docs/theory.md §7); ``adaptive`` is
     the adaptive velocity loop (None: the C defaults, = AdaptiveConfig()).
 
     Parameters
@@ -233,7 +233,7 @@ class ServoConfig:
     vel_source : {'svf', 'tach'}
         Velocity fed back: the filter's estimate or the measured ``vel`` column.
     ff_mode : {'none', 'decentralized'}
-        Feedforward mode (THEORY section 5).
+        Feedforward mode (docs/theory.md §5).
     ff_k_m : float
         Drive gain k_m [rad/(V s)] the feedforward assumes.
     ff_T_m : float
@@ -384,7 +384,7 @@ class ServoConfig:
 
     @property
     def equivalent(self) -> "ServoConfig":
-        """The equivalent position-only regulator (THEORY section 5) of a nested scheme."""
+        """The equivalent position-only regulator (docs/theory.md §5) of a nested scheme."""
         sch = Scheme(scheme_code(self.scheme))
         if sch not in EQUIVALENT:
             raise IjcConfigError(0, "scheme", self.scheme, "only scheme1/2/3 have an equivalent regulator")

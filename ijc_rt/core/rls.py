@@ -1,4 +1,4 @@
-"""Recursive least squares estimator ``ijc_rls_*`` (THEORY section 7) with numpy in/out.
+"""Recursive least squares estimator ``ijc_rls_*`` (docs/theory.md §7) with numpy in/out.
 
 * :class:`RLSConfig` -- ``ijc_rls_cfg_t`` (forgetting factor, initial covariance, bounds,
   b0 projection, dead zone).

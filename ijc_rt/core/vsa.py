@@ -1,4 +1,4 @@
-"""Binding of the VSA command block ``ijc_vsa_*`` (csrc/ijc_vsa.c, THEORY §9).
+"""Binding of the VSA command block ``ijc_vsa_*`` (csrc/ijc_vsa.c, docs/theory.md §9).
 
 :class:`VsaCommand` holds ``n`` blocks (one per VSA joint or scenario) with one
 configuration, and steps them all in one C call: equilibrium ``qbar`` [rad] and the

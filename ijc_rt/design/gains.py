@@ -1,4 +1,4 @@
-"""Gain design for the three independent-joint schemes (THEORY section 2).
+"""Gain design for the three independent-joint schemes (docs/theory.md §2).
 
 Given the drive (k_m, T_m) and what the user wants -- natural frequency
 omega_n [rad/s], damping zeta [-], disturbance rejection factor X_R (scheme 3)
@@ -84,7 +84,7 @@ class Gains:
     zeta : float
         Damping placed [-].
     X_R : float
-        Disturbance rejection factor (the product of the loop gains, THEORY section 2).
+        Disturbance rejection factor (the product of the loop gains, docs/theory.md §2).
     T_R : float
         Recovery-time estimate [s] of a disturbance.
     k_tp, k_tv, k_ta : float
@@ -126,7 +126,7 @@ class Gains:
         return d
 
     def equivalent_coefficients(self) -> dict[str, float]:
-        """The equivalent position-only regulator (THEORY section 5) in standard form.
+        """The equivalent position-only regulator (docs/theory.md §5) in standard form.
 
         ``R(s) = Ki/s + Kp + Kd s + Kdd s^2`` on ``e = theta_d - theta``: scheme 1 -> PI,
         scheme 2 -> PID, scheme 3 -> PIDD2 (expanded products).
@@ -193,7 +193,7 @@ def design(scheme: str | int, drive: Drive, omega_n: float, zeta: float,
         Transducer constants [-], > 0.
     cancel : {'pole', 'high_gain'}
         Scheme 3: 'pole' puts the PI zero on the motor pole, T_A = T_m (P24-26 exact);
-        'high_gain' is the alternative of THEORY section 2: T_A chosen so that
+        'high_gain' is the alternative of docs/theory.md §2: T_A chosen so that
         k_m K_A k_TA T_A = 10 T_m, needing k_m K_A k_TA >> 1 -- then P20/P25 hold only
         approximately, and :func:`predict` gives the exact poles.
 
@@ -265,7 +265,7 @@ def design(scheme: str | int, drive: Drive, omega_n: float, zeta: float,
 
 def drive_from_motor(R_a: float, K_t: float, K_B: float, J_m: float, B_v: float, gear: float,
                      b_ii: float, G_v: float = 1.0, friction: bool = True) -> Drive:
-    """THEORY (B6.8) drive constants of one joint from motor data, motor side.
+    """docs/theory.md §1 (B6.8) drive constants of one joint from motor data, motor side.
 
     ``b_ii`` [kg m^2 or kg] is the link inertia seen by the joint (a
     configuration value or an average b_bar_ii); I = J_m + b_ii/n^2.  With
@@ -318,7 +318,7 @@ class Prediction:
 
     Transfer functions as (num, den) in descending powers of s:
     ``ref_to_pos`` is Theta/Theta_d with the decentralized feedforward OFF
-    (regulation form, Theta/Theta_r of THEORY), ``dist_to_pos`` Theta/V_d with
+    (regulation form, Theta/Theta_r of docs/theory.md), ``dist_to_pos`` Theta/V_d with
     V_d = (R_a/k_t) d the disturbance voltage.
 
     Parameters
@@ -359,7 +359,7 @@ class Prediction:
 def predict(g: Gains, drive: Drive | None = None) -> Prediction:
     """Closed-loop poles and transfer functions of the nested scheme ``g`` on the linear drive.
 
-    THEORY B6.10/B6.11, B6.14/B6.18, P20/P21, with the controller zeros kept (no cancellation
+    docs/theory.md §2 (B6.10/B6.11), B6.14/B6.18, P20/P21, with the controller zeros kept (no cancellation
     assumed: T_V, T_A as designed).
 
     Parameters

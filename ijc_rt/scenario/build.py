@@ -67,7 +67,7 @@ def effective_inertia(s: Scenario, q_d: np.ndarray) -> np.ndarray:
 
 
 def drive_model(d: DriveParams, b_bar: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-    """Motor-side ``(k_m [rad/(V s)], T_m [s])`` per joint of THEORY (B6.8) at link inertia
+    """Motor-side ``(k_m [rad/(V s)], T_m [s])`` per joint of docs/theory.md §1 (B6.8) at link inertia
     ``b_bar``, keeping the viscous friction B_v that (B6.8) neglects
     (:meth:`firmware_sim.drives.DriveParams.first_order`)."""
     return d.first_order(b_bar, friction=True)
@@ -78,7 +78,7 @@ def _pj(x: Any, j: int) -> float:
 
 
 def _adaptive_config(s: Scenario, j: int, b_bar: np.ndarray) -> ServoConfig:
-    """Adaptive velocity loop (THEORY 7) for joint j: crude initial model from the
+    """Adaptive velocity loop (docs/theory.md §7) for joint j: crude initial model from the
     drive data at b_bar (motor side, T4.2.4-7), the other joints on the bus."""
     from ..core.adaptive import AdaptiveConfig
 

@@ -1,4 +1,4 @@
-"""Per-joint linear drive models k_m/(s(1+sT_m)) of an arm (THEORY section 1, B6.8).
+"""Per-joint linear drive models k_m/(s(1+sT_m)) of an arm (docs/theory.md §1, B6.8).
 
 The inertia a joint's motor sees, I = J_m + b_ii/n^2, depends on the arm's
 configuration; the decentralized design uses one value per joint:

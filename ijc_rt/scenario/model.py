@@ -64,7 +64,7 @@ class PlantSpec(_Replace):
 
 @dataclass(kw_only=True)
 class VsaSpec(_Replace):
-    """``[vsa]``: the antagonistic VSA bench study (``plant.type = "vsa"``; THEORY §9)."""
+    """``[vsa]``: the antagonistic VSA bench study (``plant.type = "vsa"``; docs/theory.md §9)."""
 
     study: str = spec("vsa.study")
     law: str = spec("vsa.law")
@@ -136,7 +136,7 @@ class ExplicitGains(_Replace):
 
 @dataclass(kw_only=True)
 class AdaptiveSpec(_Replace):
-    """``[controller.adaptive]``: the adaptive velocity loop (THEORY section 7)."""
+    """``[controller.adaptive]``: the adaptive velocity loop (docs/theory.md §7)."""
 
     model: int = spec("controller.adaptive.model")
     lam: float = spec("controller.adaptive.lam")

@@ -21,7 +21,7 @@ def linear_prediction(b: Built) -> np.ndarray:
     The model (:func:`ijc_rt.design.sampled.sampled_loop`: ZOH drive k_m/(s(1+sT_m)), the
     servo's discretization, SVF, feedforward, delay) is driven by the desired
     trajectory, the computed-torque voltage and the disturbance voltage (R_a/k_t) d of
-    THEORY section 1 evaluated along the desired path (payload included once grasped).
+    docs/theory.md §1 evaluated along the desired path (payload included once grasped).
     What the plant adds on top is the nonlinearity the decentralized model leaves out
     (d evaluated on the actual path, configuration-dependent inertia) and quantisation.
     """

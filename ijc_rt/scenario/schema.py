@@ -182,14 +182,14 @@ KEYS: tuple[Key, ...] = (
     _k("sensors", "delay", "bool", "-", False, "one-sample computation delay"),
     # [controller]
     _k("controller", "type", "str", "-", "decentralized", "or the centralized references `pd_gravity`, "
-       "`op_space_pd` (THEORY §6; keys `Kp`, `Kd`, `sat_u`)",
+       "`op_space_pd` (docs/theory.md §6; keys `Kp`, `Kd`, `sat_u`)",
        choices=("decentralized", "pd_gravity", "op_space_pd")),
     _k("controller", "scheme", "schemes", "-", "scheme3", "per joint: `scheme1/2/3`, `pi/pid/pidd2`, "
        "`adaptive`", choices=SCHEMES),
-    _k("controller", "ff", "str", "-", "decentralized", "feedforward: or `none` (THEORY §4)",
+    _k("controller", "ff", "str", "-", "decentralized", "feedforward: or `none` (docs/theory.md §4)",
        choices=("none", "decentralized")),
     _k("controller", "computed_torque", "str", "-", "none", "`gravity`, `gravity_inertia`, `full` "
-       "(THEORY §6)", choices=CT_MODES),
+       "(docs/theory.md §6)", choices=CT_MODES),
     _k("controller", "inertia_average", "str", "-", "workspace", "b̄_ii for the design: `workspace`, "
        "`trajectory`, `start`", choices=("workspace", "trajectory", "start")),
     _k("controller", "omega_n", "joint", "rad/s", REQUIRED, "design natural frequency per joint",
@@ -235,7 +235,7 @@ KEYS: tuple[Key, ...] = (
        default_doc="required (centralized)", **NONNEG, hi=1e9),
     _k("controller", "gains", "table", "-", None, "explicit gains instead of the design",
        default_doc="the design"),
-    _k("controller", "adaptive", "table", "-", None, "the adaptive velocity loop (THEORY §7)",
+    _k("controller", "adaptive", "table", "-", None, "the adaptive velocity loop (docs/theory.md §7)",
        default_doc="the defaults below"),
     # [controller] model error of the design (issue 15: inertia-error sweeps)
     _k("controller", "design_inertia_scale", "joint", "-", 1.0, "the design uses b̄_ii times this (1 = "

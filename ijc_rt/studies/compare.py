@@ -8,7 +8,7 @@ runs behind them in :mod:`.compare_saturation`, :mod:`.compare_recovery`,
 (``ijc-rt compare``, ``make compare``).
 
 Measured X_R.  For a step disturbance voltage V_d = (R_a/k_t) d every scheme's
-Theta/D (THEORY S1-S3) has the DC gain of its integral equal to -1/X_R:
+Theta/D (docs/theory.md §2 S1-S3) has the DC gain of its integral equal to -1/X_R:
 int_0^inf theta dt = -V_d / X_R.  The same holds exactly for the discrete loop
 (the integrator must end at V_d; the sums of the velocity and acceleration
 estimates vanish), so X_R_measured = V_d / (T sum_k e_k) over the disturbance
@@ -184,7 +184,7 @@ def run_compare(outdir: str = "out/compare", plots: bool = True, progress: bool 
         "",
         f"## Stanford arm (thesis 5.2 path, then a 10 N m step torque on joint 2 at {T_DIST_ARM} s)",
         "",
-        "Each joint designed on its own drive (THEORY (B6.8) with viscous friction, b̄ averaged along "
+        "Each joint designed on its own drive (docs/theory.md §1 (B6.8) with viscous friction, b̄ averaged along "
         "the path), ω_n = 20 rad/s (scheme 1: 0.7/(2ζT_m) where lower), ζ = 0.8, scheme-3 gain 0.25, "
         "tachometer velocity, 4096-count encoders, 16-bit DAC ±150 V.",
         "",

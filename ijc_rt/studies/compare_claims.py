@@ -1,4 +1,4 @@
-"""The claims of the paper's §3-§4 (seed ``002_…``), each with its criterion and the verdict
+"""The claims of the paper [P] (docs/theory.md bibliography), §3-§4, each with its criterion and the verdict
 computed from the numbers measured by the comparison study (:mod:`.compare`).
 
 The pattern is :mod:`.thesis_claims`'s: a :class:`~.thesis_claims.Claim` carries the source
@@ -18,7 +18,7 @@ from .tables import md_table
 from .thesis_claims import Claim
 
 L = [c[0] for c in CONTROLLERS]
-SRC = "paper (seed 002)"
+SRC = "paper [P]"
 
 
 def _f(v: list[float], unit: str = "") -> str:

@@ -1,6 +1,6 @@
 """Single-joint demo: the three nested schemes and their equivalent regulators
 on the linear drive M(s) = k_m/(s(1 + s T_m)), against a step reference and a
-step disturbance, with encoder and DAC quantisation (THEORY sections 1-5)."""
+step disturbance, with encoder and DAC quantisation (docs/theory.md §1–5)."""
 from __future__ import annotations
 
 from dataclasses import dataclass, field

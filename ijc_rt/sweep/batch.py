@@ -85,7 +85,7 @@ def metric_table(s0: Scenario, scs: list[Scenario], log: Any, q_d: np.ndarray, t
     K_t = np.broadcast_to(np.asarray(s0.drives.K_t, float), (N_JOINTS,))
     for d in s0.disturbances:
         j = d.joint
-        V = R_a[j] / K_t[j] * d.torque / gear[j]           # disturbance voltage (THEORY 2: (R_a/k_t) d)
+        V = R_a[j] / K_t[j] * d.torque / gear[j]           # disturbance voltage (docs/theory.md §2: (R_a/k_t) d)
         k0 = sample_index(d.time, s0.T)
         before = slice(max(k0 - sample_count(0.2, s0.T), 0), k0)
         on = sample_window(d.time, d.until, s0.T)
