@@ -3,7 +3,7 @@
  * initial estimate, PRBS learning signal, control law T4.3.10. */
 #include "ijc_internal.h"
 
-void ijc_adapt_cfg_default(ijc_adapt_cfg_t *c)
+IJC_COLD void ijc_adapt_cfg_default(ijc_adapt_cfg_t *c)
 {
     if (!c) return;
     c->model = IJC_AD_MODEL2;
@@ -33,7 +33,7 @@ void ijc_adapt_cfg_default(ijc_adapt_cfg_t *c)
     c->learn_closed = false;
 }
 
-uint32_t ijc_adapt_nparams(ijc_ad_model_t model, uint32_t N, uint32_t joint)
+IJC_COLD uint32_t ijc_adapt_nparams(ijc_ad_model_t model, uint32_t N, uint32_t joint)
 {
     (void)joint;
     switch (model) {
@@ -53,7 +53,7 @@ static real_t one_minus_exp_over(real_t x)
     return (R(1.0) - ijc_exp(-x)) / x;
 }
 
-void ijc_adapt_crude(const ijc_adapt_cfg_t *c, real_t T, real_t *a1, real_t *b0)
+IJC_COLD void ijc_adapt_crude(const ijc_adapt_cfg_t *c, real_t T, real_t *a1, real_t *b0)
 {
     real_t alpha, beta;
     if (!c) return;
@@ -81,7 +81,7 @@ static void b0_interval(const ijc_adapt_cfg_t *c, real_t b0c, real_t *lo, real_t
     }
 }
 
-static ijc_err_t validate_and_rls(const ijc_adapt_cfg_t *c, real_t T, ijc_rls_cfg_t *rc,
+IJC_COLD static ijc_err_t validate_and_rls(const ijc_adapt_cfg_t *c, real_t T, ijc_rls_cfg_t *rc,
                                   real_t *a1, real_t *b0)
 {
     uint32_t np;
@@ -125,7 +125,7 @@ static ijc_err_t validate_and_rls(const ijc_adapt_cfg_t *c, real_t T, ijc_rls_cf
     return e;
 }
 
-real_t ijc_adapt_b0_floor(const ijc_adapt_cfg_t *c, real_t T)
+IJC_COLD real_t ijc_adapt_b0_floor(const ijc_adapt_cfg_t *c, real_t T)
 {
     real_t a1 = R(0.0), b0 = R(0.0), lo, hi;
     if (c->init == IJC_AD_INIT_DRIVE) ijc_adapt_crude(c, T, &a1, &b0);
@@ -133,14 +133,14 @@ real_t ijc_adapt_b0_floor(const ijc_adapt_cfg_t *c, real_t T)
     return lo;
 }
 
-ijc_err_t ijc_adapt_validate(const ijc_adapt_cfg_t *c, real_t T)
+IJC_COLD ijc_err_t ijc_adapt_validate(const ijc_adapt_cfg_t *c, real_t T)
 {
     ijc_rls_cfg_t rc;
     real_t a1, b0;
     return validate_and_rls(c, T, &rc, &a1, &b0);
 }
 
-ijc_err_t ijc_adapt_init(ijc_adapt_t *a, const ijc_adapt_cfg_t *c, real_t T)
+IJC_COLD ijc_err_t ijc_adapt_init(ijc_adapt_t *a, const ijc_adapt_cfg_t *c, real_t T)
 {
     ijc_rls_cfg_t rc;
     real_t a1, b0, th[IJC_RLS_MAX];
@@ -170,7 +170,7 @@ ijc_err_t ijc_adapt_init(ijc_adapt_t *a, const ijc_adapt_cfg_t *c, real_t T)
     return IJC_OK;
 }
 
-void ijc_adapt_reset(ijc_adapt_t *a)
+IJC_COLD void ijc_adapt_reset(ijc_adapt_t *a)
 {
     uint32_t i;
     if (!a) return;
@@ -320,7 +320,7 @@ uint32_t ijc_adapt_commit(ijc_adapt_t *a, const ijc_adapt_upd_t *upd, real_t u_s
     return f;
 }
 
-bool ijc_adapt_state_finite(const ijc_adapt_t *a, const ijc_adapt_state_t *st)
+IJC_COLD bool ijc_adapt_state_finite(const ijc_adapt_t *a, const ijc_adapt_state_t *st)
 {
     uint32_t i;
     if (!a || !st) return false;

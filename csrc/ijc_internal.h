@@ -48,6 +48,17 @@
 #define IJC_BENIGN_STEPS R(65536.0)
 #define IJC_OVERSHOOT    R(16.0)     /* bound on |filter output| / |step|, per derivative order */
 
+/* Configuration-time code (defaults, validation, init, resets, gain changes,
+ * host-side batch and analysis calls): compiled for size, keeping flash for the
+ * hot step (-O2).  Arithmetic is unchanged (no fast-math, no contraction). */
+#if defined(__GNUC__) && !defined(__clang__)
+#define IJC_COLD __attribute__((cold, optimize("Os")))
+#elif defined(__GNUC__)
+#define IJC_COLD __attribute__((cold))
+#else
+#define IJC_COLD
+#endif
+
 /* finite test that does not depend on fast-math assumptions */
 static inline bool ijc_finite(real_t x) { return isfinite(x) != 0; }
 static inline bool ijc_pos_finite(real_t x) { return ijc_finite(x) && x > R(0.0); }

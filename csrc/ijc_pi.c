@@ -1,7 +1,7 @@
 /* ijc_pi.c -- discrete PI K (1 + s Ti)/s with anti-windup. */
 #include "ijc_internal.h"
 
-void ijc_pi_cfg_default(ijc_pi_cfg_t *cfg)
+IJC_COLD void ijc_pi_cfg_default(ijc_pi_cfg_t *cfg)
 {
     if (!cfg) return;
     cfg->K = R(1.0);
@@ -15,7 +15,7 @@ void ijc_pi_cfg_default(ijc_pi_cfg_t *cfg)
     cfg->u_max = R(1.0);
 }
 
-ijc_err_t ijc_pi_validate(const ijc_pi_cfg_t *cfg)
+IJC_COLD ijc_err_t ijc_pi_validate(const ijc_pi_cfg_t *cfg)
 {
     if (!cfg) return IJC_E_NULL;
     if (!ijc_pos_finite(cfg->T)) return IJC_E_T;
@@ -43,7 +43,7 @@ ijc_err_t ijc_pi_validate(const ijc_pi_cfg_t *cfg)
     return IJC_OK;
 }
 
-ijc_err_t ijc_pi_init(ijc_pi_t *pi, const ijc_pi_cfg_t *cfg)
+IJC_COLD ijc_err_t ijc_pi_init(ijc_pi_t *pi, const ijc_pi_cfg_t *cfg)
 {
     ijc_err_t e;
     if (!pi || !cfg) return IJC_E_NULL;
@@ -57,7 +57,7 @@ ijc_err_t ijc_pi_init(ijc_pi_t *pi, const ijc_pi_cfg_t *cfg)
     return IJC_OK;
 }
 
-void ijc_pi_reset(ijc_pi_t *pi, real_t I0)
+IJC_COLD void ijc_pi_reset(ijc_pi_t *pi, real_t I0)
 {
     if (!pi) return;
     if (!ijc_finite(I0)) I0 = R(0.0);
@@ -124,7 +124,7 @@ real_t ijc_pi_step(ijc_pi_t *pi, real_t e, uint32_t *flags)
     return y;
 }
 
-void ijc_pi_run(ijc_pi_t *pi, const real_t *e, real_t *u, uint32_t *flags, size_t n)
+IJC_COLD void ijc_pi_run(ijc_pi_t *pi, const real_t *e, real_t *u, uint32_t *flags, size_t n)
 {
     size_t k;
     if (!pi || !e || !u) return;

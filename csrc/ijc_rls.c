@@ -5,7 +5,7 @@
 
 typedef char ijc_check_rls_max[(IJC_RLS_MAX >= 1 && IJC_RLS_MAX <= 64) ? 1 : -1];
 
-void ijc_rls_cfg_default(ijc_rls_cfg_t *c)
+IJC_COLD void ijc_rls_cfg_default(ijc_rls_cfg_t *c)
 {
     if (!c) return;
     c->n = 3u;
@@ -26,7 +26,7 @@ void ijc_rls_cfg_default(ijc_rls_cfg_t *c)
 #endif
 }
 
-ijc_err_t ijc_rls_validate(const ijc_rls_cfg_t *c)
+IJC_COLD ijc_err_t ijc_rls_validate(const ijc_rls_cfg_t *c)
 {
     real_t smax;
     if (!c) return IJC_E_NULL;
@@ -101,7 +101,7 @@ static bool project(const ijc_rls_cfg_t *c, real_t *theta)
     return false;
 }
 
-ijc_err_t ijc_rls_init(ijc_rls_t *r, const ijc_rls_cfg_t *c, const real_t *theta0)
+IJC_COLD ijc_err_t ijc_rls_init(ijc_rls_t *r, const ijc_rls_cfg_t *c, const real_t *theta0)
 {
     ijc_err_t e;
     uint32_t i;
@@ -118,7 +118,7 @@ ijc_err_t ijc_rls_init(ijc_rls_t *r, const ijc_rls_cfg_t *c, const real_t *theta
     return IJC_OK;
 }
 
-void ijc_rls_reset(ijc_rls_t *r, const real_t *theta0)
+IJC_COLD void ijc_rls_reset(ijc_rls_t *r, const real_t *theta0)
 {
     uint32_t i, n;
     if (!r) return;
@@ -139,7 +139,7 @@ void ijc_rls_reset(ijc_rls_t *r, const real_t *theta0)
     r->st.n_projected = r->st.n_resets = 0u;
 }
 
-real_t ijc_rls_predict(const ijc_rls_t *r, const real_t *phi)
+IJC_COLD real_t ijc_rls_predict(const ijc_rls_t *r, const real_t *phi)
 {
     uint32_t i;
     real_t s = R(0.0);
@@ -178,7 +178,7 @@ real_t ijc_rls_trace(const ijc_rls_t *r)
     return trace_of(&r->cfg, r->st.F, r->cfg.n);
 }
 
-void ijc_rls_covariance(const ijc_rls_t *r, real_t *F)
+IJC_COLD void ijc_rls_covariance(const ijc_rls_t *r, real_t *F)
 {
     uint32_t i, j, k, n;
     const real_t *S;
@@ -394,7 +394,7 @@ static bool ud_update(const ijc_rls_cfg_t *c, ijc_rls_state_t *st, const ijc_rls
 }
 
 /* F *= f (UD: D *= f, U unchanged) */
-static void scale_cov(const ijc_rls_cfg_t *c, ijc_rls_state_t *st, real_t f)
+IJC_COLD static void scale_cov(const ijc_rls_cfg_t *c, ijc_rls_state_t *st, real_t f)
 {
     uint32_t i, n = c->n;
     if (c->fact == IJC_RLS_FACT_UD)
@@ -404,7 +404,7 @@ static void scale_cov(const ijc_rls_cfg_t *c, ijc_rls_state_t *st, real_t f)
 }
 
 /* after a scaling: FULL re-certified; UD positive definite while every d_j > 0 */
-static bool scaled_pd(const ijc_rls_cfg_t *c, const real_t *F, uint32_t n, real_t tr)
+IJC_COLD static bool scaled_pd(const ijc_rls_cfg_t *c, const real_t *F, uint32_t n, real_t tr)
 {
     uint32_t j;
     if (c->fact != IJC_RLS_FACT_UD) return chol_pd(F, n, tr);
@@ -464,7 +464,7 @@ uint32_t ijc_rls_commit(const ijc_rls_t *r, ijc_rls_state_t *st, const ijc_rls_u
     return flags;
 }
 
-uint32_t ijc_rls_apply(const ijc_rls_t *r, ijc_rls_state_t *st, const real_t *phi, real_t y)
+IJC_COLD uint32_t ijc_rls_apply(const ijc_rls_t *r, ijc_rls_state_t *st, const real_t *phi, real_t y)
 {
     ijc_rls_upd_t u;
     (void)ijc_rls_prepare(r, st, phi, y, &u);
@@ -473,7 +473,7 @@ uint32_t ijc_rls_apply(const ijc_rls_t *r, ijc_rls_state_t *st, const real_t *ph
     return ijc_rls_commit(r, st, &u);
 }
 
-uint32_t ijc_rls_update(ijc_rls_t *r, const real_t *phi, real_t y, real_t *eps)
+IJC_COLD uint32_t ijc_rls_update(ijc_rls_t *r, const real_t *phi, real_t y, real_t *eps)
 {
     uint32_t f;
     if (!r) return IJC_RLS_REJECTED;
@@ -482,7 +482,7 @@ uint32_t ijc_rls_update(ijc_rls_t *r, const real_t *phi, real_t y, real_t *eps)
     return f;
 }
 
-size_t ijc_rls_run(ijc_rls_t *r, const real_t *phi, const real_t *y, size_t m,
+IJC_COLD size_t ijc_rls_run(ijc_rls_t *r, const real_t *phi, const real_t *y, size_t m,
                    real_t *eps, uint32_t *flags, real_t *theta_hist)
 {
     size_t k, rej = 0;

@@ -1,7 +1,7 @@
 /* ijc_sat.c -- saturation block with optional rate limit. */
 #include "ijc_internal.h"
 
-void ijc_sat_cfg_default(ijc_sat_cfg_t *cfg)
+IJC_COLD void ijc_sat_cfg_default(ijc_sat_cfg_t *cfg)
 {
     if (!cfg) return;
     cfg->enabled = false;
@@ -10,7 +10,7 @@ void ijc_sat_cfg_default(ijc_sat_cfg_t *cfg)
     cfg->rate = R(0.0);
 }
 
-ijc_err_t ijc_sat_validate(const ijc_sat_cfg_t *cfg)
+IJC_COLD ijc_err_t ijc_sat_validate(const ijc_sat_cfg_t *cfg)
 {
     if (!cfg) return IJC_E_NULL;
     if (!cfg->enabled) return IJC_OK;
@@ -20,7 +20,7 @@ ijc_err_t ijc_sat_validate(const ijc_sat_cfg_t *cfg)
     return IJC_OK;
 }
 
-ijc_err_t ijc_sat_init(ijc_sat_t *s, const ijc_sat_cfg_t *cfg, real_t T)
+IJC_COLD ijc_err_t ijc_sat_init(ijc_sat_t *s, const ijc_sat_cfg_t *cfg, real_t T)
 {
     ijc_err_t e;
     if (!s || !cfg) return IJC_E_NULL;
@@ -33,7 +33,7 @@ ijc_err_t ijc_sat_init(ijc_sat_t *s, const ijc_sat_cfg_t *cfg, real_t T)
     return IJC_OK;
 }
 
-void ijc_sat_reset(ijc_sat_t *s, real_t y0)
+IJC_COLD void ijc_sat_reset(ijc_sat_t *s, real_t y0)
 {
     if (!s) return;
     /* finiteness first, then the clamp: a non-finite y0 must not leave a
@@ -74,7 +74,7 @@ real_t ijc_sat_step(ijc_sat_t *s, real_t x, uint32_t *flags)
     return ijc_sat_apply(s, &s->st, x, flags);
 }
 
-void ijc_sat_run(ijc_sat_t *s, const real_t *x, real_t *y, uint32_t *flags, size_t n)
+IJC_COLD void ijc_sat_run(ijc_sat_t *s, const real_t *x, real_t *y, uint32_t *flags, size_t n)
 {
     size_t k;
     if (!s || !x || !y) return;

@@ -24,7 +24,7 @@ void ijc_servo_attach_adaptive(ijc_servo_t *s, ijc_adapt_t *ad)
     if (s) s->ad = ad;
 }
 
-void ijc_servo_cfg_default(ijc_servo_cfg_t *c)
+IJC_COLD void ijc_servo_cfg_default(ijc_servo_cfg_t *c)
 {
     if (!c) return;
     c->T = R(0.01);
@@ -65,7 +65,7 @@ typedef struct {
     real_t K, Ti, pg_e, pg_de, pg_dde, sp_d, ff_p, ff_v, ff_a, ff_uv, ff_ua;
 } servo_coeffs_t;
 
-static ijc_err_t derive(const ijc_servo_cfg_t *c, servo_coeffs_t *k)
+IJC_COLD static ijc_err_t derive(const ijc_servo_cfg_t *c, servo_coeffs_t *k)
 {
     bool ff = (c->ff_mode == IJC_FF_DECENTRALIZED);
     const real_t *v[11];
@@ -150,7 +150,7 @@ static real_t lim_mag(const ijc_sat_cfg_t *l, real_t x)
  * through the coefficient magnitudes and require each bound below
  * IJC_SIG_MAX.  Filter outputs are bounded by IJC_OVERSHOOT times the step
  * times wn^order (second derivative: wn^2 + 2 zeta wn^2). */
-static ijc_err_t benign_bounds(const ijc_servo_cfg_t *c, const servo_coeffs_t *k)
+IJC_COLD static ijc_err_t benign_bounds(const ijc_servo_cfg_t *c, const servo_coeffs_t *k)
 {
     real_t wn = c->svf.wn, k0 = wn * wn, k1 = R(2.0) * c->svf.zeta * wn;
     real_t V, A, X, U, IB, kT, kp;
@@ -212,7 +212,7 @@ static ijc_err_t benign_bounds(const ijc_servo_cfg_t *c, const servo_coeffs_t *k
     return IJC_OK;
 }
 
-ijc_err_t ijc_servo_validate(const ijc_servo_cfg_t *c)
+IJC_COLD ijc_err_t ijc_servo_validate(const ijc_servo_cfg_t *c)
 {
     ijc_err_t e;
     ijc_svf_cfg_t svf;
@@ -291,7 +291,7 @@ static void lim_init(ijc_lim_t *l, const ijc_sat_cfg_t *c, real_t T)
     l->dmax = c->enabled ? c->rate * T : R(0.0);
 }
 
-ijc_err_t ijc_servo_init(ijc_servo_t *s, const ijc_servo_cfg_t *c)
+IJC_COLD ijc_err_t ijc_servo_init(ijc_servo_t *s, const ijc_servo_cfg_t *c)
 {
     ijc_err_t e;
     ijc_svf_cfg_t svf;
@@ -368,7 +368,7 @@ static real_t lim_reset(const ijc_lim_t *l, real_t y0)
     return l->on ? ijc_clamp(y0, l->lo, l->hi) : y0;
 }
 
-void ijc_servo_reset(ijc_servo_t *s, real_t pos0)
+IJC_COLD void ijc_servo_reset(ijc_servo_t *s, real_t pos0)
 {
     if (!s || !s->ok) return;
     /* a reset position the step would reject as an input is not a valid start */
@@ -671,7 +671,7 @@ static bool lim_same(const ijc_lim_t *a, const ijc_lim_t *b)
 {
     return a->on == b->on && a->lo == b->lo && a->hi == b->hi && a->dmax == b->dmax;
 }
-static bool same_structure(const ijc_servo_t *a, const ijc_servo_t *b)
+IJC_COLD static bool same_structure(const ijc_servo_t *a, const ijc_servo_t *b)
 {
     int i, j;
     const ijc_servo_params_t *p = &a->p, *q = &b->p;
@@ -693,7 +693,7 @@ static bool same_structure(const ijc_servo_t *a, const ijc_servo_t *b)
     return true;
 }
 
-ijc_err_t ijc_servo_set_gains(ijc_servo_t *s, const ijc_servo_cfg_t *cfg, const ijc_servo_in_t *in)
+IJC_COLD ijc_err_t ijc_servo_set_gains(ijc_servo_t *s, const ijc_servo_cfg_t *cfg, const ijc_servo_in_t *in)
 {
     ijc_servo_t t, probe;
     ijc_servo_out_t o;
@@ -730,7 +730,7 @@ ijc_err_t ijc_servo_set_gains(ijc_servo_t *s, const ijc_servo_cfg_t *cfg, const 
     return IJC_OK;
 }
 
-void ijc_servo_step_batch(ijc_servo_t *s, size_t n, const ijc_servo_in_t *in,
+IJC_COLD void ijc_servo_step_batch(ijc_servo_t *s, size_t n, const ijc_servo_in_t *in,
                           ijc_servo_out_t *out, uint32_t *status)
 {
     size_t i;
@@ -741,7 +741,7 @@ void ijc_servo_step_batch(ijc_servo_t *s, size_t n, const ijc_servo_in_t *in,
     }
 }
 
-void ijc_servo_reset_batch(ijc_servo_t *s, size_t n, const real_t *pos0)
+IJC_COLD void ijc_servo_reset_batch(ijc_servo_t *s, size_t n, const real_t *pos0)
 {
     size_t i;
     if (!s) return;

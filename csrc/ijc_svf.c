@@ -1,7 +1,7 @@
 /* ijc_svf.c -- second-order state variable filter, discretized. */
 #include "ijc_internal.h"
 
-void ijc_svf_cfg_default(ijc_svf_cfg_t *cfg)
+IJC_COLD void ijc_svf_cfg_default(ijc_svf_cfg_t *cfg)
 {
     if (!cfg) return;
     cfg->wn = R(100.0);
@@ -15,7 +15,7 @@ void ijc_svf_cfg_default(ijc_svf_cfg_t *cfg)
  * exp(A t) = exp(mu t) (c I + s (A - mu I)), mu = -k1/2, delta = mu^2 - k0,
  * c = cosh(sqrt(delta) t), s = sinh(sqrt(delta) t)/sqrt(delta)  (cos/sin if
  * delta < 0, series near delta = 0). */
-static void expm_svf(real_t k0, real_t k1, real_t t, real_t E[2][2])
+IJC_COLD static void expm_svf(real_t k0, real_t k1, real_t t, real_t E[2][2])
 {
     real_t mu = -R(0.5) * k1;
     real_t delta = mu * mu - k0;
@@ -53,7 +53,7 @@ static void expm_svf(real_t k0, real_t k1, real_t t, real_t E[2][2])
 }
 
 /* Field checks only (the derived coefficients are checked by ijc_svf_coef). */
-static ijc_err_t svf_fields(const ijc_svf_cfg_t *cfg)
+IJC_COLD static ijc_err_t svf_fields(const ijc_svf_cfg_t *cfg)
 {
     if (!cfg) return IJC_E_NULL;
     if (!ijc_pos_finite(cfg->T)) return IJC_E_T;
@@ -67,7 +67,7 @@ static ijc_err_t svf_fields(const ijc_svf_cfg_t *cfg)
     return IJC_OK;
 }
 
-bool ijc_svf_coef(const ijc_svf_cfg_t *cfg, ijc_svf_coef_t *f)
+IJC_COLD bool ijc_svf_coef(const ijc_svf_cfg_t *cfg, ijc_svf_coef_t *f)
 {
     real_t k0, k1, T, s0, s1;
     int i, j;
@@ -129,7 +129,7 @@ bool ijc_svf_coef(const ijc_svf_cfg_t *cfg, ijc_svf_coef_t *f)
     return true;
 }
 
-ijc_err_t ijc_svf_validate(const ijc_svf_cfg_t *cfg)
+IJC_COLD ijc_err_t ijc_svf_validate(const ijc_svf_cfg_t *cfg)
 {
     ijc_svf_coef_t k;
     ijc_err_t e = svf_fields(cfg);
@@ -140,7 +140,7 @@ ijc_err_t ijc_svf_validate(const ijc_svf_cfg_t *cfg)
     return IJC_OK;
 }
 
-ijc_err_t ijc_svf_init(ijc_svf_t *f, const ijc_svf_cfg_t *cfg)
+IJC_COLD ijc_err_t ijc_svf_init(ijc_svf_t *f, const ijc_svf_cfg_t *cfg)
 {
     ijc_err_t e;
     ijc_svf_coef_t k;
@@ -170,7 +170,7 @@ ijc_err_t ijc_svf_init(ijc_svf_t *f, const ijc_svf_cfg_t *cfg)
     return IJC_OK;
 }
 
-void ijc_svf_reset(ijc_svf_t *f, real_t w0)
+IJC_COLD void ijc_svf_reset(ijc_svf_t *f, real_t w0)
 {
     if (!f) return;
     if (!ijc_finite(w0)) w0 = R(0.0);
@@ -198,7 +198,7 @@ bool ijc_svf_step(ijc_svf_t *f, real_t w, real_t y[3])
     return ijc_svf_apply(f, &f->st, w, y);
 }
 
-size_t ijc_svf_run(ijc_svf_t *f, const real_t *w, real_t *y, size_t n)
+IJC_COLD size_t ijc_svf_run(ijc_svf_t *f, const real_t *w, real_t *y, size_t n)
 {
     size_t k, bad = 0;
     if (!f || !w || !y) return 0;

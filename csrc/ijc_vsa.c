@@ -94,7 +94,7 @@ static void vsa_zero(ijc_vsa_out_t *o)
     o->theta1 = o->theta2 = o->motor1 = o->motor2 = o->qbar = o->p = o->sigma = R(0.0);
 }
 
-void ijc_vsa_cfg_default(ijc_vsa_cfg_t *cfg)
+IJC_COLD void ijc_vsa_cfg_default(ijc_vsa_cfg_t *cfg)
 {
     if (!cfg) return;
     cfg->law = IJC_VSA_LAW_SINH;
@@ -106,7 +106,7 @@ void ijc_vsa_cfg_default(ijc_vsa_cfg_t *cfg)
     cfg->cmd = IJC_VSA_CMD_PRESET;
 }
 
-ijc_err_t ijc_vsa_validate(const ijc_vsa_cfg_t *cfg)
+IJC_COLD ijc_err_t ijc_vsa_validate(const ijc_vsa_cfg_t *cfg)
 {
     real_t smin, smax, tmax;
     if (!cfg) return IJC_E_NULL;
@@ -129,7 +129,7 @@ ijc_err_t ijc_vsa_validate(const ijc_vsa_cfg_t *cfg)
     return IJC_OK;
 }
 
-ijc_err_t ijc_vsa_init(ijc_vsa_t *v, const ijc_vsa_cfg_t *cfg)
+IJC_COLD ijc_err_t ijc_vsa_init(ijc_vsa_t *v, const ijc_vsa_cfg_t *cfg)
 {
     ijc_err_t e;
     if (!v) return IJC_E_NULL;
@@ -145,7 +145,7 @@ ijc_err_t ijc_vsa_init(ijc_vsa_t *v, const ijc_vsa_cfg_t *cfg)
     return IJC_OK;
 }
 
-void ijc_vsa_reset(ijc_vsa_t *v, real_t qbar0)
+IJC_COLD void ijc_vsa_reset(ijc_vsa_t *v, real_t qbar0)
 {
     ijc_vsa_out_t o;
     if (!v) return;
@@ -186,7 +186,7 @@ uint32_t ijc_vsa_step(ijc_vsa_t *v, real_t qbar, real_t cmd, ijc_vsa_out_t *out)
     return f;
 }
 
-void ijc_vsa_step_batch(ijc_vsa_t *v, size_t n, const real_t *qbar, const real_t *cmd,
+IJC_COLD void ijc_vsa_step_batch(ijc_vsa_t *v, size_t n, const real_t *qbar, const real_t *cmd,
                         ijc_vsa_out_t *out, uint32_t *flags)
 {
     size_t i;
@@ -197,7 +197,7 @@ void ijc_vsa_step_batch(ijc_vsa_t *v, size_t n, const real_t *qbar, const real_t
     }
 }
 
-ijc_err_t ijc_vsa_stiffness(const ijc_vsa_t *v, real_t p, real_t *sigma)
+IJC_COLD ijc_err_t ijc_vsa_stiffness(const ijc_vsa_t *v, real_t p, real_t *sigma)
 {
     if (!v || !sigma) return IJC_E_NULL;
     if (!v->ok) return (ijc_err_t)IJC_E_VSA_UNINIT;
@@ -207,7 +207,7 @@ ijc_err_t ijc_vsa_stiffness(const ijc_vsa_t *v, real_t p, real_t *sigma)
     return IJC_OK;
 }
 
-ijc_err_t ijc_vsa_preset(const ijc_vsa_t *v, real_t sigma, real_t *p)
+IJC_COLD ijc_err_t ijc_vsa_preset(const ijc_vsa_t *v, real_t sigma, real_t *p)
 {
     if (!v || !p) return IJC_E_NULL;
     if (!v->ok) return (ijc_err_t)IJC_E_VSA_UNINIT;
@@ -217,7 +217,7 @@ ijc_err_t ijc_vsa_preset(const ijc_vsa_t *v, real_t sigma, real_t *p)
     return IJC_OK;
 }
 
-ijc_err_t ijc_vsa_split(const ijc_vsa_t *v, real_t qbar, real_t p, real_t *theta1, real_t *theta2)
+IJC_COLD ijc_err_t ijc_vsa_split(const ijc_vsa_t *v, real_t qbar, real_t p, real_t *theta1, real_t *theta2)
 {
     ijc_vsa_out_t o;
     if (!v || !theta1 || !theta2) return IJC_E_NULL;
@@ -231,7 +231,7 @@ ijc_err_t ijc_vsa_split(const ijc_vsa_t *v, real_t qbar, real_t p, real_t *theta
     return IJC_OK;
 }
 
-ijc_err_t ijc_vsa_merge(const ijc_vsa_t *v, real_t theta1, real_t theta2, real_t *qbar, real_t *p)
+IJC_COLD ijc_err_t ijc_vsa_merge(const ijc_vsa_t *v, real_t theta1, real_t theta2, real_t *qbar, real_t *p)
 {
     real_t qb, half;
     if (!v || !qbar || !p) return IJC_E_NULL;
@@ -244,7 +244,7 @@ ijc_err_t ijc_vsa_merge(const ijc_vsa_t *v, real_t theta1, real_t theta2, real_t
     return IJC_OK;
 }
 
-ijc_err_t ijc_vsa_load_torque(const ijc_vsa_t *v, real_t x, real_t p, real_t *tau)
+IJC_COLD ijc_err_t ijc_vsa_load_torque(const ijc_vsa_t *v, real_t x, real_t p, real_t *tau)
 {
     const ijc_vsa_cfg_t *c;
     real_t t;

@@ -136,11 +136,14 @@ def _measure(exp: str, variant: str, precision: str) -> tuple[list[int], list[fl
 
 
 RUNS = [(exp, v) for exp in ("5.2", "5.3", "5.4.1", "5.4.2") for v in _variants(exp)]
-# Float tracking errors that differ from double by more than 5 % (measured, docs/decisions.md
-# "issue 21"): model 2 on 5.2 joint 3 (1.83 vs 1.99 mm: the same with either factorisation, so
-# not the estimator's covariance) and model 1 on 5.3 joints 1-2 (3.67/2.98 vs 3.38/2.65 mrad).
-# They are held to their measured spread + margin instead.
-KNOWN_SPREAD = {("5.2", "control2"): 0.10, ("5.3", "control1"): 0.13}
+# Tolerances (measured, docs/decisions.md "issue 21"): 5 % where the float build is as stable as
+# double.  Model 1 (control1*) in float is sensitive at the rounding level itself: its max
+# joint-1 error on 5.2 moves 3.10-4.38 mrad when the crude inertia is perturbed by one float ulp
+# (init_J_scale 1 +- 1.2e-7; double moves < 1 %), so it is held to 30 %.  Model 2 on 5.2
+# joint 3 differs systematically (1.83 vs 1.99 mm, the same with either factorisation and
+# under those perturbations: not the covariance; cause not found): 10 %.
+KNOWN_SPREAD = {("5.2", "control2"): 0.10}
+MODEL1_SPREAD = 0.30
 
 
 @pytest.mark.parametrize("exp,variant", RUNS)
@@ -154,7 +157,7 @@ def test_thesis_run_float_resets_and_errors_match_double(exp, variant):
     assert all(f <= d + 2 for f, d in zip(rf, rd)), (rf, rd)
     gear = np.asarray(TR.scenario(exp, variant).drives.gear, float)
     count = 2 * np.pi / 4096 / gear
-    tol = KNOWN_SPREAD.get((exp, variant), 0.05)
+    tol = MODEL1_SPREAD if variant.startswith("control1") else KNOWN_SPREAD.get((exp, variant), 0.05)
     for j in range(3):
         assert abs(ef[j] - ed[j]) <= tol * ed[j] + count[j], (j, ef[j], ed[j])
 
