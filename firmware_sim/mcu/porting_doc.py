@@ -10,6 +10,8 @@ same after a fresh ``make cross-report``.  Standard library only.
 """
 from __future__ import annotations
 
+from typing import Any
+
 import json
 import os
 import re
@@ -64,24 +66,38 @@ def render(rep: dict) -> dict[str, str]:
         "| measured stack high-water mark of the firmware: fixed schemes / adaptive models running | "
         f"{ic.get('base_stack')} / {ic.get('adaptive_stack')} |",
     ]) + "\n"
-    b = rep["budget"]
-    rows = [("csrc/ code", _kib(b["core_flash"])), ("firmware flash", _kib(b["fw_flash"])),
-            ("static RAM", _kib(b["fw_ram_static"])),
-            ("fixed-gain servo (`ijc_servo_t`)", f"{b['servo_ram_scheme']} B"),
-            (f"`ijc_adapt_t` (RLS_MAX {sz['rls_max']})", f"{b['adapt_ram']} B"),
-            ("adaptive servo (servo + `ijc_adapt_t`)", f"{b['servo_ram_adaptive']} B"),
-            ("scheme-3 evolving state", f"{b['scheme3_live_state']} B"),
-            ("`ijc_servo_step` stack chain", f"{b['stack_servo_step']} B"),
-            ("`ijc_servo_init` stack chain", f"{b['stack_servo_init']} B")]
+    b, m = rep["budget"], rep.get("measured", {})
+
+    def mm(*keys: str, fmt: Any = None) -> str:
+        """measured value(s) and the margin left, 1 - measured/limit (the tightest of the keys)"""
+        if not all(k in m for k in keys):
+            return "-"
+        marg = min(1.0 - m[k] / b[k] for k in keys)
+        return " / ".join((fmt or _n)(m[k]) for k in keys) + f" ({100 * marg:.0f} %)"
+
+    rows = [("csrc/ code", _kib(b["core_flash"]), mm("core_flash")),
+            ("firmware flash", _kib(b["fw_flash"]), mm("fw_flash")),
+            ("static RAM", _kib(b["fw_ram_static"]), mm("fw_ram_static")),
+            ("fixed-gain servo (`ijc_servo_t`)", f"{b['servo_ram_scheme']} B", mm("servo_ram_scheme")),
+            (f"`ijc_adapt_t` (RLS_MAX {sz['rls_max']})", f"{b['adapt_ram']} B", mm("adapt_ram")),
+            ("adaptive servo (servo + `ijc_adapt_t`)", f"{b['servo_ram_adaptive']} B", mm("servo_ram_adaptive")),
+            ("scheme-3 evolving state", f"{b['scheme3_live_state']} B", mm("scheme3_live_state")),
+            ("`ijc_servo_step` stack chain", f"{b['stack_servo_step']} B", mm("stack_servo_step")),
+            ("`ijc_servo_init` stack chain", f"{b['stack_servo_init']} B", mm("stack_servo_init"))]
     if "insn_scheme_max" in b:
         rows += [("instructions per step, max: fixed schemes and regulators / with ZOH, limits, feedforward",
-                  f"{_n(b['insn_scheme_max'])} / {_n(b['insn_scheme_full_max'])}"),
+                  f"{_n(b['insn_scheme_max'])} / {_n(b['insn_scheme_full_max'])}",
+                  mm("insn_scheme_max", "insn_scheme_full_max")),
                  ("instructions per step, adaptive model 1 (N = 3) / 2 / 3 (N = 3): max",
-                  " / ".join(_n(b[f"insn_adapt_m{m}_max"]) for m in (1, 2, 3))),
+                  " / ".join(_n(b[f"insn_adapt_m{k}_max"]) for k in (1, 2, 3)),
+                  mm(*(f"insn_adapt_m{k}_max" for k in (1, 2, 3)))),
                  ("instructions per step, adaptive model 1 / 2 / 3: mean",
-                  " / ".join(_n(b[f"insn_adapt_m{m}_mean"]) for m in (1, 2, 3))),
-                 ("CPU load of the heaviest kind, 6 joints at 100 Hz, 168 MHz", f"{b['load_pct_x100'] / 100:g} %")]
-    out["budgets"] = "\n".join(["| budget | limit |", "|---|---|"] + [f"| {a} | {v} |" for a, v in rows]) + "\n"
+                  " / ".join(_n(b[f"insn_adapt_m{k}_mean"]) for k in (1, 2, 3)),
+                  mm(*(f"insn_adapt_m{k}_mean" for k in (1, 2, 3)))),
+                 ("CPU load of the heaviest kind, 6 joints at 100 Hz, 168 MHz", f"{b['load_pct_x100'] / 100:g} %",
+                  mm("load_pct_x100", fmt=lambda v: f"{v / 100:g} %"))]
+    out["budgets"] = "\n".join(["| budget | limit | measured (margin) |", "|---|---|---|"]
+                               + [f"| {a} | {v} | {w} |" for a, v, w in rows]) + "\n"
 
     def fixed_row(kinds: str, labs: list[str]) -> str:
         base = [ic["base"][k] for k in labs]

@@ -17,8 +17,7 @@ import re
 import subprocess
 import sys
 
-# Budgets (docs/porting.md), with about 10-25 % margin over what was measured
-# when they were set (issue 6: RLS block out of ijc_servo_t, adaptive loop in).
+# Budgets (docs/porting.md, where `make cross-docs` prints the measured margin of each).
 BUDGET = {
     "core_flash": 20 * 1024,          # .text+.rodata of all csrc/ objects [bytes] (issue 11: the
                                       # derived-coefficient validation and the inlined step)
