@@ -88,7 +88,7 @@ IJC_COLD static ijc_err_t validate_and_rls(const ijc_adapt_cfg_t *c, real_t T, i
     real_t lo, hi;
     ijc_err_t e;
     if (!c) return IJC_E_NULL;
-    if (!ijc_pos_finite(T)) return IJC_E_T;
+    if (!ijc_period_ok(T)) return IJC_E_T;
     if (!model_known(c->model)) return IJC_E_AD_MODEL;
     if (c->n_joints < 1u || c->n_joints > (uint32_t)IJC_MAX_JOINTS) return IJC_E_AD_NJOINTS;
     if (c->joint >= c->n_joints) return IJC_E_AD_JOINT;

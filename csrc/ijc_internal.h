@@ -40,6 +40,8 @@
 #define IJC_REAL_MAX 1.7976931348623157e308 /* DBL_MAX */
 #endif
 
+#define IJC_T_MIN R(1e-9)   /* [s], see ijc_period_ok */
+
 /* "Whatever validates must step" (ijc_rt.h, IJC_E_COEFF): validation bounds
  * every signal of a step for benign inputs (|input| <= 1) by IJC_SIG_MAX, far
  * enough below overflow that sums of a few such terms, and an unlimited
@@ -63,6 +65,10 @@
 static inline bool ijc_finite(real_t x) { return isfinite(x) != 0; }
 static inline bool ijc_pos_finite(real_t x) { return ijc_finite(x) && x > R(0.0); }
 static inline bool ijc_nonneg_finite(real_t x) { return ijc_finite(x) && x >= R(0.0); }
+/* the sample period's own domain: finite and >= IJC_T_MIN (1 ns), checked before any
+ * coefficient that depends on T, so a T whose powers underflow (1e-310 in double, 1e-45 in
+ * float: wn^2 T^2 = 0) is blamed on T, not on the filter */
+static inline bool ijc_period_ok(real_t T) { return ijc_finite(T) && T >= IJC_T_MIN; }
 /* |x| as the IEEE-754 bit pattern without the sign: for x, y >= 0 (NaN and
  * inf included) the unsigned order of these patterns is the order of |x|, and
  * NaN is above every finite value and inf.  Used for branch-free range checks. */

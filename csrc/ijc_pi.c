@@ -18,7 +18,7 @@ IJC_COLD void ijc_pi_cfg_default(ijc_pi_cfg_t *cfg)
 IJC_COLD ijc_err_t ijc_pi_validate(const ijc_pi_cfg_t *cfg)
 {
     if (!cfg) return IJC_E_NULL;
-    if (!ijc_pos_finite(cfg->T)) return IJC_E_T;
+    if (!ijc_period_ok(cfg->T)) return IJC_E_T;
     if (!ijc_pos_finite(cfg->K)) return IJC_E_PI_K;
     if (!ijc_nonneg_finite(cfg->Ti)) return IJC_E_PI_TI;
     if (cfg->disc != IJC_DISC_TUSTIN && cfg->disc != IJC_DISC_BACKWARD_EULER)

@@ -55,7 +55,7 @@ typedef double real_t;
 typedef enum {
     IJC_OK = 0,
     IJC_E_NULL = 1,          /**< a pointer argument is NULL */
-    IJC_E_T = 2,             /**< sample period T: must be finite and > 0 */
+    IJC_E_T = 2,             /**< sample period T: must be finite and >= IJC_T_MIN (1e-9 s) */
     /* saturation block */
     IJC_E_SAT_LIMITS = 10,   /**< lo/hi: must be finite with lo < hi */
     IJC_E_SAT_RATE = 11,     /**< rate: must be finite and >= 0 */
@@ -126,6 +126,21 @@ typedef enum {
     IJC_E_AD_LEARN_TIME = 94,/**< learn_time: must be finite and >= 0 */
     IJC_E_AD_LEARN_HOLD = 95,/**< learn_hold: must be >= 1 sample */
     IJC_E_AD_STORAGE = 96,   /**< scheme ADAPTIVE: no ijc_adapt_t attached (ijc_servo_attach_adaptive) */
+    /* antagonistic variable-stiffness block (ijc_vsa_*) */
+    IJC_E_VSA_LAW = 200,       /**< law: unknown spring law */
+    IJC_E_VSA_K = 201,         /**< k: spring torque scale must be finite and > 0 */
+    IJC_E_VSA_A = 202,         /**< a: spring shape constant must be finite and > 0 */
+    IJC_E_VSA_DEFL = 203,      /**< defl_max: deflection limit must be finite and > 0 */
+    IJC_E_VSA_PRESET_MAX = 204, /**< preset_max: must be finite with 0 <= preset_max <= defl_max */
+    IJC_E_VSA_GEAR = 205,      /**< gear: must be finite and > 0 */
+    IJC_E_VSA_CMD = 206,       /**< cmd: unknown command kind */
+    IJC_E_VSA_COEFF = 207,     /**< k, a, defl_max: the largest stiffness or spring torque
+                                (at the deflection limit) is not finite */
+    IJC_E_VSA_STIFFNESS = 210, /**< requested stiffness outside [sigma_min, sigma_max]: refused */
+    IJC_E_VSA_PRESET = 211,    /**< requested preset outside [0, preset_max]: refused */
+    IJC_E_VSA_DEFLECTION = 212, /**< |q - qbar| + p > defl_max: beyond the spring travel */
+    IJC_E_VSA_INPUT = 213,     /**< a non-finite argument or result */
+    IJC_E_VSA_UNINIT = 214,    /**< the block was not initialised with a valid config */
     IJC_E_RLS_FACT = 98,     /**< fact: unknown RLS covariance factorisation (FULL, UD) */
     IJC_E_COEFF = 97         /* a product or ratio of the gains (K Ti, K T, K_V K_P k_tp, 1/(k_m K_V),
                                 ...) is not finite, or a signal of the step could come within 2^24
@@ -889,21 +904,7 @@ void      ijc_servo_reset_batch(ijc_servo_t *s, size_t n, const real_t *pos0);
 typedef enum { IJC_VSA_LAW_SINH = 0, IJC_VSA_LAW_EXP = 1 } ijc_vsa_law_t;
 typedef enum { IJC_VSA_CMD_PRESET = 0, IJC_VSA_CMD_STIFFNESS = 1 } ijc_vsa_cmd_t;
 
-/* ijc_err_t values of this block (a range of their own) */
-#define IJC_E_VSA_LAW        200  /**< law: unknown spring law */
-#define IJC_E_VSA_K          201  /**< k: spring torque scale must be finite and > 0 */
-#define IJC_E_VSA_A          202  /**< a: spring shape constant must be finite and > 0 */
-#define IJC_E_VSA_DEFL       203  /**< defl_max: deflection limit must be finite and > 0 */
-#define IJC_E_VSA_PRESET_MAX 204  /**< preset_max: must be finite with 0 <= preset_max <= defl_max */
-#define IJC_E_VSA_GEAR       205  /**< gear: must be finite and > 0 */
-#define IJC_E_VSA_CMD        206  /**< cmd: unknown command kind */
-#define IJC_E_VSA_COEFF      207  /**< k, a, defl_max: the largest stiffness or spring torque
-                                     (at the deflection limit) is not finite */
-#define IJC_E_VSA_STIFFNESS  210  /**< requested stiffness outside [sigma_min, sigma_max]: refused */
-#define IJC_E_VSA_PRESET     211  /**< requested preset outside [0, preset_max]: refused */
-#define IJC_E_VSA_DEFLECTION 212  /**< |q - qbar| + p > defl_max: beyond the spring travel */
-#define IJC_E_VSA_INPUT      213  /**< a non-finite argument or result */
-#define IJC_E_VSA_UNINIT     214  /**< the block was not initialised with a valid config */
+/* ijc_err_t values of this block: IJC_E_VSA_* (200-214) in the ijc_err_t enum above */
 
 /* ijc_vsa_step flags (bit-or of): */
 #define IJC_VSA_LO     0x1u   /**< preset/stiffness request below its range: clamped up */

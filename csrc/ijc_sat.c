@@ -24,7 +24,7 @@ IJC_COLD ijc_err_t ijc_sat_init(ijc_sat_t *s, const ijc_sat_cfg_t *cfg, real_t T
 {
     ijc_err_t e;
     if (!s || !cfg) return IJC_E_NULL;
-    if (!ijc_pos_finite(T)) return IJC_E_T;
+    if (!ijc_period_ok(T)) return IJC_E_T;
     e = ijc_sat_validate(cfg);
     if (e != IJC_OK) return e;
     s->cfg = *cfg;

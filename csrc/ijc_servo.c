@@ -217,7 +217,7 @@ IJC_COLD ijc_err_t ijc_servo_validate(const ijc_servo_cfg_t *c)
     ijc_err_t e;
     ijc_svf_cfg_t svf;
     if (!c) return IJC_E_NULL;
-    if (!ijc_pos_finite(c->T)) return IJC_E_T;
+    if (!ijc_period_ok(c->T)) return IJC_E_T;
     if (!scheme_known(c->scheme)) return IJC_E_SCHEME;
     if (!ijc_pos_finite(c->k_tp)) return IJC_E_K_TP;
     if (uses_vel_loop(c->scheme) && !ijc_pos_finite(c->k_tv)) return IJC_E_K_TV;

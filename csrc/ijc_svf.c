@@ -56,7 +56,7 @@ IJC_COLD static void expm_svf(real_t k0, real_t k1, real_t t, real_t E[2][2])
 IJC_COLD static ijc_err_t svf_fields(const ijc_svf_cfg_t *cfg)
 {
     if (!cfg) return IJC_E_NULL;
-    if (!ijc_pos_finite(cfg->T)) return IJC_E_T;
+    if (!ijc_period_ok(cfg->T)) return IJC_E_T;
     /* wn^2 must not underflow (a filter that never moves) nor overflow */
     if (!ijc_pos_finite(cfg->wn) || !(cfg->wn * cfg->T < IJC_PI) ||
         !ijc_pos_finite(cfg->wn * cfg->wn) || !ijc_pos_finite(cfg->wn * cfg->wn * cfg->T * cfg->T))

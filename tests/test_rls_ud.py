@@ -175,3 +175,16 @@ def test_every_thesis_claim_has_the_same_verdict_in_float_and_double():
                for p in ("double", "float")}
     assert got["double"] == expected
     assert got["float"] == expected
+
+
+@pytest.mark.parametrize("precision,T", [("double", 1e-310), ("float", 1e-45), ("double", 5e-10),
+                                         ("float", 5e-10)])
+def test_tiny_period_is_blamed_on_the_period(precision, T):
+    """T = 1e-310 (double) or 1e-45 (float) once failed as 'svf.wn below Nyquist' (wn^2 T^2
+    underflows): the period's own domain, T >= 1e-9 s, now catches it first."""
+    from ijc_rt.core.config import ServoConfig
+    from ijc_rt.core.constants import Err
+    with pytest.raises(IjcConfigError) as ei:
+        ServoConfig(T=T).validate(precision)
+    assert ei.value.code == Err.T and ei.value.field == "T"
+    ServoConfig(T=1e-9, svf=ServoConfig().svf.__class__(wn=1e3)).validate(precision)   # the edge passes

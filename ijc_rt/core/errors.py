@@ -11,7 +11,7 @@ import numpy as np
 # csrc/ijc_rt.h and nothing else.
 REQUIREMENTS: dict[str, tuple[str, str]] = {
     "NULL": ("pointer", "a pointer argument is NULL"),
-    "T": ("T", "sample period must be finite and > 0"),
+    "T": ("T", "sample period must be finite and >= 1e-9 s (shorter periods underflow the filter and integrator coefficients)"),
     "SAT_LIMITS": ("lo/hi", "limits must be finite with lo < hi"),
     "SAT_RATE": ("rate", "rate limit must be finite and >= 0 (0 = off)"),
     "PI_K": ("K", "gain must be finite and > 0"),
