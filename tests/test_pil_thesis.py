@@ -73,3 +73,29 @@ def test_exported_header_path_bit_identical(target, exp, variant, tmp_path):
     tgt = _log(exp, variant, lambda cfgs: pil.PilServoBank(cfgs, elf=elf, preconfigured=True))
     _assert_identical(tgt, _log(exp, variant))
     assert pil.live_emulators() == []
+
+
+def test_refused_boot_configuration_names_joint_and_code(target, tmp_path):
+    """A firmware whose generated header the target refuses at boot (joint 2's K_A < 0) says
+    which joint and which ijc_err_t, over the protocol (STATS) and in the PIL error."""
+    import re
+
+    from ijc_rt.core.config import ServoConfig
+    from ijc_rt.core.constants import Err
+    h = tmp_path / "joint_config.h"
+    assert main(["export-c", "thesis_5_2", "-o", str(h), "--quiet"]) == 0
+    text = h.read_text()
+    hits = list(re.finditer(r"\.K_A = ([0-9.e+-]+)f", text))
+    assert len(hits) == 3
+    m = hits[1]                                           # joint 2
+    h.write_text(text[:m.start(1)] + "-1.0" + text[m.end(1):])
+    r = subprocess.run(["make", "-C", str(ROOT), "-s", "cross-export-fw", f"XEXPORT={tmp_path}",
+                        f"EXPORT_H={h}"], capture_output=True, text=True)
+    assert r.returncode == 0, r.stdout + r.stderr
+    elf = str(tmp_path / "fw_semihost.elf")
+    with pytest.raises(pil.PilError, match=r"joint 2 \(servo 1\): K_A: .*\(ijc_err_t 48\)"):
+        pil.PilServoBank([ServoConfig()] * 3, elf=elf, preconfigured=True)
+    with pil.PilServoBank([], elf=elf) as b:
+        st = b.stats()
+    assert (st["boot_joint"], st["boot_err"], st["cfg_mask"]) == (1, int(Err.K_A), 0)
+    assert pil.live_emulators() == []

@@ -41,6 +41,8 @@ typedef char fw_check_real[(sizeof(real_t) == 4u) ? 1 : -1];
 static ijc_servo_t     servo[FW_MAX_JOINTS];
 static ijc_servo_t     staged[FW_MAX_JOINTS];   /* SET_GAINS: the new servos, until committed */
 static uint32_t        staged_mask;             /* joints staged since the last other frame */
+static uint8_t         boot_err_joint;          /* the generated header's first refused joint ... */
+static uint16_t        boot_err;                /* ... and its ijc_err_t (0: none refused) */
 /* RLS storage of the adaptive loop, attached (ijc_servo_attach_adaptive) to
  * adaptive servos only; a fixed-gain servo gets NULL.  This firmware accepts
  * any mix of schemes, so it holds one block per joint slot; a port allocates
@@ -330,8 +332,11 @@ static void on_stats(uint16_t seq)
     wr_u32(q + 8, fw_stack_used());
     wr_u32(q + 12, n_steps);
     wr_u32(q + 16, cfg_ok_mask);
+    q[20] = boot_err_joint;                    /* boot configuration refused: joint, ijc_err_t */
+    q[21] = 0u;
+    wr_u16(q + 22, boot_err);
     ++expect_seq;
-    send(MSG_STATS | MSG_REPLY, seq, 20u);
+    send(MSG_STATS | MSG_REPLY, seq, 24u);
 }
 
 /* one complete frame (the bytes before a 0x00 delimiter); returns 1 on EXIT */
@@ -388,8 +393,14 @@ static void boot_config(void)
 {
 #ifdef IJC_JOINT_CONFIG_H
     uint8_t j;
-    for (j = 0; j < IJC_JOINT_CONFIG_N; ++j)          /* all or none */
-        if (ijc_servo_validate(&ijc_joint_config[j]) != IJC_OK) return;
+    for (j = 0; j < IJC_JOINT_CONFIG_N; ++j) {        /* all or none */
+        ijc_err_t e = ijc_servo_validate(&ijc_joint_config[j]);
+        if (e != IJC_OK) {                           /* reported by STATS: joint and code */
+            boot_err_joint = j;
+            boot_err = (uint16_t)e;
+            return;
+        }
+    }
     for (j = 0; j < IJC_JOINT_CONFIG_N; ++j) {
         const ijc_servo_cfg_t *c = &ijc_joint_config[j];
         ijc_servo_attach_adaptive(&servo[j], c->scheme == IJC_SCHEME_ADAPTIVE ? &adapt_block[j] : NULL);

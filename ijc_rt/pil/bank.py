@@ -13,7 +13,7 @@ import numpy as np
 
 from ..core._lib import backend
 from ..core.config import ServoConfig, config_list
-from ..core.errors import raise_for_code
+from ..core.errors import ERRORS, raise_for_code
 from ..core.servo import IN_FIELDS, OUT_FIELDS
 from . import emulator
 from .errors import PilError, PilProtocolError
@@ -118,7 +118,14 @@ class PilServoBank:
             self.status = np.zeros(self.n, dtype=np.uint32)
             self._rec = 4 * self.n_out + 4
             if preconfigured:
-                mask = self.stats()["cfg_mask"]
+                sts = self.stats()
+                mask = sts["cfg_mask"]
+                if sts["boot_err"]:
+                    code = sts["boot_err"]
+                    field, why = ERRORS.get(code, ("?", "unknown ijc_err_t"))
+                    raise PilError(f"firmware {self._elf} refused its boot configuration: joint "
+                                   f"{sts['boot_joint'] + 1} (servo {sts['boot_joint']}): {field}: {why} "
+                                   f"(ijc_err_t {code})")
                 if mask != (1 << self.n) - 1:
                     raise PilError(f"firmware {self._elf} reports configured joints {mask:#x} at boot, "
                                    f"expected {(1 << self.n) - 1:#x} (built with a joint_config.h of n={self.n}?)")
@@ -423,10 +430,13 @@ class PilServoBank:
         Returns
         -------
         dict of str to int
-            frames_ok, frames_err, stack_used [bytes], steps, cfg_mask.
+            frames_ok, frames_err, stack_used [bytes], steps, cfg_mask, and for a firmware built
+            with a generated joint_config.h whose configuration it refused at boot: boot_joint and
+            boot_err (the ijc_err_t of that joint; 0 when none was refused).
         """
-        ok, err, stack, steps, mask = struct.unpack("<5I", self.request(STATS))
-        return dict(frames_ok=ok, frames_err=err, stack_used=stack, steps=steps, cfg_mask=mask)
+        ok, err, stack, steps, mask, bj, _, be = struct.unpack("<5IBBH", self.request(STATS))
+        return dict(frames_ok=ok, frames_err=err, stack_used=stack, steps=steps, cfg_mask=mask,
+                    boot_joint=bj, boot_err=be)
 
     def close(self) -> None:
         """Send the EXIT frame, wait for the emulator to stop (kill after a timeout); idempotent."""
