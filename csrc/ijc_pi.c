@@ -47,8 +47,10 @@ IJC_COLD ijc_err_t ijc_pi_init(ijc_pi_t *pi, const ijc_pi_cfg_t *cfg)
 {
     ijc_err_t e;
     if (!pi || !cfg) return IJC_E_NULL;
+    pi->ok = false;
     e = ijc_pi_validate(cfg);
     if (e != IJC_OK) return e;
+    pi->ok = true;
     pi->cfg = *cfg;
     pi->kp = cfg->K * cfg->Ti;
     pi->ki = (cfg->disc == IJC_DISC_TUSTIN) ? cfg->K * cfg->T * R(0.5) : cfg->K * cfg->T;
@@ -74,17 +76,20 @@ static inline real_t pi_increment(const ijc_pi_t *pi, const ijc_pi_state_t *st, 
 
 real_t ijc_pi_output(const ijc_pi_t *pi, const ijc_pi_state_t *st, real_t e)
 {
+    if (!pi || !st || !pi->ok) return R(0.0);
     return pi->kp * e + st->I + pi_increment(pi, st, e);
 }
 
 void ijc_pi_update(const ijc_pi_t *pi, ijc_pi_state_t *st, real_t e,
                    real_t u, real_t u_sat, int inhibit)
 {
-    real_t inc = pi_increment(pi, st, e);
-    real_t d = u_sat - u;                         /* < 0: limited from above */
-    int dir = (d < R(0.0)) ? 1 : ((d > R(0.0)) ? -1 : 0);
+    real_t inc, d, In;
+    int dir;
     bool freeze = false;
-    real_t In;
+    if (!pi || !st || !pi->ok) return;            /* not initialised: nothing to update */
+    inc = pi_increment(pi, st, e);
+    d = u_sat - u;                                /* < 0: limited from above */
+    dir = (d < R(0.0)) ? 1 : ((d > R(0.0)) ? -1 : 0);
     if (pi->cfg.aw == IJC_AW_CLAMP)
         freeze = (dir > 0 && inc > R(0.0)) || (dir < 0 && inc < R(0.0));
     if ((inhibit > 0 && inc > R(0.0)) || (inhibit < 0 && inc < R(0.0)))
@@ -103,6 +108,10 @@ real_t ijc_pi_step(ijc_pi_t *pi, real_t e, uint32_t *flags)
     uint32_t f = 0u;
     real_t u, y;
     ijc_pi_state_t next;
+    if (!pi || !pi->ok) {                         /* not initialised: the safe output 0 */
+        if (flags) *flags = IJC_SAT_FAULT;
+        return R(0.0);
+    }
     if (!ijc_finite(e)) {
         if (flags) *flags = IJC_SAT_FAULT;
         return pi->st.u_prev;

@@ -168,6 +168,7 @@ typedef struct {
     ijc_sat_cfg_t   cfg;   /**< configuration, copied at init */
     real_t          dmax;   /**< rate * T: largest step per sample [unit] */
     ijc_sat_state_t st;   /**< run-time state */
+    bool            ok;   /**< init succeeded (a step of an uninitialised block faults) */
 } ijc_sat_t;
 
 /* Saturation flags (ijc_sat_step *flags, bit-or of): */
@@ -242,6 +243,7 @@ typedef struct {
     real_t         ki;   /**< K*T/2 (Tustin) or K*T [output/input] */
     real_t         kt;   /**< T/Tt (back-calculation gain), 0 otherwise */
     ijc_pi_state_t st;   /**< run-time state */
+    bool           ok;   /**< init succeeded (a step of an uninitialised block faults) */
 } ijc_pi_t;
 
 void      ijc_pi_cfg_default(ijc_pi_cfg_t *cfg);  /**< K=1, Ti=0, T=0.01, Tustin, clamp, Tt=0.1, no limits */
@@ -316,6 +318,7 @@ typedef struct {
     real_t          Dd[3];   /**< Dd */
     real_t          xss[2];     /**< steady state per unit constant input */
     ijc_svf_state_t st;   /**< run-time state */
+    bool            ok;   /**< init succeeded (a step of an uninitialised block faults) */
 } ijc_svf_t;
 
 void      ijc_svf_cfg_default(ijc_svf_cfg_t *cfg);  /**< wn=100 rad/s, zeta=0.7, T=0.01, Tustin, position */

@@ -24,11 +24,13 @@ IJC_COLD ijc_err_t ijc_sat_init(ijc_sat_t *s, const ijc_sat_cfg_t *cfg, real_t T
 {
     ijc_err_t e;
     if (!s || !cfg) return IJC_E_NULL;
+    s->ok = false;
     if (!ijc_period_ok(T)) return IJC_E_T;
     e = ijc_sat_validate(cfg);
     if (e != IJC_OK) return e;
     s->cfg = *cfg;
     s->dmax = cfg->rate * T;
+    s->ok = true;
     ijc_sat_reset(s, R(0.0));
     return IJC_OK;
 }
@@ -47,6 +49,10 @@ real_t ijc_sat_apply(const ijc_sat_t *s, ijc_sat_state_t *st, real_t x, uint32_t
 {
     uint32_t f = 0u;
     real_t y = x;
+    if (!s || !st || !s->ok) {       /* not initialised: the safe output 0 */
+        if (flags) *flags = IJC_SAT_FAULT;
+        return R(0.0);
+    }
     if (!ijc_finite(x)) {            /* never propagate NaN/Inf: hold */
         if (flags) *flags = IJC_SAT_FAULT;
         return st->y_prev;
@@ -71,7 +77,7 @@ real_t ijc_sat_apply(const ijc_sat_t *s, ijc_sat_state_t *st, real_t x, uint32_t
 
 real_t ijc_sat_step(ijc_sat_t *s, real_t x, uint32_t *flags)
 {
-    return ijc_sat_apply(s, &s->st, x, flags);
+    return ijc_sat_apply(s, s ? &s->st : NULL, x, flags);
 }
 
 IJC_COLD void ijc_sat_run(ijc_sat_t *s, const real_t *x, real_t *y, uint32_t *flags, size_t n)

@@ -145,9 +145,11 @@ IJC_COLD ijc_err_t ijc_svf_init(ijc_svf_t *f, const ijc_svf_cfg_t *cfg)
     ijc_err_t e;
     ijc_svf_coef_t k;
     if (!f || !cfg) return IJC_E_NULL;
+    f->ok = false;
     e = svf_fields(cfg);
     if (e != IJC_OK) return e;
     if (!ijc_svf_coef(cfg, &k)) return IJC_E_SVF_ZETA;
+    f->ok = true;
     f->cfg = *cfg;
     {
         int i, j;
@@ -182,8 +184,14 @@ IJC_COLD void ijc_svf_reset(ijc_svf_t *f, real_t w0)
 bool ijc_svf_apply(const ijc_svf_t *f, ijc_svf_state_t *st, real_t w, real_t y[3])
 {
     bool ok = ijc_finite(w);
-    real_t x0 = st->x[0], x1 = st->x[1];
+    real_t x0, x1;
     int i;
+    if (!f || !st || !f->ok) {                   /* not initialised: zeros, a fault */
+        for (i = 0; i < 3; ++i) y[i] = R(0.0);
+        return false;
+    }
+    x0 = st->x[0];
+    x1 = st->x[1];
     if (!ok) w = st->w_prev;
     for (i = 0; i < 3; ++i)
         y[i] = f->Cd[i][0] * x0 + f->Cd[i][1] * x1 + f->Dd[i] * w;
@@ -195,7 +203,7 @@ bool ijc_svf_apply(const ijc_svf_t *f, ijc_svf_state_t *st, real_t w, real_t y[3
 
 bool ijc_svf_step(ijc_svf_t *f, real_t w, real_t y[3])
 {
-    return ijc_svf_apply(f, &f->st, w, y);
+    return ijc_svf_apply(f, f ? &f->st : NULL, w, y);
 }
 
 IJC_COLD size_t ijc_svf_run(ijc_svf_t *f, const real_t *w, real_t *y, size_t n)

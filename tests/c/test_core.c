@@ -1200,6 +1200,28 @@ static void test_set_gains(void)
     CHECK(ijc_servo_set_gains(NULL, &c, &in) == IJC_E_NULL, "NULL servo");
 }
 
+/* every block's step checks the init flag, as the servo does: a zeroed (never
+ * initialised) or refused block faults with the safe output 0 */
+static void test_uninitialised_blocks_fault(void)
+{
+    static ijc_sat_t sat;
+    static ijc_pi_t pi;
+    static ijc_svf_t svf;
+    ijc_pi_cfg_t pc;
+    real_t y[3] = {1, 1, 1};
+    uint32_t f = 0u;
+    CHECK(ijc_sat_step(&sat, (real_t)0.5, &f) == 0 && f == IJC_SAT_FAULT, "zeroed sat steps");
+    f = 0u;
+    CHECK(ijc_pi_step(&pi, (real_t)0.5, &f) == 0 && f == IJC_SAT_FAULT, "zeroed pi steps");
+    CHECK(!ijc_svf_step(&svf, (real_t)0.5, y) && y[0] == 0 && y[2] == 0, "zeroed svf steps");
+    ijc_pi_cfg_default(&pc);
+    CHECK(ijc_pi_init(&pi, &pc) == IJC_OK && pi.ok, "pi init");
+    pc.K = -1;
+    CHECK(ijc_pi_init(&pi, &pc) == IJC_E_PI_K && !pi.ok, "refused init leaves the block unconfigured");
+    f = 0u;
+    CHECK(ijc_pi_step(&pi, (real_t)0.5, &f) == 0 && f == IJC_SAT_FAULT, "refused pi steps");
+}
+
 int main(void)
 {
     test_sat_exact();
@@ -1217,6 +1239,7 @@ int main(void)
     test_rls_trace();
     test_rls_ud_matches_full();
     test_set_gains();
+    test_uninitialised_blocks_fault();
     test_limit_pair_excluding_zero();
     printf("test_core (%s): %ld checks passed, %ld failed (%ld random servo steps)\n",
            PREC_NAME, n_pass, n_fail, robust_steps);
