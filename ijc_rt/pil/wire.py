@@ -35,6 +35,8 @@ class Msg(IntEnum):
     VSA_CONFIG = 0x08
     VSA_STEP = 0x09
     SET_GAINS = 0x0A
+    RELAY_CONFIG = 0x0C
+    RELAY_STEP = 0x0D
     ERROR = 0x7F
     REPLY = 0x80
     BOOT = 0x87
