@@ -25,7 +25,7 @@ void ijc_relay_cfg_default(ijc_relay_cfg_t *cfg)
 ijc_err_t ijc_relay_validate(const ijc_relay_cfg_t *cfg, real_t T)
 {
     if (!cfg) return IJC_E_NULL;
-    if (!ijc_pos_finite(T)) return IJC_E_T;
+    if (!ijc_period_ok(T)) return IJC_E_T;
     if (!ijc_pos_finite(cfg->d) || !(cfg->d < IJC_SIG_MAX)) return IJC_E_RELAY_D;
     if (!ijc_pos_finite(cfg->u_max) || !(cfg->u_max < IJC_SIG_MAX) || !ijc_finite(cfg->bias)
         || !(IJC_FABS(cfg->bias) + cfg->d <= cfg->u_max))

@@ -86,7 +86,11 @@ static real_t pd_growth_max(uint32_t n)
 /* F = s I: positive definite by construction (no certificate pending) */
 static void cov_reset(ijc_rls_state_t *st, uint32_t n, real_t s)
 {
+    uint32_t i;
+    real_t t = R(0.0);
     set_diag(st->F, n, s);
+    for (i = 0; i < n; ++i) t += s;        /* = trace_of for either form (UD: s * 1) */
+    st->trace = t;
     st->pd_growth = R(1.0);
     st->pd_age = 0u;
 }
@@ -131,9 +135,7 @@ IJC_COLD void ijc_rls_reset(ijc_rls_t *r, const real_t *theta0)
     }
     (void)project(&r->cfg, r->st.theta);
     for (i = 0; i < (uint32_t)(IJC_RLS_MAX * IJC_RLS_MAX); ++i) r->st.F[i] = R(0.0);
-    set_diag(r->st.F, n, r->cfg.sigma);
-    r->st.pd_growth = R(1.0);
-    r->st.pd_age = 0u;
+    cov_reset(&r->st, n, r->cfg.sigma);
     r->st.eps = R(0.0);
     r->st.n_updates = r->st.n_deadzone = r->st.n_rejected = 0u;
     r->st.n_projected = r->st.n_resets = 0u;
@@ -175,7 +177,7 @@ static real_t trace_of(const ijc_rls_cfg_t *c, const real_t *F, uint32_t n)
 real_t ijc_rls_trace(const ijc_rls_t *r)
 {
     if (!r || r->cfg.n < 1u || r->cfg.n > (uint32_t)IJC_RLS_MAX) return R(0.0);
-    return trace_of(&r->cfg, r->st.F, r->cfg.n);
+    return r->st.trace;         /* = trace_of(F), kept by every change of F */
 }
 
 IJC_COLD void ijc_rls_covariance(const ijc_rls_t *r, real_t *F)
@@ -448,15 +450,19 @@ uint32_t ijc_rls_commit(const ijc_rls_t *r, ijc_rls_state_t *st, const ijc_rls_u
             for (tries = 0; tries < 8 && trace_of(c, st->F, n) > c->trace_max; ++tries)
                 scale_cov(c, st, R(1.0) - R(2.0) * IJC_EPS);
             tr = trace_of(c, st->F, n);
-            if (tr > c->trace_max || !scaled_pd(c, st->F, n, tr))
+            if (tr > c->trace_max || !scaled_pd(c, st->F, n, tr)) {
                 cov_reset(st, n, c->reset_sigma);
+                tr = st->trace;
+            }
             st->pd_growth = R(1.0);   /* certified (or reset) just now */
             st->pd_age = 0u;
         } else {
             cov_reset(st, n, c->reset_sigma);
+            tr = st->trace;
         }
         flags |= IJC_RLS_COV_RESET;
     }
+    st->trace = tr;
     for (i = 0; i < n; ++i) st->theta[i] = u->th[i];
     if (flags & IJC_RLS_PROJECTED) ++st->n_projected;
     ++st->n_updates;

@@ -452,6 +452,8 @@ typedef struct {
     real_t   pd_growth;    /**< product of (lambda + s) / lambda since the last PD certificate [-]
                               (bounds the growth of cond F; certificate when > 2) */
     uint32_t pd_age;       /**< accepted updates since the last PD certificate or reset */
+    real_t   trace;        /**< trace of F exactly as trace_of sums it (kept by every change of F,
+                              so ijc_rls_trace costs O(1) for the U-D form too) */
 } ijc_rls_state_t;
 
 /** @brief Instance of the recursive least squares estimator: configuration, coefficients precomputed at init and state, all caller-owned (no allocation). */

@@ -41,9 +41,9 @@ INSN_BUDGET = {
     "insn_adapt_m1_max": 7500,        # adaptive model 1, N = 3 (11 parameters), worst step
     "insn_adapt_m2_max": 1400,        # adaptive model 2 (3 parameters), worst step
     "insn_adapt_m3_max": 3500,        # adaptive model 3, N = 3 (7 parameters), worst step
-    "insn_adapt_m1_mean": 5000,       # mean per step (issue-11 target)
-    "insn_adapt_m2_mean": 1200,       # mean per step (issue-11 target)
-    "insn_adapt_m3_mean": 2500,       # mean per step (issue-11 target)
+    "insn_adapt_m1_mean": 4200,       # mean per step (issue-21 target, U-D update in float)
+    "insn_adapt_m2_mean": 1050,       # mean per step (issue-21 target)
+    "insn_adapt_m3_mean": 2400,       # mean per step (issue-21 target)
     "insn_relay_max": 200,            # ijc_relay_step (autotune block), worst step of the counted run
     "load_pct_x100": 500,             # heaviest kind, 6 joints at 100 Hz, 168 MHz [0.01 %] (5 %)
 }
