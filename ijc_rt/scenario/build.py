@@ -270,6 +270,9 @@ def _schedule(s: Scenario, servos: Any, batch: int, q_d: np.ndarray) -> Any:
         raise ScenarioError("controller.schedule_time" if c.schedule == "time" else "payload.time",
                             c.schedule_time if c.schedule == "time" else s.payload.time,  # type: ignore[union-attr]
                             f"the switch would come after the run ({s.duration} s)", s.source)
+    if c.schedule_transfer == "reinit" and not hasattr(servos, "reinit"):
+        raise ScenarioError("controller.schedule_transfer", c.schedule_transfer, "a plain re-initialisation "
+                            "is a host-only comparison: use 'bumpless' on this target", s.source)
     om = c.schedule_omega_n if c.schedule_omega_n is not None else c.omega_n
     s2 = s2.replace(controller=c.replace(omega_n=np.array(om, float)))
     cfgs2, _ = servo_configs(s2, effective_inertia(s2, q_d))
