@@ -153,7 +153,7 @@ IJC_COLD ijc_err_t ijc_adapt_init(ijc_adapt_t *a, const ijc_adapt_cfg_t *c, real
     a->cfg.rls = rc;
     a->T = T;
     a->np = rc.n;
-    a->learn_n = (uint32_t)(c->learn_time / T + R(0.5));
+    a->learn_n = ijc_count(c->learn_time, T);
     if (c->learn_amp == R(0.0)) a->learn_n = 0u;
     a->a1 = a1;
     a->b0 = b0;

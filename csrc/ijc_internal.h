@@ -97,6 +97,18 @@ static inline real_t ijc_clamp(real_t x, real_t lo, real_t hi)
  * gives inf and underflow 0 (callers check), a non-finite x is returned as is */
 real_t ijc_exp(real_t x);
 
+/* A duration t >= 0 [s] as a count of periods T, rounded to nearest with ties
+ * up, the same way in float and double: a decimal tie (0.0025 s / 0.001 s =
+ * 2.5) is not representable, so q = t / T lands a few ulps either side of it,
+ * differently in each precision; a relative slack of 2^-20 (~1e-6, above
+ * float's few-ulp error, far below any meaningful fraction of a period) puts
+ * every such tie on the same side.  t / T must be below 4e9 (validated). */
+static inline uint32_t ijc_count(real_t t, real_t T)
+{
+    real_t q = t / T;
+    return (uint32_t)(q + R(0.5) + q * R(9.5367431640625e-7));
+}
+
 /* discretised SVF coefficients (shared by ijc_svf_validate and ijc_svf_init) */
 typedef struct {
     real_t Ad[2][2], Bd[2], Cd[3][2], Dd[3];

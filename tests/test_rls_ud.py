@@ -188,3 +188,31 @@ def test_tiny_period_is_blamed_on_the_period(precision, T):
         ServoConfig(T=T).validate(precision)
     assert ei.value.code == Err.T and ei.value.field == "T"
     ServoConfig(T=1e-9, svf=ServoConfig().svf.__class__(wn=1e3)).validate(precision)   # the edge passes
+
+
+def test_learning_count_rounds_the_same_in_both_precisions():
+    """learn_n = learn_time / T rounded to nearest, ties up, identical in float and double on a
+    4000-pair decimal grid (was: 213 pairs differ, each a decimal tie such as 0.0025 s / 1 ms)
+    and equal to the exact decimal quotient rounded half up (fractions.Fraction)."""
+    import math
+    from fractions import Fraction
+
+    from ijc_rt.core._lib import backend
+
+    def learn_n(p: str, lt: float, T: float) -> int:
+        be = backend(p)
+        c = be.ffi.new("ijc_adapt_cfg_t *")
+        be.lib.ijc_adapt_cfg_default(c)
+        AdaptiveConfig(learn_amp=1.0, learn_time=lt).fill(c)
+        a = be.ffi.new("ijc_adapt_t *")
+        assert be.lib.ijc_adapt_init(a, c, T) == 0
+        return int(a.learn_n)
+
+    Ts = ["0.001", "0.002", "0.0025", "0.004", "0.005", "0.008", "0.01", "0.02", "0.025", "0.05"]
+    for k in range(1, 401):
+        lt = Fraction(k, 2000)
+        for Ts_ in Ts:
+            T = Fraction(Ts_)
+            want = math.floor(lt / T + Fraction(1, 2))
+            got = {p: learn_n(p, float(lt), float(T)) for p in ("double", "float")}
+            assert got["double"] == got["float"] == want, (float(lt), Ts_, got, want)
