@@ -3,7 +3,7 @@
  * initial estimate, PRBS learning signal, control law T4.3.10. */
 #include "ijc_internal.h"
 
-void ijc_adapt_cfg_default(ijc_adapt_cfg_t *c)
+IJC_COLD void ijc_adapt_cfg_default(ijc_adapt_cfg_t *c)
 {
     if (!c) return;
     c->model = IJC_AD_MODEL2;
@@ -33,7 +33,7 @@ void ijc_adapt_cfg_default(ijc_adapt_cfg_t *c)
     c->learn_closed = false;
 }
 
-uint32_t ijc_adapt_nparams(ijc_ad_model_t model, uint32_t N, uint32_t joint)
+IJC_COLD uint32_t ijc_adapt_nparams(ijc_ad_model_t model, uint32_t N, uint32_t joint)
 {
     (void)joint;
     switch (model) {
@@ -53,7 +53,7 @@ static real_t one_minus_exp_over(real_t x)
     return (R(1.0) - ijc_exp(-x)) / x;
 }
 
-void ijc_adapt_crude(const ijc_adapt_cfg_t *c, real_t T, real_t *a1, real_t *b0)
+IJC_COLD void ijc_adapt_crude(const ijc_adapt_cfg_t *c, real_t T, real_t *a1, real_t *b0)
 {
     real_t alpha, beta;
     if (!c) return;
@@ -81,14 +81,14 @@ static void b0_interval(const ijc_adapt_cfg_t *c, real_t b0c, real_t *lo, real_t
     }
 }
 
-static ijc_err_t validate_and_rls(const ijc_adapt_cfg_t *c, real_t T, ijc_rls_cfg_t *rc,
+IJC_COLD static ijc_err_t validate_and_rls(const ijc_adapt_cfg_t *c, real_t T, ijc_rls_cfg_t *rc,
                                   real_t *a1, real_t *b0)
 {
     uint32_t np;
     real_t lo, hi;
     ijc_err_t e;
     if (!c) return IJC_E_NULL;
-    if (!ijc_pos_finite(T)) return IJC_E_T;
+    if (!ijc_period_ok(T)) return IJC_E_T;
     if (!model_known(c->model)) return IJC_E_AD_MODEL;
     if (c->n_joints < 1u || c->n_joints > (uint32_t)IJC_MAX_JOINTS) return IJC_E_AD_NJOINTS;
     if (c->joint >= c->n_joints) return IJC_E_AD_JOINT;
@@ -125,7 +125,7 @@ static ijc_err_t validate_and_rls(const ijc_adapt_cfg_t *c, real_t T, ijc_rls_cf
     return e;
 }
 
-real_t ijc_adapt_b0_floor(const ijc_adapt_cfg_t *c, real_t T)
+IJC_COLD real_t ijc_adapt_b0_floor(const ijc_adapt_cfg_t *c, real_t T)
 {
     real_t a1 = R(0.0), b0 = R(0.0), lo, hi;
     if (c->init == IJC_AD_INIT_DRIVE) ijc_adapt_crude(c, T, &a1, &b0);
@@ -133,14 +133,14 @@ real_t ijc_adapt_b0_floor(const ijc_adapt_cfg_t *c, real_t T)
     return lo;
 }
 
-ijc_err_t ijc_adapt_validate(const ijc_adapt_cfg_t *c, real_t T)
+IJC_COLD ijc_err_t ijc_adapt_validate(const ijc_adapt_cfg_t *c, real_t T)
 {
     ijc_rls_cfg_t rc;
     real_t a1, b0;
     return validate_and_rls(c, T, &rc, &a1, &b0);
 }
 
-ijc_err_t ijc_adapt_init(ijc_adapt_t *a, const ijc_adapt_cfg_t *c, real_t T)
+IJC_COLD ijc_err_t ijc_adapt_init(ijc_adapt_t *a, const ijc_adapt_cfg_t *c, real_t T)
 {
     ijc_rls_cfg_t rc;
     real_t a1, b0, th[IJC_RLS_MAX];
@@ -153,7 +153,7 @@ ijc_err_t ijc_adapt_init(ijc_adapt_t *a, const ijc_adapt_cfg_t *c, real_t T)
     a->cfg.rls = rc;
     a->T = T;
     a->np = rc.n;
-    a->learn_n = (uint32_t)(c->learn_time / T + R(0.5));
+    a->learn_n = ijc_count(c->learn_time, T);
     if (c->learn_amp == R(0.0)) a->learn_n = 0u;
     a->a1 = a1;
     a->b0 = b0;
@@ -170,7 +170,7 @@ ijc_err_t ijc_adapt_init(ijc_adapt_t *a, const ijc_adapt_cfg_t *c, real_t T)
     return IJC_OK;
 }
 
-void ijc_adapt_reset(ijc_adapt_t *a)
+IJC_COLD void ijc_adapt_reset(ijc_adapt_t *a)
 {
     uint32_t i;
     if (!a) return;
@@ -320,7 +320,7 @@ uint32_t ijc_adapt_commit(ijc_adapt_t *a, const ijc_adapt_upd_t *upd, real_t u_s
     return f;
 }
 
-bool ijc_adapt_state_finite(const ijc_adapt_t *a, const ijc_adapt_state_t *st)
+IJC_COLD bool ijc_adapt_state_finite(const ijc_adapt_t *a, const ijc_adapt_state_t *st)
 {
     uint32_t i;
     if (!a || !st) return false;

@@ -1,7 +1,7 @@
 /* ijc_pi.c -- discrete PI K (1 + s Ti)/s with anti-windup. */
 #include "ijc_internal.h"
 
-void ijc_pi_cfg_default(ijc_pi_cfg_t *cfg)
+IJC_COLD void ijc_pi_cfg_default(ijc_pi_cfg_t *cfg)
 {
     if (!cfg) return;
     cfg->K = R(1.0);
@@ -15,10 +15,10 @@ void ijc_pi_cfg_default(ijc_pi_cfg_t *cfg)
     cfg->u_max = R(1.0);
 }
 
-ijc_err_t ijc_pi_validate(const ijc_pi_cfg_t *cfg)
+IJC_COLD ijc_err_t ijc_pi_validate(const ijc_pi_cfg_t *cfg)
 {
     if (!cfg) return IJC_E_NULL;
-    if (!ijc_pos_finite(cfg->T)) return IJC_E_T;
+    if (!ijc_period_ok(cfg->T)) return IJC_E_T;
     if (!ijc_pos_finite(cfg->K)) return IJC_E_PI_K;
     if (!ijc_nonneg_finite(cfg->Ti)) return IJC_E_PI_TI;
     if (cfg->disc != IJC_DISC_TUSTIN && cfg->disc != IJC_DISC_BACKWARD_EULER)
@@ -43,12 +43,14 @@ ijc_err_t ijc_pi_validate(const ijc_pi_cfg_t *cfg)
     return IJC_OK;
 }
 
-ijc_err_t ijc_pi_init(ijc_pi_t *pi, const ijc_pi_cfg_t *cfg)
+IJC_COLD ijc_err_t ijc_pi_init(ijc_pi_t *pi, const ijc_pi_cfg_t *cfg)
 {
     ijc_err_t e;
     if (!pi || !cfg) return IJC_E_NULL;
+    pi->ok = false;
     e = ijc_pi_validate(cfg);
     if (e != IJC_OK) return e;
+    pi->ok = true;
     pi->cfg = *cfg;
     pi->kp = cfg->K * cfg->Ti;
     pi->ki = (cfg->disc == IJC_DISC_TUSTIN) ? cfg->K * cfg->T * R(0.5) : cfg->K * cfg->T;
@@ -57,7 +59,7 @@ ijc_err_t ijc_pi_init(ijc_pi_t *pi, const ijc_pi_cfg_t *cfg)
     return IJC_OK;
 }
 
-void ijc_pi_reset(ijc_pi_t *pi, real_t I0)
+IJC_COLD void ijc_pi_reset(ijc_pi_t *pi, real_t I0)
 {
     if (!pi) return;
     if (!ijc_finite(I0)) I0 = R(0.0);
@@ -74,17 +76,20 @@ static inline real_t pi_increment(const ijc_pi_t *pi, const ijc_pi_state_t *st, 
 
 real_t ijc_pi_output(const ijc_pi_t *pi, const ijc_pi_state_t *st, real_t e)
 {
+    if (!pi || !st || !pi->ok) return R(0.0);
     return pi->kp * e + st->I + pi_increment(pi, st, e);
 }
 
 void ijc_pi_update(const ijc_pi_t *pi, ijc_pi_state_t *st, real_t e,
                    real_t u, real_t u_sat, int inhibit)
 {
-    real_t inc = pi_increment(pi, st, e);
-    real_t d = u_sat - u;                         /* < 0: limited from above */
-    int dir = (d < R(0.0)) ? 1 : ((d > R(0.0)) ? -1 : 0);
+    real_t inc, d, In;
+    int dir;
     bool freeze = false;
-    real_t In;
+    if (!pi || !st || !pi->ok) return;            /* not initialised: nothing to update */
+    inc = pi_increment(pi, st, e);
+    d = u_sat - u;                                /* < 0: limited from above */
+    dir = (d < R(0.0)) ? 1 : ((d > R(0.0)) ? -1 : 0);
     if (pi->cfg.aw == IJC_AW_CLAMP)
         freeze = (dir > 0 && inc > R(0.0)) || (dir < 0 && inc < R(0.0));
     if ((inhibit > 0 && inc > R(0.0)) || (inhibit < 0 && inc < R(0.0)))
@@ -103,6 +108,10 @@ real_t ijc_pi_step(ijc_pi_t *pi, real_t e, uint32_t *flags)
     uint32_t f = 0u;
     real_t u, y;
     ijc_pi_state_t next;
+    if (!pi || !pi->ok) {                         /* not initialised: the safe output 0 */
+        if (flags) *flags = IJC_SAT_FAULT;
+        return R(0.0);
+    }
     if (!ijc_finite(e)) {
         if (flags) *flags = IJC_SAT_FAULT;
         return pi->st.u_prev;
@@ -124,7 +133,7 @@ real_t ijc_pi_step(ijc_pi_t *pi, real_t e, uint32_t *flags)
     return y;
 }
 
-void ijc_pi_run(ijc_pi_t *pi, const real_t *e, real_t *u, uint32_t *flags, size_t n)
+IJC_COLD void ijc_pi_run(ijc_pi_t *pi, const real_t *e, real_t *u, uint32_t *flags, size_t n)
 {
     size_t k;
     if (!pi || !e || !u) return;

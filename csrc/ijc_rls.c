@@ -5,7 +5,7 @@
 
 typedef char ijc_check_rls_max[(IJC_RLS_MAX >= 1 && IJC_RLS_MAX <= 64) ? 1 : -1];
 
-void ijc_rls_cfg_default(ijc_rls_cfg_t *c)
+IJC_COLD void ijc_rls_cfg_default(ijc_rls_cfg_t *c)
 {
     if (!c) return;
     c->n = 3u;
@@ -26,7 +26,7 @@ void ijc_rls_cfg_default(ijc_rls_cfg_t *c)
 #endif
 }
 
-ijc_err_t ijc_rls_validate(const ijc_rls_cfg_t *c)
+IJC_COLD ijc_err_t ijc_rls_validate(const ijc_rls_cfg_t *c)
 {
     real_t smax;
     if (!c) return IJC_E_NULL;
@@ -86,7 +86,11 @@ static real_t pd_growth_max(uint32_t n)
 /* F = s I: positive definite by construction (no certificate pending) */
 static void cov_reset(ijc_rls_state_t *st, uint32_t n, real_t s)
 {
+    uint32_t i;
+    real_t t = R(0.0);
     set_diag(st->F, n, s);
+    for (i = 0; i < n; ++i) t += s;        /* = trace_of for either form (UD: s * 1) */
+    st->trace = t;
     st->pd_growth = R(1.0);
     st->pd_age = 0u;
 }
@@ -101,7 +105,7 @@ static bool project(const ijc_rls_cfg_t *c, real_t *theta)
     return false;
 }
 
-ijc_err_t ijc_rls_init(ijc_rls_t *r, const ijc_rls_cfg_t *c, const real_t *theta0)
+IJC_COLD ijc_err_t ijc_rls_init(ijc_rls_t *r, const ijc_rls_cfg_t *c, const real_t *theta0)
 {
     ijc_err_t e;
     uint32_t i;
@@ -118,7 +122,7 @@ ijc_err_t ijc_rls_init(ijc_rls_t *r, const ijc_rls_cfg_t *c, const real_t *theta
     return IJC_OK;
 }
 
-void ijc_rls_reset(ijc_rls_t *r, const real_t *theta0)
+IJC_COLD void ijc_rls_reset(ijc_rls_t *r, const real_t *theta0)
 {
     uint32_t i, n;
     if (!r) return;
@@ -131,15 +135,13 @@ void ijc_rls_reset(ijc_rls_t *r, const real_t *theta0)
     }
     (void)project(&r->cfg, r->st.theta);
     for (i = 0; i < (uint32_t)(IJC_RLS_MAX * IJC_RLS_MAX); ++i) r->st.F[i] = R(0.0);
-    set_diag(r->st.F, n, r->cfg.sigma);
-    r->st.pd_growth = R(1.0);
-    r->st.pd_age = 0u;
+    cov_reset(&r->st, n, r->cfg.sigma);
     r->st.eps = R(0.0);
     r->st.n_updates = r->st.n_deadzone = r->st.n_rejected = 0u;
     r->st.n_projected = r->st.n_resets = 0u;
 }
 
-real_t ijc_rls_predict(const ijc_rls_t *r, const real_t *phi)
+IJC_COLD real_t ijc_rls_predict(const ijc_rls_t *r, const real_t *phi)
 {
     uint32_t i;
     real_t s = R(0.0);
@@ -175,10 +177,10 @@ static real_t trace_of(const ijc_rls_cfg_t *c, const real_t *F, uint32_t n)
 real_t ijc_rls_trace(const ijc_rls_t *r)
 {
     if (!r || r->cfg.n < 1u || r->cfg.n > (uint32_t)IJC_RLS_MAX) return R(0.0);
-    return trace_of(&r->cfg, r->st.F, r->cfg.n);
+    return r->st.trace;         /* = trace_of(F), kept by every change of F */
 }
 
-void ijc_rls_covariance(const ijc_rls_t *r, real_t *F)
+IJC_COLD void ijc_rls_covariance(const ijc_rls_t *r, real_t *F)
 {
     uint32_t i, j, k, n;
     const real_t *S;
@@ -394,7 +396,7 @@ static bool ud_update(const ijc_rls_cfg_t *c, ijc_rls_state_t *st, const ijc_rls
 }
 
 /* F *= f (UD: D *= f, U unchanged) */
-static void scale_cov(const ijc_rls_cfg_t *c, ijc_rls_state_t *st, real_t f)
+IJC_COLD static void scale_cov(const ijc_rls_cfg_t *c, ijc_rls_state_t *st, real_t f)
 {
     uint32_t i, n = c->n;
     if (c->fact == IJC_RLS_FACT_UD)
@@ -404,7 +406,7 @@ static void scale_cov(const ijc_rls_cfg_t *c, ijc_rls_state_t *st, real_t f)
 }
 
 /* after a scaling: FULL re-certified; UD positive definite while every d_j > 0 */
-static bool scaled_pd(const ijc_rls_cfg_t *c, const real_t *F, uint32_t n, real_t tr)
+IJC_COLD static bool scaled_pd(const ijc_rls_cfg_t *c, const real_t *F, uint32_t n, real_t tr)
 {
     uint32_t j;
     if (c->fact != IJC_RLS_FACT_UD) return chol_pd(F, n, tr);
@@ -448,15 +450,19 @@ uint32_t ijc_rls_commit(const ijc_rls_t *r, ijc_rls_state_t *st, const ijc_rls_u
             for (tries = 0; tries < 8 && trace_of(c, st->F, n) > c->trace_max; ++tries)
                 scale_cov(c, st, R(1.0) - R(2.0) * IJC_EPS);
             tr = trace_of(c, st->F, n);
-            if (tr > c->trace_max || !scaled_pd(c, st->F, n, tr))
+            if (tr > c->trace_max || !scaled_pd(c, st->F, n, tr)) {
                 cov_reset(st, n, c->reset_sigma);
+                tr = st->trace;
+            }
             st->pd_growth = R(1.0);   /* certified (or reset) just now */
             st->pd_age = 0u;
         } else {
             cov_reset(st, n, c->reset_sigma);
+            tr = st->trace;
         }
         flags |= IJC_RLS_COV_RESET;
     }
+    st->trace = tr;
     for (i = 0; i < n; ++i) st->theta[i] = u->th[i];
     if (flags & IJC_RLS_PROJECTED) ++st->n_projected;
     ++st->n_updates;
@@ -464,7 +470,7 @@ uint32_t ijc_rls_commit(const ijc_rls_t *r, ijc_rls_state_t *st, const ijc_rls_u
     return flags;
 }
 
-uint32_t ijc_rls_apply(const ijc_rls_t *r, ijc_rls_state_t *st, const real_t *phi, real_t y)
+IJC_COLD uint32_t ijc_rls_apply(const ijc_rls_t *r, ijc_rls_state_t *st, const real_t *phi, real_t y)
 {
     ijc_rls_upd_t u;
     (void)ijc_rls_prepare(r, st, phi, y, &u);
@@ -473,7 +479,7 @@ uint32_t ijc_rls_apply(const ijc_rls_t *r, ijc_rls_state_t *st, const real_t *ph
     return ijc_rls_commit(r, st, &u);
 }
 
-uint32_t ijc_rls_update(ijc_rls_t *r, const real_t *phi, real_t y, real_t *eps)
+IJC_COLD uint32_t ijc_rls_update(ijc_rls_t *r, const real_t *phi, real_t y, real_t *eps)
 {
     uint32_t f;
     if (!r) return IJC_RLS_REJECTED;
@@ -482,7 +488,7 @@ uint32_t ijc_rls_update(ijc_rls_t *r, const real_t *phi, real_t y, real_t *eps)
     return f;
 }
 
-size_t ijc_rls_run(ijc_rls_t *r, const real_t *phi, const real_t *y, size_t m,
+IJC_COLD size_t ijc_rls_run(ijc_rls_t *r, const real_t *phi, const real_t *y, size_t m,
                    real_t *eps, uint32_t *flags, real_t *theta_hist)
 {
     size_t k, rej = 0;

@@ -55,7 +55,7 @@ typedef double real_t;
 typedef enum {
     IJC_OK = 0,
     IJC_E_NULL = 1,          /**< a pointer argument is NULL */
-    IJC_E_T = 2,             /**< sample period T: must be finite and > 0 */
+    IJC_E_T = 2,             /**< sample period T: must be finite and >= IJC_T_MIN (1e-9 s) */
     /* saturation block */
     IJC_E_SAT_LIMITS = 10,   /**< lo/hi: must be finite with lo < hi */
     IJC_E_SAT_RATE = 11,     /**< rate: must be finite and >= 0 */
@@ -126,6 +126,21 @@ typedef enum {
     IJC_E_AD_LEARN_TIME = 94,/**< learn_time: must be finite and >= 0 */
     IJC_E_AD_LEARN_HOLD = 95,/**< learn_hold: must be >= 1 sample */
     IJC_E_AD_STORAGE = 96,   /**< scheme ADAPTIVE: no ijc_adapt_t attached (ijc_servo_attach_adaptive) */
+    /* antagonistic variable-stiffness block (ijc_vsa_*) */
+    IJC_E_VSA_LAW = 200,       /**< law: unknown spring law */
+    IJC_E_VSA_K = 201,         /**< k: spring torque scale must be finite and > 0 */
+    IJC_E_VSA_A = 202,         /**< a: spring shape constant must be finite and > 0 */
+    IJC_E_VSA_DEFL = 203,      /**< defl_max: deflection limit must be finite and > 0 */
+    IJC_E_VSA_PRESET_MAX = 204, /**< preset_max: must be finite with 0 <= preset_max <= defl_max */
+    IJC_E_VSA_GEAR = 205,      /**< gear: must be finite and > 0 */
+    IJC_E_VSA_CMD = 206,       /**< cmd: unknown command kind */
+    IJC_E_VSA_COEFF = 207,     /**< k, a, defl_max: the largest stiffness or spring torque
+                                (at the deflection limit) is not finite */
+    IJC_E_VSA_STIFFNESS = 210, /**< requested stiffness outside [sigma_min, sigma_max]: refused */
+    IJC_E_VSA_PRESET = 211,    /**< requested preset outside [0, preset_max]: refused */
+    IJC_E_VSA_DEFLECTION = 212, /**< |q - qbar| + p > defl_max: beyond the spring travel */
+    IJC_E_VSA_INPUT = 213,     /**< a non-finite argument or result */
+    IJC_E_VSA_UNINIT = 214,    /**< the block was not initialised with a valid config */
     IJC_E_RLS_FACT = 98,     /**< fact: unknown RLS covariance factorisation (FULL, UD) */
     IJC_E_RELAY_D = 220,     /**< d: relay amplitude must be finite and > 0 */
     IJC_E_RELAY_LIMIT = 221, /**< bias/u_max: finite, u_max > 0 and |bias| + d <= u_max */
@@ -160,6 +175,7 @@ typedef struct {
     ijc_sat_cfg_t   cfg;   /**< configuration, copied at init */
     real_t          dmax;   /**< rate * T: largest step per sample [unit] */
     ijc_sat_state_t st;   /**< run-time state */
+    bool            ok;   /**< init succeeded (a step of an uninitialised block faults) */
 } ijc_sat_t;
 
 /* Saturation flags (ijc_sat_step *flags, bit-or of): */
@@ -234,6 +250,7 @@ typedef struct {
     real_t         ki;   /**< K*T/2 (Tustin) or K*T [output/input] */
     real_t         kt;   /**< T/Tt (back-calculation gain), 0 otherwise */
     ijc_pi_state_t st;   /**< run-time state */
+    bool           ok;   /**< init succeeded (a step of an uninitialised block faults) */
 } ijc_pi_t;
 
 void      ijc_pi_cfg_default(ijc_pi_cfg_t *cfg);  /**< K=1, Ti=0, T=0.01, Tustin, clamp, Tt=0.1, no limits */
@@ -308,6 +325,7 @@ typedef struct {
     real_t          Dd[3];   /**< Dd */
     real_t          xss[2];     /**< steady state per unit constant input */
     ijc_svf_state_t st;   /**< run-time state */
+    bool            ok;   /**< init succeeded (a step of an uninitialised block faults) */
 } ijc_svf_t;
 
 void      ijc_svf_cfg_default(ijc_svf_cfg_t *cfg);  /**< wn=100 rad/s, zeta=0.7, T=0.01, Tustin, position */
@@ -434,6 +452,8 @@ typedef struct {
     real_t   pd_growth;    /**< product of (lambda + s) / lambda since the last PD certificate [-]
                               (bounds the growth of cond F; certificate when > 2) */
     uint32_t pd_age;       /**< accepted updates since the last PD certificate or reset */
+    real_t   trace;        /**< trace of F exactly as trace_of sums it (kept by every change of F,
+                              so ijc_rls_trace costs O(1) for the U-D form too) */
 } ijc_rls_state_t;
 
 /** @brief Instance of the recursive least squares estimator: configuration, coefficients precomputed at init and state, all caller-owned (no allocation). */
@@ -896,21 +916,7 @@ void      ijc_servo_reset_batch(ijc_servo_t *s, size_t n, const real_t *pos0);
 typedef enum { IJC_VSA_LAW_SINH = 0, IJC_VSA_LAW_EXP = 1 } ijc_vsa_law_t;
 typedef enum { IJC_VSA_CMD_PRESET = 0, IJC_VSA_CMD_STIFFNESS = 1 } ijc_vsa_cmd_t;
 
-/* ijc_err_t values of this block (a range of their own) */
-#define IJC_E_VSA_LAW        200  /**< law: unknown spring law */
-#define IJC_E_VSA_K          201  /**< k: spring torque scale must be finite and > 0 */
-#define IJC_E_VSA_A          202  /**< a: spring shape constant must be finite and > 0 */
-#define IJC_E_VSA_DEFL       203  /**< defl_max: deflection limit must be finite and > 0 */
-#define IJC_E_VSA_PRESET_MAX 204  /**< preset_max: must be finite with 0 <= preset_max <= defl_max */
-#define IJC_E_VSA_GEAR       205  /**< gear: must be finite and > 0 */
-#define IJC_E_VSA_CMD        206  /**< cmd: unknown command kind */
-#define IJC_E_VSA_COEFF      207  /**< k, a, defl_max: the largest stiffness or spring torque
-                                     (at the deflection limit) is not finite */
-#define IJC_E_VSA_STIFFNESS  210  /**< requested stiffness outside [sigma_min, sigma_max]: refused */
-#define IJC_E_VSA_PRESET     211  /**< requested preset outside [0, preset_max]: refused */
-#define IJC_E_VSA_DEFLECTION 212  /**< |q - qbar| + p > defl_max: beyond the spring travel */
-#define IJC_E_VSA_INPUT      213  /**< a non-finite argument or result */
-#define IJC_E_VSA_UNINIT     214  /**< the block was not initialised with a valid config */
+/* ijc_err_t values of this block: IJC_E_VSA_* (200-214) in the ijc_err_t enum above */
 
 /* ijc_vsa_step flags (bit-or of): */
 #define IJC_VSA_LO     0x1u   /**< preset/stiffness request below its range: clamped up */

@@ -1,7 +1,7 @@
 /* ijc_sat.c -- saturation block with optional rate limit. */
 #include "ijc_internal.h"
 
-void ijc_sat_cfg_default(ijc_sat_cfg_t *cfg)
+IJC_COLD void ijc_sat_cfg_default(ijc_sat_cfg_t *cfg)
 {
     if (!cfg) return;
     cfg->enabled = false;
@@ -10,7 +10,7 @@ void ijc_sat_cfg_default(ijc_sat_cfg_t *cfg)
     cfg->rate = R(0.0);
 }
 
-ijc_err_t ijc_sat_validate(const ijc_sat_cfg_t *cfg)
+IJC_COLD ijc_err_t ijc_sat_validate(const ijc_sat_cfg_t *cfg)
 {
     if (!cfg) return IJC_E_NULL;
     if (!cfg->enabled) return IJC_OK;
@@ -20,20 +20,22 @@ ijc_err_t ijc_sat_validate(const ijc_sat_cfg_t *cfg)
     return IJC_OK;
 }
 
-ijc_err_t ijc_sat_init(ijc_sat_t *s, const ijc_sat_cfg_t *cfg, real_t T)
+IJC_COLD ijc_err_t ijc_sat_init(ijc_sat_t *s, const ijc_sat_cfg_t *cfg, real_t T)
 {
     ijc_err_t e;
     if (!s || !cfg) return IJC_E_NULL;
-    if (!ijc_pos_finite(T)) return IJC_E_T;
+    s->ok = false;
+    if (!ijc_period_ok(T)) return IJC_E_T;
     e = ijc_sat_validate(cfg);
     if (e != IJC_OK) return e;
     s->cfg = *cfg;
     s->dmax = cfg->rate * T;
+    s->ok = true;
     ijc_sat_reset(s, R(0.0));
     return IJC_OK;
 }
 
-void ijc_sat_reset(ijc_sat_t *s, real_t y0)
+IJC_COLD void ijc_sat_reset(ijc_sat_t *s, real_t y0)
 {
     if (!s) return;
     /* finiteness first, then the clamp: a non-finite y0 must not leave a
@@ -47,6 +49,10 @@ real_t ijc_sat_apply(const ijc_sat_t *s, ijc_sat_state_t *st, real_t x, uint32_t
 {
     uint32_t f = 0u;
     real_t y = x;
+    if (!s || !st || !s->ok) {       /* not initialised: the safe output 0 */
+        if (flags) *flags = IJC_SAT_FAULT;
+        return R(0.0);
+    }
     if (!ijc_finite(x)) {            /* never propagate NaN/Inf: hold */
         if (flags) *flags = IJC_SAT_FAULT;
         return st->y_prev;
@@ -71,10 +77,10 @@ real_t ijc_sat_apply(const ijc_sat_t *s, ijc_sat_state_t *st, real_t x, uint32_t
 
 real_t ijc_sat_step(ijc_sat_t *s, real_t x, uint32_t *flags)
 {
-    return ijc_sat_apply(s, &s->st, x, flags);
+    return ijc_sat_apply(s, s ? &s->st : NULL, x, flags);
 }
 
-void ijc_sat_run(ijc_sat_t *s, const real_t *x, real_t *y, uint32_t *flags, size_t n)
+IJC_COLD void ijc_sat_run(ijc_sat_t *s, const real_t *x, real_t *y, uint32_t *flags, size_t n)
 {
     size_t k;
     if (!s || !x || !y) return;

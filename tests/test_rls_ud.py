@@ -136,11 +136,14 @@ def _measure(exp: str, variant: str, precision: str) -> tuple[list[int], list[fl
 
 
 RUNS = [(exp, v) for exp in ("5.2", "5.3", "5.4.1", "5.4.2") for v in _variants(exp)]
-# Float tracking errors that differ from double by more than 5 % (measured, docs/decisions.md
-# "issue 21"): model 2 on 5.2 joint 3 (1.83 vs 1.99 mm: the same with either factorisation, so
-# not the estimator's covariance) and model 1 on 5.3 joints 1-2 (3.67/2.98 vs 3.38/2.65 mrad).
-# They are held to their measured spread + margin instead.
-KNOWN_SPREAD = {("5.2", "control2"): 0.10, ("5.3", "control1"): 0.13}
+# Tolerances (measured, docs/decisions.md "issue 21"): 5 % where the float build is as stable as
+# double.  Model 1 (control1*) in float is sensitive at the rounding level itself: its max
+# joint-1 error on 5.2 moves 3.10-4.38 mrad when the crude inertia is perturbed by one float ulp
+# (init_J_scale 1 +- 1.2e-7; double moves < 1 %), so it is held to 30 %.  Model 2 on 5.2
+# joint 3 differs systematically (1.83 vs 1.99 mm, the same with either factorisation and
+# under those perturbations: not the covariance; cause not found): 10 %.
+KNOWN_SPREAD = {("5.2", "control2"): 0.10}
+MODEL1_SPREAD = 0.30
 
 
 @pytest.mark.parametrize("exp,variant", RUNS)
@@ -154,7 +157,7 @@ def test_thesis_run_float_resets_and_errors_match_double(exp, variant):
     assert all(f <= d + 2 for f, d in zip(rf, rd)), (rf, rd)
     gear = np.asarray(TR.scenario(exp, variant).drives.gear, float)
     count = 2 * np.pi / 4096 / gear
-    tol = KNOWN_SPREAD.get((exp, variant), 0.05)
+    tol = MODEL1_SPREAD if variant.startswith("control1") else KNOWN_SPREAD.get((exp, variant), 0.05)
     for j in range(3):
         assert abs(ef[j] - ed[j]) <= tol * ed[j] + count[j], (j, ef[j], ed[j])
 
@@ -172,3 +175,44 @@ def test_every_thesis_claim_has_the_same_verdict_in_float_and_double():
                for p in ("double", "float")}
     assert got["double"] == expected
     assert got["float"] == expected
+
+
+@pytest.mark.parametrize("precision,T", [("double", 1e-310), ("float", 1e-45), ("double", 5e-10),
+                                         ("float", 5e-10)])
+def test_tiny_period_is_blamed_on_the_period(precision, T):
+    """T = 1e-310 (double) or 1e-45 (float) once failed as 'svf.wn below Nyquist' (wn^2 T^2
+    underflows): the period's own domain, T >= 1e-9 s, now catches it first."""
+    from ijc_rt.core.config import ServoConfig
+    from ijc_rt.core.constants import Err
+    with pytest.raises(IjcConfigError) as ei:
+        ServoConfig(T=T).validate(precision)
+    assert ei.value.code == Err.T and ei.value.field == "T"
+    ServoConfig(T=1e-9, svf=ServoConfig().svf.__class__(wn=1e3)).validate(precision)   # the edge passes
+
+
+def test_learning_count_rounds_the_same_in_both_precisions():
+    """learn_n = learn_time / T rounded to nearest, ties up, identical in float and double on a
+    4000-pair decimal grid (was: 213 pairs differ, each a decimal tie such as 0.0025 s / 1 ms)
+    and equal to the exact decimal quotient rounded half up (fractions.Fraction)."""
+    import math
+    from fractions import Fraction
+
+    from ijc_rt.core._lib import backend
+
+    def learn_n(p: str, lt: float, T: float) -> int:
+        be = backend(p)
+        c = be.ffi.new("ijc_adapt_cfg_t *")
+        be.lib.ijc_adapt_cfg_default(c)
+        AdaptiveConfig(learn_amp=1.0, learn_time=lt).fill(c)
+        a = be.ffi.new("ijc_adapt_t *")
+        assert be.lib.ijc_adapt_init(a, c, T) == 0
+        return int(a.learn_n)
+
+    Ts = ["0.001", "0.002", "0.0025", "0.004", "0.005", "0.008", "0.01", "0.02", "0.025", "0.05"]
+    for k in range(1, 401):
+        lt = Fraction(k, 2000)
+        for Ts_ in Ts:
+            T = Fraction(Ts_)
+            want = math.floor(lt / T + Fraction(1, 2))
+            got = {p: learn_n(p, float(lt), float(T)) for p in ("double", "float")}
+            assert got["double"] == got["float"] == want, (float(lt), Ts_, got, want)
