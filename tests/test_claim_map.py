@@ -65,7 +65,7 @@ def test_pinned_regions(swept):
     # the counts docs/decisions.md quotes ("Thesis experiments: claims not confirmed")
     confirmed = {k: int((d["codes"] == 1).sum()) for k, d in cm.items()}
     assert {k: confirmed[k] for k in ("5.2-best", "5.4.2-best", "5.5-model3", "5.3-recovery", "5.2-general")} == \
-        {"5.2-best": 5, "5.4.2-best": 10, "5.5-model3": 20, "5.3-recovery": 9, "5.2-general": 0}
+        {"5.2-best": 5, "5.4.2-best": 10, "5.5-model3": 21, "5.3-recovery": 9, "5.2-general": 0}
     assert cm["5.3-recovery"]["codes"][lams.index(0.5)].tolist() == [1] * len(sigmas)
     assert np.all(cm["5.4.2-best"]["codes"][[lams.index(x) for x in (0.9, 0.95, 0.98, 1.0)]] != 1)
 

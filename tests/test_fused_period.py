@@ -186,7 +186,9 @@ def test_shipped_scenario_metrics_are_unchanged_by_the_fused_path(name: str, var
     with warnings.catch_warnings(record=True) as w_auto:
         warnings.simplefilter("always")
         auto = sc.run(s, progress=False)
-    assert auto.log.path == EXPECTED_PATH.get(name, "fused")
+    # a gain schedule switches gains from Python at one period (ServoBank.set_gains / reinit)
+    scheduled = name == "gain_schedule" and variant != "unscheduled"
+    assert auto.log.path == ("reference" if scheduled else EXPECTED_PATH.get(name, "fused"))
     assert repr(ref.metrics) == repr(auto.metrics)        # repr: NaN entries compare equal
     assert ref.cartesian_max_err == auto.cartesian_max_err
     assert [str(x.message) for x in w_ref] == [str(x.message) for x in w_auto]

@@ -84,7 +84,11 @@ def content_hash(tab: pa.Table) -> str:
     change of data."""
     h = hashlib.sha256()
     for name, col in zip(tab.column_names, tab.columns):
-        h.update(json.dumps([name, str(col.type), tab.num_rows]).encode())
+        # a list column's item field is named 'item' in memory and 'element' once read back from
+        # Parquet: hash the value type, not the field name
+        kind = f"list<{col.type.value_type}>" if pa.types.is_list(col.type) or pa.types.is_large_list(col.type) \
+            else str(col.type)
+        h.update(json.dumps([name, kind, tab.num_rows]).encode())
         if pa.types.is_integer(col.type) or pa.types.is_floating(col.type) or pa.types.is_boolean(col.type):
             h.update(col.is_null().to_numpy(zero_copy_only=False).tobytes())
             h.update(col.fill_null(False if pa.types.is_boolean(col.type) else 0)
