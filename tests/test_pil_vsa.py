@@ -82,6 +82,7 @@ def test_wire_tables_equal_the_firmware_header(target):
 def test_interface_like_vsacommand(target):
     public = {m for m in dir(VsaCommand) if not m.startswith("_")}
     assert public <= set(dir(pvsa.PilVsaCommand))
+    target.configure(VsaConfig())       # the module's target is shared: other tests reconfigure it
     h = VsaCommand(VsaConfig(), n=N, precision="float")
     assert target.sigma_range == h.sigma_range
     assert np.array_equal(target.stiffness([0.0, 0.4]), h.stiffness([0.0, 0.4]))
