@@ -22,6 +22,8 @@ from ijc_rt.ident.model import fit, zoh_coefficients
 from ijc_rt.ident.report import identify
 from ijc_rt.ident.tune import tune
 
+from helpers import examples
+
 
 def simulate_drive(k_m: float, T_m: float, T: float, u: np.ndarray, u0: float = 0.0, w0: float = 0.0) -> np.ndarray:
     """Exact samples q[0..n] of  T_m q'' + q' = k_m (u + u0)  under ZOH, from q = 0, q' = w0."""
@@ -45,7 +47,7 @@ def test_zoh_coefficients_match_the_step_response():
     assert q[2] - q[1] == pytest.approx(a * q[1] + 2.0 * (b1 + b2), rel=1e-13)
 
 
-@settings(max_examples=25, deadline=None)
+@settings(max_examples=examples(25), deadline=None)
 @given(k_m=st.floats(0.5, 50.0), T_m=st.floats(0.004, 0.5), T=st.sampled_from([0.001, 0.005, 0.01]),
        u0=st.floats(-1.0, 1.0), w0=st.floats(-5.0, 5.0), seed=st.integers(0, 2**31 - 1))
 def test_noiseless_identification_is_exact(k_m, T_m, T, u0, w0, seed):
