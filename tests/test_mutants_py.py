@@ -95,3 +95,32 @@ def test_equivalent_coefficients_are_the_expanded_products(scheme):
     assert set(got) == {"Ki", "Kp", "Kd", "Kdd"}
     for k, want in zip(("Ki", "Kp", "Kd", "Kdd"), coeffs):
         assert got[k] == pytest.approx(want, rel=REL), k
+
+
+def test_max_omega_scheme1_is_one_over_two_zeta_T_m():
+    from ijc_rt.design.gains import Drive, max_omega_scheme1
+    drv = Drive(2.0, 0.125)
+    assert max_omega_scheme1(drv, 0.5) == 1.0 / (2.0 * 0.5 * 0.125)  # = 8 exactly
+    assert max_omega_scheme1(drv, 0.8) == pytest.approx(5.0, rel=REL)
+    with pytest.raises(DesignError, match=r"zeta > 0"):
+        max_omega_scheme1(drv, 0.0)
+
+
+def test_sampled_loop_simulate_from_an_initial_state():
+    """Free response from x0: theta(k) = C A^k x0, u(k) = Cu A^k x0 (matrix powers, independent
+    of the sample loop); a short w (2 columns) is padded with zeros."""
+    from ijc_rt import SVFConfig
+    from ijc_rt.design.gains import Drive, design
+    from ijc_rt.design.sampled import sampled_loop
+    drv = Drive(9.9, 0.1)
+    cfg = design("scheme2", drv, 20.0, 0.7).servo_config(T=0.01, sat_u=None, svf=SVFConfig(wn=150.0))
+    loop = sampled_loop(cfg, drv.k_m, drv.T_m)
+    x0 = np.linspace(0.1, 0.5, loop.A.shape[0])
+    n = 12
+    th, u = loop.simulate(np.zeros((n, 2)), x0=list(x0))
+    # A^k x0 by repeated products in another order: ~10 roundings of O(1) numbers, ~1e-15;
+    # 1e-12 leaves a margin and is far below any mutant's change
+    for k in range(n):
+        xk = np.linalg.matrix_power(loop.A, k) @ x0
+        assert th[k] == pytest.approx(float(loop.C @ xk), rel=1e-12, abs=1e-12)
+        assert u[k] == pytest.approx(float(loop.Cu @ xk), rel=1e-12, abs=1e-12)

@@ -80,8 +80,9 @@ def run(cmd, timeout=None, cwd=None, env=None):
 
 
 def git_commit() -> str:
-    rc, _, out = run(["git", "-C", ROOT, "rev-parse", "HEAD"])
-    head = out.strip() if rc == 0 else "unknown"
+    """The last commit that changed csrc/ (the code measured), +dirty-csrc if it has local edits."""
+    rc, _, out = run(["git", "-C", ROOT, "log", "-1", "--format=%H", "--", "csrc"])
+    head = out.strip() if rc == 0 and out.strip() else "unknown"
     rc, _, dirty = run(["git", "-C", ROOT, "status", "--porcelain", "--", "csrc"])
     return head + ("+dirty-csrc" if rc == 0 and dirty.strip() else "")
 
@@ -182,14 +183,17 @@ def make_scratch(wdir: str) -> str:
     return dst
 
 
+# the package's own cffi builder, at -O0 (x86-64 SSE arithmetic with -ffp-contract=off gives the
+# same IEEE results at every -O level; the mutant build only has to be quick)
 BUILD_SNIPPET = r"""
-import importlib.util, os, sys
-spec = importlib.util.spec_from_file_location("_mut_build", sys.argv[1])
-m = importlib.util.module_from_spec(spec); spec.loader.exec_module(m)
-for name in dir(m):
-    obj = getattr(m, name)
+import sys
+path, dest = sys.argv[1], sys.argv[2]
+src = open(path).read().replace('"-O2"', '"-O0"')
+g = {"__file__": path, "__name__": "_mut_build"}
+exec(compile(src, path, "exec"), g)
+for name, obj in list(g.items()):
     if name.startswith("ffi_") and hasattr(obj, "compile"):
-        obj.compile(tmpdir=sys.argv[2], verbose=False)
+        obj.compile(tmpdir=dest, verbose=False)
 """
 
 
@@ -378,6 +382,8 @@ def summarize(results: list[dict], files: list[str], out: str, commit: str, wall
     surv_lines: list[str] = []
     for f in files:
         rs = [r for r in results if r["file"] == f]
+        if not rs:
+            continue
         c = {"tested": len(rs), "invalid": 0, "equivalent_tce": 0, "equivalent_listed": 0,
              "killed": 0, "killed_c": 0, "killed_py": 0, "survived": 0}
         for r in sorted(rs, key=lambda r: r["id"]):
@@ -399,7 +405,7 @@ def summarize(results: list[dict], files: list[str], out: str, commit: str, wall
         c["non_equivalent"] = c["valid"] - c["equivalent_tce"] - c["equivalent_listed"]
         c["score"] = round(100.0 * c["killed"] / c["non_equivalent"], 1) if c["non_equivalent"] else None
         per[f] = c
-    tot = {k: sum(per[f][k] for f in files) for k in
+    tot = {k: sum(c[k] for c in per.values()) for k in
            ("tested", "invalid", "valid", "equivalent_tce", "equivalent_listed", "killed",
             "killed_c", "killed_py", "survived", "non_equivalent")}
     tot["score"] = round(100.0 * tot["killed"] / tot["non_equivalent"], 1) if tot["non_equivalent"] else None

@@ -77,7 +77,8 @@ def pending_names(mdir: str, files: list[str], sample: int) -> list[str] | None:
 
 
 def git_commit() -> str:
-    p = subprocess.run(["git", "-C", ROOT, "rev-parse", "HEAD"], capture_output=True, text=True)
+    """The last commit that changed ijc_rt/ (the code measured), +dirty-ijc_rt with local edits."""
+    p = subprocess.run(["git", "-C", ROOT, "log", "-1", "--format=%H", "--", "ijc_rt"], capture_output=True, text=True)
     head = p.stdout.strip() or "unknown"
     d = subprocess.run(["git", "-C", ROOT, "status", "--porcelain", "--", "ijc_rt"], capture_output=True, text=True)
     return head + ("+dirty-ijc_rt" if d.stdout.strip() else "")

@@ -23,7 +23,7 @@ def table(summ: dict, kind: str) -> str:
     tool = summ.get("tool", kind)
     lines = [f"<!-- part:{kind} -->",
              f"**{'C core, `make mutate-c`' if kind == 'c' else 'Python, `make mutate-py`'}** "
-             f"({tool}; measured {summ['date']} on commit `{summ['commit'][:12]}`, "
+             f"({tool}; measured {summ['date']}, code of commit `{summ['commit'][:12]}`, "
              f"{summ['wall_seconds']:.0f} s wall for the last run, load {' '.join(summ['load'])}):",
              "",
              "| File | Killed | Non-equivalent | Score | Equivalent (auto + listed) | Survived | Invalid |",
