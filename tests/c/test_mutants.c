@@ -23,9 +23,11 @@
 #if IJC_REAL_IS_FLOAT
 #define PREC_NAME "float"
 #define REAL_MAX_T FLT_MAX
+#define REL_T 2e-6 /* a few float ulps of O(1) coefficients */
 #else
 #define PREC_NAME "double"
 #define REAL_MAX_T DBL_MAX
+#define REL_T 1e-11 /* series truncation 2e-12 + rounding */
 #endif
 
 /* exact equality: every expected value below is exactly representable and the computation
@@ -307,8 +309,102 @@ static void test_pi_overflow_fault_flags_null(void)
     CHECK_EQ(p.st.I, 0.0, "pi: a faulting step leaves the integrator");
 }
 
+/* clamping anti-windup freezes only an increment that pushes INTO the limit: with Tustin the
+ * increment ki (e + e_prev) can have the other sign than e, and then the integrator moves
+ * (out of the limit) although the output is limited. K = 1, Ti = 2 (kp = 2), T = 0.5
+ * (ki = K T / 2 = 0.25), limits [-1, 1]. */
+static void test_pi_clamp_tustin_sign(void)
+{
+    static const struct { double e1, e2, I1, I2; } cases[] = {
+        /* e = 3: u = 6.75 above, inc 0.75 frozen; e = -2: u = -3.75 below, inc +0.25 integrates */
+        {3.0, -2.0, 0.0, 0.25},
+        /* mirror: e = -3 frozen below; e = 2: u = 3.75 above, inc -0.25 integrates */
+        {-3.0, 2.0, 0.0, -0.25},
+    };
+    ijc_pi_t p;
+    ijc_pi_cfg_t c;
+    size_t i;
+    ijc_pi_cfg_default(&c);
+    c.K = R(1.0);
+    c.Ti = R(2.0);
+    c.T = R(0.5);
+    c.Tt = R(0.5);
+    c.disc = IJC_DISC_TUSTIN;
+    c.aw = IJC_AW_CLAMP;
+    c.limit = true;
+    for (i = 0; i < sizeof cases / sizeof cases[0]; ++i) {
+        CHECK(ijc_pi_init(&p, &c) == IJC_OK, "pi_init ok");
+        (void)ijc_pi_step(&p, (real_t)cases[i].e1, NULL);
+        CHECK(p.st.I == (real_t)cases[i].I1, "pi tustin clamp e1 %g: I = %g, expected %g", cases[i].e1,
+              (double)p.st.I, cases[i].I1);
+        (void)ijc_pi_step(&p, (real_t)cases[i].e2, NULL);
+        CHECK(p.st.I == (real_t)cases[i].I2, "pi tustin clamp e2 %g: I = %g, expected %g", cases[i].e2,
+              (double)p.st.I, cases[i].I2);
+    }
+}
+
+/* ------------------------------------------------------------------------ */
+/* ijc_svf.c                                                                 */
+/* ------------------------------------------------------------------------ */
+/* ZOH near critical damping (|delta T^2| < 1e-3: the series branch of expm_svf): Ad = exp(A T)
+ * for A = [[0, 1], [-k0, -k1]] against the closed form e^{mu T} (c I + s (A - mu I)) with
+ * c = cosh(sqrt(delta) T), s = sinh(sqrt(delta) T) / sqrt(delta) computed here in double
+ * (delta = 0: c = 1, s = T).  Series truncation q^3/720 < 2e-12 relative. */
+static void test_svf_zoh_near_critical(void)
+{
+    static const double zetas[] = {1.0, 1.0002};
+    ijc_svf_t f;
+    ijc_svf_cfg_t c;
+    size_t i;
+    for (i = 0; i < 2; ++i) {
+        double wn = 100.0, z = zetas[i], T = 0.01;
+        double k0 = wn * wn, k1 = 2.0 * z * wn, mu = -0.5 * k1, delta = mu * mu - k0;
+        double r = sqrt(delta > 0.0 ? delta : 0.0);
+        double cc = r > 0.0 ? cosh(r * T) : 1.0, ss = r > 0.0 ? sinh(r * T) / r : T, em = exp(mu * T);
+        double E[2][2];
+        int a, b;
+        E[0][0] = em * (cc - ss * mu);
+        E[0][1] = em * ss;
+        E[1][0] = em * (-k0 * ss);
+        E[1][1] = em * (cc + ss * (-k1 - mu));
+        ijc_svf_cfg_default(&c);
+        c.wn = (real_t)wn;
+        c.zeta = (real_t)z;
+        c.T = (real_t)T;
+        c.disc = IJC_SVF_ZOH;
+        CHECK(ijc_svf_init(&f, &c) == IJC_OK, "svf_init zoh zeta %g", z);
+        for (a = 0; a < 2; ++a)
+            for (b = 0; b < 2; ++b) {
+                double scale = fabs(E[a][b]) > 1.0 ? fabs(E[a][b]) : 1.0;
+                CHECK(fabs((double)f.Ad[a][b] - E[a][b]) <= REL_T * scale,
+                      "svf zoh zeta %g: Ad[%d][%d] = %.17g, expected %.17g", z, a, b, (double)f.Ad[a][b],
+                      E[a][b]);
+            }
+    }
+}
+
+/* a non-finite input is replaced by the last finite one (w_prev), which each step updates */
+static void test_svf_holds_last_input(void)
+{
+    ijc_svf_t f, g;
+    ijc_svf_cfg_t c;
+    real_t yf[3], yg[3];
+    int i;
+    ijc_svf_cfg_default(&c);
+    CHECK(ijc_svf_init(&f, &c) == IJC_OK && ijc_svf_init(&g, &c) == IJC_OK, "svf_init ok");
+    (void)ijc_svf_step(&f, R(1.0), yf);
+    (void)ijc_svf_step(&g, R(1.0), yg);
+    CHECK(!ijc_svf_step(&f, (real_t)NAN, yf), "svf_step(NaN) reports the bad input");
+    (void)ijc_svf_step(&g, R(1.0), yg);
+    for (i = 0; i < 3; ++i) CHECK(yf[i] == yg[i], "svf NaN -> last input 1: y[%d] %g vs %g", i, (double)yf[i], (double)yg[i]);
+    CHECK(f.st.w_prev == R(1.0), "svf: w_prev is the last finite input");
+}
+
 int main(void)
 {
+    test_svf_zoh_near_critical();
+    test_svf_holds_last_input();
+    test_pi_clamp_tustin_sign();
     test_pi_overflow_fault_flags_null();
     test_pi_inhibit();
     test_pi_clamp_direction();
