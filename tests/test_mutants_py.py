@@ -124,3 +124,48 @@ def test_sampled_loop_simulate_from_an_initial_state():
         xk = np.linalg.matrix_power(loop.A, k) @ x0
         assert th[k] == pytest.approx(float(loop.C @ xk), rel=1e-12, abs=1e-12)
         assert u[k] == pytest.approx(float(loop.Cu @ xk), rel=1e-12, abs=1e-12)
+
+
+DRV_P = dict(k_tp=2.0, k_tv=3.0, k_ta=5.0)   # distinct transducer constants: a k_tp / k_tv mix-up shows
+
+
+def _tf(tf, s):
+    return np.polyval(tf[0], s) / np.polyval(tf[1], s)
+
+
+@pytest.mark.parametrize("scheme,X_R", [("scheme1", None), ("scheme2", None), ("scheme3", 60.0)])
+def test_predict_properties_with_distinct_transducers(scheme, X_R):
+    """Independent facts of the nested loops (THEORY sections 2-4): the designed pole pair is
+    closed-loop, integral action gives Theta/Theta_d = 1 at DC, a disturbance voltage is
+    rejected as Theta/V_d ~ -s/X_R at low frequency, and the bandwidth is where
+    |Theta/Theta_d| = 1/sqrt(2) (found here by bisection, not on a grid)."""
+    from scipy.optimize import brentq
+    from ijc_rt.design.gains import Drive, design, predict
+    drv = Drive(9.9, 0.1)
+    wn, z = (4.0 if scheme == "scheme1" else 15.0), 0.7   # scheme 1: omega_n < 1/(2 zeta T_m) = 7.1
+    g = design(scheme, drv, wn, z, X_R=X_R, **(DRV_P if scheme != "scheme1" else {"k_tp": 2.0}))
+    pr = predict(g)
+    pair = complex(-z * wn, wn * math.sqrt(1 - z * z))
+    assert np.min(np.abs(pr.poles - pair)) < 1e-6 * wn
+    assert np.min(np.abs(pr.poles - pair.conjugate())) < 1e-6 * wn
+    assert abs(_tf(pr.ref_to_pos, 0.0)) == pytest.approx(1.0, rel=1e-12)
+    s = 1e-7   # the next term of the expansion is O(s^2): relative error ~1e-6
+    assert _tf(pr.dist_to_pos, s) / s == pytest.approx(-1.0 / pr.X_R, rel=1e-5)
+    mag = lambda w: abs(_tf(pr.ref_to_pos, 1j * w)) - 1.0 / math.sqrt(2.0)
+    lo = 1e-2
+    hi = lo
+    while mag(hi) > 0:
+        hi *= 1.5
+    bw = brentq(mag, lo, hi, xtol=1e-12)
+    # predict() reads the first grid point below the -3 dB line on a 4000-point grid over
+    # 6 decades: one step is a factor 10^(6/3999) = 1.0035
+    assert bw <= pr.bandwidth <= bw * 1.0036
+
+
+def test_predict_without_a_drive_names_it():
+    from ijc_rt.design.gains import predict
+    g = Gains("scheme1", 4.0, 0.7, 1.0, 1.0, K_P=1.0, T_P=1.0)
+    with pytest.raises(DesignError) as ei:
+        predict(g)
+    assert ei.value.condition == "a drive is given"
+    assert ei.value.detail == "predict() needs the drive (k_m, T_m)"
