@@ -169,3 +169,34 @@ def test_predict_without_a_drive_names_it():
         predict(g)
     assert ei.value.condition == "a drive is given"
     assert ei.value.detail == "predict() needs the drive (k_m, T_m)"
+
+
+def _scheme2_cfg(wn):
+    from ijc_rt import SVFConfig
+    from ijc_rt.design.gains import Drive, design
+    return design("scheme2", Drive(9.9, 0.1), wn, 0.7).servo_config(T=0.01, sat_u=None, svf=SVFConfig(wn=150.0))
+
+
+def test_check_message_layout_pinned():
+    """The one-line verdict of ijc_rt.design.sampled.check, field by field (numbers from the
+    verdict; the words and the layout are pinned here)."""
+    from ijc_rt.design.sampled import check
+    for delay in (False, True):
+        v = check(_scheme2_cfg(20.0), 9.9, 0.1, delay=delay, min_damping=0.3, on_fail="ignore")
+        assert v.ok and v.stable
+        assert v.message == (f"scheme2 at T = 0.01 s{' with delay' if delay else ''}: spectral radius "
+                             f"{v.spectral_radius:.4f} (stable), least damping {v.min_damping:.3f} "
+                             f"(required 0.3)")
+    v = check(_scheme2_cfg(20.0), 9.9, 0.1, min_damping=0.99, on_fail="ignore")
+    assert v.stable and not v.ok
+    assert v.message.endswith("(required 0.99: FAILS the damping requirement)")
+    v = check(_scheme2_cfg(400.0), 9.9, 0.1, on_fail="ignore")
+    assert not v.stable and not v.ok
+    assert "(UNSTABLE)" in v.message and "FAILS" not in v.message
+
+
+def test_check_warning_points_at_the_caller():
+    from ijc_rt.design.sampled import check
+    with pytest.warns(RuntimeWarning) as rec:
+        check(_scheme2_cfg(20.0), 9.9, 0.1, min_damping=0.99, on_fail="warn")
+    assert len(rec) == 1 and rec[0].filename == __file__
