@@ -400,8 +400,54 @@ static void test_svf_holds_last_input(void)
     CHECK(f.st.w_prev == R(1.0), "svf: w_prev is the last finite input");
 }
 
+/* ------------------------------------------------------------------------ */
+/* ijc_rls.c                                                                 */
+/* ------------------------------------------------------------------------ */
+/* the forgetting factor: 0 < lambda <= 1 (lambda = 1: no forgetting, valid) */
+static void test_rls_lambda_range(void)
+{
+    ijc_rls_cfg_t c;
+    ijc_rls_cfg_default(&c);
+    c.lambda = R(1.0);
+    CHECK(ijc_rls_validate(&c) == IJC_OK, "rls: lambda = 1 is valid (got %d)", (int)ijc_rls_validate(&c));
+    c.lambda = R(1.0) + R(1.0) / R(1024.0);
+    CHECK(ijc_rls_validate(&c) == IJC_E_RLS_LAMBDA, "rls: lambda > 1 is IJC_E_RLS_LAMBDA");
+    c.lambda = R(0.0);
+    CHECK(ijc_rls_validate(&c) == IJC_E_RLS_LAMBDA, "rls: lambda = 0 is IJC_E_RLS_LAMBDA");
+}
+
+/* reset restores theta0 and zeroes the counters, also for the largest n = IJC_RLS_MAX */
+static void test_rls_reset_restores(void)
+{
+    static const uint32_t ns[] = {1u, (uint32_t)IJC_RLS_MAX};
+    ijc_rls_t r;
+    ijc_rls_cfg_t c;
+    real_t th0[IJC_RLS_MAX];
+    size_t k;
+    uint32_t i;
+    for (i = 0; i < (uint32_t)IJC_RLS_MAX; ++i) th0[i] = R(0.5) + (real_t)i;
+    for (k = 0; k < 2; ++k) {
+        ijc_rls_cfg_default(&c);
+        c.n = ns[k];
+        c.b0_min = R(1e-6);
+        c.b0_max = R(1e6);
+        CHECK(ijc_rls_init(&r, &c, th0) == IJC_OK, "rls_init n=%u", (unsigned)ns[k]);
+        for (i = 0; i < ns[k]; ++i) r.st.theta[i] = R(-7.0);
+        r.st.n_updates = r.st.n_deadzone = r.st.n_rejected = 5u;
+        r.st.n_projected = r.st.n_resets = 5u;
+        ijc_rls_reset(&r, NULL);
+        for (i = 0; i < ns[k]; ++i)
+            CHECK(r.st.theta[i] == th0[i], "rls n=%u reset: theta[%u] = %g, expected %g", (unsigned)ns[k],
+                  (unsigned)i, (double)r.st.theta[i], (double)th0[i]);
+        CHECK(r.st.n_updates == 0u && r.st.n_deadzone == 0u && r.st.n_rejected == 0u &&
+              r.st.n_projected == 0u && r.st.n_resets == 0u, "rls n=%u reset zeroes the counters", (unsigned)ns[k]);
+    }
+}
+
 int main(void)
 {
+    test_rls_reset_restores();
+    test_rls_lambda_range();
     test_svf_zoh_near_critical();
     test_svf_holds_last_input();
     test_pi_clamp_tustin_sign();
