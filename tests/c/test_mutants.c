@@ -444,8 +444,20 @@ static void test_rls_reset_restores(void)
     }
 }
 
+/* predict = theta . phi, exactly (small dyadic numbers) */
+static void test_rls_predict_dot(void)
+{
+    ijc_rls_t r;
+    ijc_rls_cfg_t c;
+    const real_t th0[3] = {R(0.5), R(1.5), R(2.5)}, phi[3] = {R(1.0), R(2.0), R(4.0)};
+    ijc_rls_cfg_default(&c);
+    CHECK(ijc_rls_init(&r, &c, th0) == IJC_OK, "rls_init n=3");
+    CHECK_EQ(ijc_rls_predict(&r, phi), 13.5, "rls predict = 0.5*1 + 1.5*2 + 2.5*4");
+}
+
 int main(void)
 {
+    test_rls_predict_dot();
     test_rls_reset_restores();
     test_rls_lambda_range();
     test_svf_zoh_near_critical();
