@@ -352,11 +352,11 @@ static void test_pi_clamp_tustin_sign(void)
  * (delta = 0: c = 1, s = T).  Series truncation q^3/720 < 2e-12 relative. */
 static void test_svf_zoh_near_critical(void)
 {
-    static const double zetas[] = {1.0, 1.0002};
+    static const double zetas[] = {1.0, 1.0002, 1.025}; /* q = 0, 4e-4 (series), 0.05 (cosh) */
     ijc_svf_t f;
     ijc_svf_cfg_t c;
     size_t i;
-    for (i = 0; i < 2; ++i) {
+    for (i = 0; i < 3; ++i) {
         double wn = 100.0, z = zetas[i], T = 0.01;
         double k0 = wn * wn, k1 = 2.0 * z * wn, mu = -0.5 * k1, delta = mu * mu - k0;
         double r = sqrt(delta > 0.0 ? delta : 0.0);
