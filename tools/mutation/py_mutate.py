@@ -155,6 +155,8 @@ def main(argv=None) -> int:
                 if code in (33, 5):
                     c["no_tests"] += 1
                 survivors.append(name)
+        if not c["tested"]:
+            continue   # not run yet (a subset or a sample of other modules)
         c["non_equivalent"] = c["tested"] - c["equivalent_listed"]
         c["score"] = round(100.0 * c["killed"] / c["non_equivalent"], 1) if c["non_equivalent"] else None
         per[rel] = c
