@@ -455,8 +455,35 @@ static void test_rls_predict_dot(void)
     CHECK_EQ(ijc_rls_predict(&r, phi), 13.5, "rls predict = 0.5*1 + 1.5*2 + 2.5*4");
 }
 
+/* ------------------------------------------------------------------------ */
+/* ijc_servo.c                                                               */
+/* ------------------------------------------------------------------------ */
+/* the adaptive-only outputs of a fixed-gain servo are 0 (ijc_rt.h: "adaptive: ... (else 0)") */
+static void test_servo_fixed_gain_adaptive_outputs_zero(void)
+{
+    static const int schemes[] = {IJC_SCHEME_1, IJC_SCHEME_2, IJC_SCHEME_3};
+    ijc_servo_t s;
+    ijc_servo_cfg_t c;
+    ijc_servo_in_t in;
+    ijc_servo_out_t out;
+    size_t i;
+    for (i = 0; i < 3; ++i) {
+        ijc_servo_cfg_default(&c);
+        c.scheme = (ijc_scheme_t)schemes[i];
+        CHECK(ijc_servo_init(&s, &c) == IJC_OK, "servo_init scheme %d", schemes[i]);
+        memset(&in, 0, sizeof in);
+        in.pos_d = R(0.25);
+        memset(&out, 0x5a, sizeof out);
+        (void)ijc_servo_step(&s, &in, &out);
+        CHECK_EQ(out.b0_est, 0.0, "fixed-gain servo: b0_est = 0");
+        CHECK_EQ(out.eps, 0.0, "fixed-gain servo: eps = 0");
+        CHECK_EQ(out.trace_f, 0.0, "fixed-gain servo: trace_f = 0");
+    }
+}
+
 int main(void)
 {
+    test_servo_fixed_gain_adaptive_outputs_zero();
     test_rls_predict_dot();
     test_rls_reset_restores();
     test_rls_lambda_range();

@@ -469,6 +469,7 @@ def main(argv=None) -> int:
     commit = git_commit()
     jobs: list[dict] = []
     gen_counts: dict[str, int] = {}
+    eq_listed = load_equivalents(os.path.join(HERE, "equivalent_c.txt"))
     for f in files:
         js = generate(f, os.path.join(args.out, "mutants", f[:-2]))
         ids = {j["id"] for j in js}
@@ -479,6 +480,10 @@ def main(argv=None) -> int:
             js = sorted(random.Random(f).sample(js, n), key=lambda j: j["id"])
         for j in js:
             old = results.get((f, j["id"]))
+            # a survivor listed as equivalent is not run again (it can only survive)
+            if old and old["status"] == "survived" and (f, old["line"], old["mutant"]) in eq_listed \
+                    and old.get("mutant_sha") == j["mutant_sha"]:
+                continue
             # survivors are always run again: the tests may have changed since
             if args.report_only:
                 continue
