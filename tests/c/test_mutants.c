@@ -481,8 +481,44 @@ static void test_servo_fixed_gain_adaptive_outputs_zero(void)
     }
 }
 
+/* ------------------------------------------------------------------------ */
+/* ijc_adaptive.c                                                            */
+/* ------------------------------------------------------------------------ */
+/* parameter counts of the three models (ijc_rt.h): 2 + 3N, 3, 2N + 1 (N >= 1) */
+static void test_adapt_nparams(void)
+{
+    CHECK(ijc_adapt_nparams(IJC_AD_MODEL1, 2u, 0u) == 8u, "model 1, N = 2: 2 + 3N = 8");
+    CHECK(ijc_adapt_nparams(IJC_AD_MODEL2, 2u, 0u) == 3u, "model 2: 3 parameters");
+    CHECK(ijc_adapt_nparams(IJC_AD_MODEL3, 2u, 0u) == 5u, "model 3, N = 2: 2N + 1 = 5");
+    CHECK(ijc_adapt_nparams(IJC_AD_MODEL3, 0u, 0u) == 0u, "model 3, N = 0: none");
+    CHECK(ijc_adapt_nparams((ijc_ad_model_t)7, 2u, 0u) == 0u, "unknown model: 0");
+}
+
+/* learn_n = round(learn_time / T), 0 without a learning amplitude; reset clears the state */
+static void test_adapt_learn_n_and_reset(void)
+{
+    ijc_adapt_t a;
+    ijc_adapt_cfg_t c;
+    uint32_t i;
+    ijc_adapt_cfg_default(&c);
+    c.learn_amp = R(0.5);
+    c.learn_time = R(0.5);
+    CHECK(ijc_adapt_init(&a, &c, R(0.01)) == IJC_OK, "adapt_init with learning");
+    CHECK(a.learn_n == 50u, "learn_n = round(0.5 / 0.01) = 50 (got %u)", (unsigned)a.learn_n);
+    for (i = 0; i < (uint32_t)IJC_MAX_JOINTS; ++i) a.st.wh[i] = R(3.0);
+    a.st.flags = 0xFFu;
+    ijc_adapt_reset(&a);
+    for (i = 0; i < (uint32_t)IJC_MAX_JOINTS; ++i) CHECK_EQ(a.st.wh[i], 0.0, "adapt reset: wh = 0");
+    CHECK(a.st.flags == 0u, "adapt reset: flags = 0 (got %#x)", (unsigned)a.st.flags);
+    c.learn_amp = R(0.0);
+    CHECK(ijc_adapt_init(&a, &c, R(0.01)) == IJC_OK, "adapt_init without learning");
+    CHECK(a.learn_n == 0u, "no amplitude: learn_n = 0 (got %u)", (unsigned)a.learn_n);
+}
+
 int main(void)
 {
+    test_adapt_nparams();
+    test_adapt_learn_n_and_reset();
     test_servo_fixed_gain_adaptive_outputs_zero();
     test_rls_predict_dot();
     test_rls_reset_restores();
