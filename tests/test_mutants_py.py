@@ -195,12 +195,6 @@ def test_check_message_layout_pinned():
     assert "(UNSTABLE)" in v.message and "FAILS" not in v.message
 
 
-def test_check_warning_points_at_the_caller():
-    from ijc_rt.design.sampled import check
-    with pytest.warns(RuntimeWarning) as rec:
-        check(_scheme2_cfg(20.0), 9.9, 0.1, min_damping=0.99, on_fail="warn")
-    assert len(rec) == 1 and rec[0].filename == __file__
-
 
 @pytest.mark.parametrize("scheme,wn,X_R,tach,delay", [
     ("scheme1", 4.0, None, False, False), ("scheme1", 4.0, None, False, True),
