@@ -226,3 +226,24 @@ def test_sampled_model_with_feedforward_and_transducers_reproduces_the_c_servo(s
     log = closed_loop([cfg], lin, 0.01, n, pos_d=r, vel_d=v, acc_d=a, dist=d, sensors=SensorSuite(delay=delay))
     np.testing.assert_allclose(log.pos[:, 0, 0], th, atol=1e-11)
     np.testing.assert_allclose(log.u_cmd[:, 0, 0], u, atol=1e-9 * np.max(np.abs(u)))
+
+
+def test_gains_servo_config_carries_every_gain_and_the_drive():
+    from ijc_rt.design.gains import Drive
+    g = Gains("scheme3", 10.0, 0.8, 1.0, 1.0, K_P=7.0, T_P=11.0, K_V=13.0, T_V=17.0, K_A=19.0, T_A=23.0,
+              drive=Drive(8.0, 0.125), **DRV_P)
+    c = g.servo_config()
+    assert (c.scheme, c.k_tp, c.k_tv, c.k_ta) == ("scheme3", 2.0, 3.0, 5.0)
+    assert (c.K_P, c.T_P, c.K_V, c.T_V, c.K_A, c.T_A) == (7.0, 11.0, 13.0, 17.0, 19.0, 23.0)
+    assert (c.ff_k_m, c.ff_T_m) == (8.0, 0.125)
+    # gains a scheme does not use (0) become the neutral 1.0 that validation accepts; no drive:
+    # the ServoConfig defaults of the feedforward model
+    c0 = Gains("scheme1", 4.0, 0.7, 1.0, 1.0, K_P=3.0).servo_config(T=0.02)
+    assert (c0.K_P, c0.T_P, c0.K_V, c0.K_A, c0.T) == (3.0, 1.0, 1.0, 1.0, 0.02)
+    assert (c0.ff_k_m, c0.ff_T_m) == (1.0, 0.1)
+
+
+def test_predict_bandwidth_beyond_the_grid_is_infinite():
+    """|Theta/Theta_d| stays above 1/sqrt(2) up to 1e4 rad/s (the grid's end) for omega_n 5e4."""
+    from ijc_rt.design.gains import Drive, design, predict
+    assert predict(design("scheme2", Drive(9.9, 0.1), 5e4, 0.7)).bandwidth == math.inf

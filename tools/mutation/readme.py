@@ -63,7 +63,9 @@ def main() -> int:
                 parts.append(table(json.load(fh), kind))
         elif kind in old_parts:
             parts.append(old_parts[kind])
-    intro = ("Score = killed / non-equivalent mutants (invalid = does not compile or import; "
+    intro = ("`make mutate-c` / `make mutate-py` (mk/mutate.mk; long, not part of `make test`; "
+             "`MUTATE_FILES=csrc/ijc_pi.c`, `MUTATE_SAMPLE=N`, `-j2`; they resume). "
+             "Score = killed / non-equivalent mutants (invalid = does not compile or import; "
              "equivalent: automatically detected -- identical object code for C (TCE) -- plus the ones "
              "listed with their reason in `tools/mutation/equivalent_*.txt`). Survivors: "
              "`out/mutation/*/survivors.txt`. Goals: ≥ 90 % for csrc/, ≥ 80 % for the Python modules.\n\n")
