@@ -67,12 +67,25 @@ def sha(data: bytes) -> str:
     return hashlib.sha256(data).hexdigest()
 
 
-def run(cmd, timeout=None, cwd=None, env=None):
-    """(returncode, seconds, tail of output); returncode None on timeout."""
+def run(cmd, timeout=None, cwd=None, env=None, cpu_limit=None):
+    """(returncode, seconds, tail of output); returncode None on timeout.
+
+    ``cpu_limit`` [s of CPU] (RLIMIT_CPU, SIGXCPU) is the per-mutant timeout of the drivers: CPU
+    time does not grow with the machine's load as wall time does (a loaded machine must not
+    "kill" a mutant); the wall ``timeout`` is only a generous backstop."""
     t0 = time.monotonic()
+    pre = None
+    if cpu_limit:
+        import resource
+        lim = max(1, int(cpu_limit + 0.999))
+
+        def pre():
+            resource.setrlimit(resource.RLIMIT_CPU, (lim, lim + 1))
     try:
         p = subprocess.run(cmd, cwd=cwd, env=env, timeout=timeout, stdout=subprocess.PIPE,
-                           stderr=subprocess.STDOUT)
+                           stderr=subprocess.STDOUT, preexec_fn=pre)
+        if cpu_limit and p.returncode in (-24, -9):   # SIGXCPU / SIGKILL at the hard limit
+            return None, time.monotonic() - t0, p.stdout[-2000:].decode("utf-8", "replace")
         return p.returncode, time.monotonic() - t0, p.stdout[-2000:].decode("utf-8", "replace")
     except subprocess.TimeoutExpired as exc:
         out = (exc.stdout or b"")[-2000:].decode("utf-8", "replace")
@@ -140,10 +153,14 @@ class Baseline:
             for san in (False, True):
                 for d in self.drivers:
                     exe = os.path.join(self.bdir, prec, d + (".san" if san else ""))
+                    import resource
+                    c0 = resource.getrusage(resource.RUSAGE_CHILDREN)
                     rc, t, out = self.link_run(prec, d, {}, exe, timeout=600, san=san)
+                    c1 = resource.getrusage(resource.RUSAGE_CHILDREN)
                     if rc != 0:
                         sys.exit(f"mutate-c: baseline tests/c/{d}.c fails unmutated ({prec}):\n{out}")
-                    self.run_time[(prec, d, san)] = t
+                    # CPU of the link and the run together: an upper bound of the run's
+                    self.run_time[(prec, d, san)] = (c1.ru_utime + c1.ru_stime) - (c0.ru_utime + c0.ru_stime)
 
     def link_run(self, prec: str, driver: str, replace: dict[str, str], exe: str, timeout: float,
                  san: bool = False):
@@ -152,10 +169,12 @@ class Baseline:
                          timeout=120)
         if rc != 0:
             return "link", 0.0, out
-        return run([exe], timeout=timeout, cwd=os.path.dirname(exe), env=SAN_ENV if san else None)
+        return run([exe], timeout=max(600.0, 50 * timeout), cwd=os.path.dirname(exe),
+                   env=SAN_ENV if san else None, cpu_limit=timeout)
 
     def timeout(self, prec: str, driver: str, scale: float, san: bool = False) -> float:
-        return max(5.0, scale * self.run_time[(prec, driver, san)])
+        """CPU seconds: scale x the unmutated driver's CPU time, at least 2 s."""
+        return max(2.0, scale * self.run_time[(prec, driver, san)])
 
 
 # ----------------------------------------------------------------------------------------------
@@ -438,7 +457,7 @@ def main(argv=None) -> int:
     ap.add_argument("--out", default=os.path.join(ROOT, "out", "mutation", "c"))
     ap.add_argument("-j", "--jobs", type=int, default=1)
     ap.add_argument("--timeout-scale", type=float, default=10.0,
-                    help="per-mutant driver timeout = this x the unmutated run time (>= 5 s)")
+                    help="per-mutant driver timeout = this x the unmutated CPU time (>= 2 CPU s)")
     ap.add_argument("--pytest-timeout", type=float, default=300.0)
     ap.add_argument("--no-pytest", dest="pytest", action="store_false")
     ap.add_argument("--nice", type=int, default=0, help="extra niceness of the workers")
@@ -488,7 +507,8 @@ def main(argv=None) -> int:
             if args.report_only:
                 continue
             if args.fresh or not old or old.get("source_sha") != j["source_sha"] \
-                    or old.get("mutant_sha") != j["mutant_sha"] or old["status"] == "survived":
+                    or old.get("mutant_sha") != j["mutant_sha"] or old["status"] == "survived" \
+                    or "timeout" in old.get("killer", ""):
                 results.pop((f, j["id"]), None)
                 jobs.append(j)
         # results of mutants no longer generated are dropped
