@@ -539,12 +539,21 @@ def main(argv=None) -> int:
     shutil.rmtree(args.work, ignore_errors=True)
     # the summary covers every file with results (a MUTATE_FILES subset adds to earlier runs)
     done_files = sorted({r["file"] for r in results.values()} | set(files))
-    summ = summarize(list(results.values()), done_files, args.out, commit, time.monotonic() - t0)
-    for f in done_files:
-        if f in gen_counts:
-            summ["files"][f]["generated_by_tool"] = gen_counts[f]
+    # the code measured: the csrc commit(s) the results were run on
+    commits = sorted({r.get("commit", commit) for r in results.values()})
+    summ = summarize(list(results.values()), done_files, args.out, " ".join(c[:12] for c in commits),
+                     time.monotonic() - t0)
+    prev = os.path.join(args.out, "summary.prev.json")
+    if args.report_only and os.path.exists(prev):   # keep when and how long the last real run took
+        old = json.load(open(prev))
+        summ.update(date=old["date"], wall_seconds=old["wall_seconds"], load=old["load"])
+    for f in summ["files"]:
+        # how many mutants universalmutator wrote for the file (a sample tests fewer)
+        summ["files"][f]["generated_by_tool"] = len(glob.glob(os.path.join(args.out, "mutants", f[:-2], "*.c")))
     with open(os.path.join(args.out, "summary.json"), "w") as fh:
         json.dump(summ, fh, indent=1)
+    if not args.report_only:
+        shutil.copy(os.path.join(args.out, "summary.json"), prev)
     for f, c in summ["files"].items():
         print(f"  {f:16s} killed {c['killed']:4d} / non-equivalent {c['non_equivalent']:4d}"
               f"  (equivalent {c['equivalent_tce']} TCE + {c['equivalent_listed']} listed, "

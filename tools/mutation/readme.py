@@ -23,7 +23,7 @@ def table(summ: dict, kind: str) -> str:
     tool = summ.get("tool", kind)
     lines = [f"<!-- part:{kind} -->",
              f"**{'C core, `make mutate-c`' if kind == 'c' else 'Python, `make mutate-py`'}** "
-             f"({tool}; measured {summ['date']}, code of commit `{summ['commit'][:12]}`, "
+             f"({tool}; measured {summ['date']}, code of commit(s) `{' '.join(c[:12] for c in summ['commit'].split())}`, "
              f"{summ['wall_seconds']:.0f} s wall for the last run, load {' '.join(summ['load'])}):",
              "",
              "| File | Killed | Non-equivalent | Score | Equivalent (auto + listed) | Survived | Invalid |",
@@ -31,8 +31,9 @@ def table(summ: dict, kind: str) -> str:
     for f, c in sorted(summ["files"].items()):
         score = "–" if c["score"] is None else f"{c['score']:.1f} %"
         sampled = ""
-        if c.get("generated_by_tool") and c["generated_by_tool"] > c["tested"]:
-            sampled = f" (sample of {c['tested']}/{c['generated_by_tool']})"
+        total = c.get("generated_by_tool") or (c["tested"] + c.get("not_checked", 0))
+        if total > c["tested"]:
+            sampled = f" (sample: {c['tested']} of {total})"
         auto = c.get("equivalent_tce", 0)
         lines.append(f"| `{f}`{sampled} | {c['killed']} | {c['non_equivalent']} | {score} | "
                      f"{auto} + {c['equivalent_listed']} | {c['survived']} | {c.get('invalid', 0)} |")
