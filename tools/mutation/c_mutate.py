@@ -544,7 +544,8 @@ def main(argv=None) -> int:
     summ = summarize(list(results.values()), done_files, args.out, " ".join(c[:12] for c in commits),
                      time.monotonic() - t0)
     prev = os.path.join(args.out, "summary.prev.json")
-    if args.report_only and os.path.exists(prev):   # keep when and how long the last real run took
+    ran = bool(jobs) and not args.report_only
+    if not ran and os.path.exists(prev):   # nothing ran: keep when and how long the last real run took
         old = json.load(open(prev))
         summ.update(date=old["date"], wall_seconds=old["wall_seconds"], load=old["load"])
     for f in summ["files"]:
@@ -552,7 +553,7 @@ def main(argv=None) -> int:
         summ["files"][f]["generated_by_tool"] = len(glob.glob(os.path.join(args.out, "mutants", f[:-2], "*.c")))
     with open(os.path.join(args.out, "summary.json"), "w") as fh:
         json.dump(summ, fh, indent=1)
-    if not args.report_only:
+    if ran:
         shutil.copy(os.path.join(args.out, "summary.json"), prev)
     for f, c in summ["files"].items():
         print(f"  {f:16s} killed {c['killed']:4d} / non-equivalent {c['non_equivalent']:4d}"

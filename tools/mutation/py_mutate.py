@@ -110,6 +110,21 @@ def main(argv=None) -> int:
     t0 = time.monotonic()
     if args.fresh:
         shutil.rmtree(mdir, ignore_errors=True)
+    if not args.report_only and os.path.isdir(mdir):
+        # mutmut copies the package once and never refreshes a file it did not mutate: bring
+        # those copies up to date (a merge since the last run), so the tests see the current code
+        import filecmp
+        for top in cfg["source_paths"]:
+            for dirpath, _, names in os.walk(os.path.join(ROOT, top)):
+                for n in names:
+                    src = os.path.join(dirpath, n)
+                    rel = os.path.relpath(src, ROOT)
+                    dst = os.path.join(mdir, rel)
+                    if rel in configured or "__pycache__" in rel:
+                        continue
+                    if not os.path.exists(dst) or not filecmp.cmp(src, dst, shallow=False):
+                        os.makedirs(os.path.dirname(dst), exist_ok=True)
+                        shutil.copy2(src, dst)
     if not args.report_only:
         # mutmut re-runs every mutant named on its command line and skips the others that have
         # a result: name the ones without a result and the survivors (the tests may have
