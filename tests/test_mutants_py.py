@@ -247,3 +247,34 @@ def test_predict_bandwidth_beyond_the_grid_is_infinite():
     """|Theta/Theta_d| stays above 1/sqrt(2) up to 1e4 rad/s (the grid's end) for omega_n 5e4."""
     from ijc_rt.design.gains import Drive, design, predict
     assert predict(design("scheme2", Drive(9.9, 0.1), 5e4, 0.7)).bandwidth == math.inf
+
+
+@pytest.mark.parametrize("name", ["k_tp", "k_tv", "k_ta"])
+def test_design_transducer_constants_named(name):
+    from ijc_rt.design.gains import Drive, design
+    with pytest.raises(DesignError) as ei:
+        design("scheme2", Drive(9.9, 0.1), 20.0, 0.7, **{name: 0.0})
+    assert (ei.value.condition, ei.value.detail) == (f"{name} > 0", f"{name} = 0.0")
+
+
+def test_design_scheme3_X_R_named():
+    from ijc_rt.design.gains import Drive, design
+    with pytest.raises(DesignError) as ei:
+        design("scheme3", Drive(9.9, 0.1), 20.0, 0.7, X_R=-1.0)
+    assert (ei.value.condition, ei.value.detail) == ("X_R > 0", "X_R = -1.0")
+    with pytest.raises(DesignError) as ei:
+        design("scheme3", Drive(9.9, 0.1), 20.0, 0.7)
+    assert ei.value.detail == "scheme 3 sets X_R independently: pass X_R"
+
+
+
+def test_design_scheme1_recovery_time_and_real_pole():
+    """Scheme 1: T_R = max(T_P, 1/(zeta omega_n)); the third pole -p, p = 1/T_m - 2 zeta omega_n
+    (THEORY B6.10); K_P = X_R / k_tp."""
+    from ijc_rt.design.gains import Drive, design
+    drv = Drive(9.9, 0.1)
+    g = design("scheme1", drv, 4.0, 0.7, k_tp=2.0)
+    p = 1.0 / 0.1 - 2.0 * 0.7 * 4.0
+    assert g.real_pole == pytest.approx(-p, rel=REL)
+    assert g.T_R == pytest.approx(max(g.T_P, 1.0 / (0.7 * 4.0)), rel=REL)
+    assert g.K_P == pytest.approx(g.X_R / 2.0, rel=REL)
