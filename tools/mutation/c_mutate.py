@@ -67,12 +67,25 @@ def sha(data: bytes) -> str:
     return hashlib.sha256(data).hexdigest()
 
 
-def run(cmd, timeout=None, cwd=None, env=None):
-    """(returncode, seconds, tail of output); returncode None on timeout."""
+def run(cmd, timeout=None, cwd=None, env=None, cpu_limit=None):
+    """(returncode, seconds, tail of output); returncode None on timeout.
+
+    ``cpu_limit`` [s of CPU] (RLIMIT_CPU, SIGXCPU) is the per-mutant timeout of the drivers: CPU
+    time does not grow with the machine's load as wall time does (a loaded machine must not
+    "kill" a mutant); the wall ``timeout`` is only a generous backstop."""
     t0 = time.monotonic()
+    pre = None
+    if cpu_limit:
+        import resource
+        lim = max(1, int(cpu_limit + 0.999))
+
+        def pre():
+            resource.setrlimit(resource.RLIMIT_CPU, (lim, lim + 1))
     try:
         p = subprocess.run(cmd, cwd=cwd, env=env, timeout=timeout, stdout=subprocess.PIPE,
-                           stderr=subprocess.STDOUT)
+                           stderr=subprocess.STDOUT, preexec_fn=pre)
+        if cpu_limit and p.returncode in (-24, -9):   # SIGXCPU / SIGKILL at the hard limit
+            return None, time.monotonic() - t0, p.stdout[-2000:].decode("utf-8", "replace")
         return p.returncode, time.monotonic() - t0, p.stdout[-2000:].decode("utf-8", "replace")
     except subprocess.TimeoutExpired as exc:
         out = (exc.stdout or b"")[-2000:].decode("utf-8", "replace")
@@ -80,8 +93,9 @@ def run(cmd, timeout=None, cwd=None, env=None):
 
 
 def git_commit() -> str:
-    rc, _, out = run(["git", "-C", ROOT, "rev-parse", "HEAD"])
-    head = out.strip() if rc == 0 else "unknown"
+    """The last commit that changed csrc/ (the code measured), +dirty-csrc if it has local edits."""
+    rc, _, out = run(["git", "-C", ROOT, "log", "-1", "--format=%H", "--", "csrc"])
+    head = out.strip() if rc == 0 and out.strip() else "unknown"
     rc, _, dirty = run(["git", "-C", ROOT, "status", "--porcelain", "--", "csrc"])
     return head + ("+dirty-csrc" if rc == 0 and dirty.strip() else "")
 
@@ -139,10 +153,14 @@ class Baseline:
             for san in (False, True):
                 for d in self.drivers:
                     exe = os.path.join(self.bdir, prec, d + (".san" if san else ""))
+                    import resource
+                    c0 = resource.getrusage(resource.RUSAGE_CHILDREN)
                     rc, t, out = self.link_run(prec, d, {}, exe, timeout=600, san=san)
+                    c1 = resource.getrusage(resource.RUSAGE_CHILDREN)
                     if rc != 0:
                         sys.exit(f"mutate-c: baseline tests/c/{d}.c fails unmutated ({prec}):\n{out}")
-                    self.run_time[(prec, d, san)] = t
+                    # CPU of the link and the run together: an upper bound of the run's
+                    self.run_time[(prec, d, san)] = (c1.ru_utime + c1.ru_stime) - (c0.ru_utime + c0.ru_stime)
 
     def link_run(self, prec: str, driver: str, replace: dict[str, str], exe: str, timeout: float,
                  san: bool = False):
@@ -151,10 +169,12 @@ class Baseline:
                          timeout=120)
         if rc != 0:
             return "link", 0.0, out
-        return run([exe], timeout=timeout, cwd=os.path.dirname(exe), env=SAN_ENV if san else None)
+        return run([exe], timeout=max(600.0, 50 * timeout), cwd=os.path.dirname(exe),
+                   env=SAN_ENV if san else None, cpu_limit=timeout)
 
     def timeout(self, prec: str, driver: str, scale: float, san: bool = False) -> float:
-        return max(5.0, scale * self.run_time[(prec, driver, san)])
+        """CPU seconds: scale x the unmutated driver's CPU time, at least 2 s."""
+        return max(2.0, scale * self.run_time[(prec, driver, san)])
 
 
 # ----------------------------------------------------------------------------------------------
@@ -182,14 +202,17 @@ def make_scratch(wdir: str) -> str:
     return dst
 
 
+# the package's own cffi builder, at -O0 (x86-64 SSE arithmetic with -ffp-contract=off gives the
+# same IEEE results at every -O level; the mutant build only has to be quick)
 BUILD_SNIPPET = r"""
-import importlib.util, os, sys
-spec = importlib.util.spec_from_file_location("_mut_build", sys.argv[1])
-m = importlib.util.module_from_spec(spec); spec.loader.exec_module(m)
-for name in dir(m):
-    obj = getattr(m, name)
+import sys
+path, dest = sys.argv[1], sys.argv[2]
+src = open(path).read().replace('"-O2"', '"-O0"')
+g = {"__file__": path, "__name__": "_mut_build"}
+exec(compile(src, path, "exec"), g)
+for name, obj in list(g.items()):
     if name.startswith("ffi_") and hasattr(obj, "compile"):
-        obj.compile(tmpdir=sys.argv[2], verbose=False)
+        obj.compile(tmpdir=dest, verbose=False)
 """
 
 
@@ -378,6 +401,8 @@ def summarize(results: list[dict], files: list[str], out: str, commit: str, wall
     surv_lines: list[str] = []
     for f in files:
         rs = [r for r in results if r["file"] == f]
+        if not rs:
+            continue
         c = {"tested": len(rs), "invalid": 0, "equivalent_tce": 0, "equivalent_listed": 0,
              "killed": 0, "killed_c": 0, "killed_py": 0, "survived": 0}
         for r in sorted(rs, key=lambda r: r["id"]):
@@ -399,7 +424,7 @@ def summarize(results: list[dict], files: list[str], out: str, commit: str, wall
         c["non_equivalent"] = c["valid"] - c["equivalent_tce"] - c["equivalent_listed"]
         c["score"] = round(100.0 * c["killed"] / c["non_equivalent"], 1) if c["non_equivalent"] else None
         per[f] = c
-    tot = {k: sum(per[f][k] for f in files) for k in
+    tot = {k: sum(c[k] for c in per.values()) for k in
            ("tested", "invalid", "valid", "equivalent_tce", "equivalent_listed", "killed",
             "killed_c", "killed_py", "survived", "non_equivalent")}
     tot["score"] = round(100.0 * tot["killed"] / tot["non_equivalent"], 1) if tot["non_equivalent"] else None
@@ -432,7 +457,7 @@ def main(argv=None) -> int:
     ap.add_argument("--out", default=os.path.join(ROOT, "out", "mutation", "c"))
     ap.add_argument("-j", "--jobs", type=int, default=1)
     ap.add_argument("--timeout-scale", type=float, default=10.0,
-                    help="per-mutant driver timeout = this x the unmutated run time (>= 5 s)")
+                    help="per-mutant driver timeout = this x the unmutated CPU time (>= 2 CPU s)")
     ap.add_argument("--pytest-timeout", type=float, default=300.0)
     ap.add_argument("--no-pytest", dest="pytest", action="store_false")
     ap.add_argument("--nice", type=int, default=0, help="extra niceness of the workers")
@@ -463,6 +488,7 @@ def main(argv=None) -> int:
     commit = git_commit()
     jobs: list[dict] = []
     gen_counts: dict[str, int] = {}
+    eq_listed = load_equivalents(os.path.join(HERE, "equivalent_c.txt"))
     for f in files:
         js = generate(f, os.path.join(args.out, "mutants", f[:-2]))
         ids = {j["id"] for j in js}
@@ -473,11 +499,16 @@ def main(argv=None) -> int:
             js = sorted(random.Random(f).sample(js, n), key=lambda j: j["id"])
         for j in js:
             old = results.get((f, j["id"]))
+            # a survivor listed as equivalent is not run again (it can only survive)
+            if old and old["status"] == "survived" and (f, old["line"], old["mutant"]) in eq_listed \
+                    and old.get("mutant_sha") == j["mutant_sha"]:
+                continue
             # survivors are always run again: the tests may have changed since
             if args.report_only:
                 continue
             if args.fresh or not old or old.get("source_sha") != j["source_sha"] \
-                    or old.get("mutant_sha") != j["mutant_sha"] or old["status"] == "survived":
+                    or old.get("mutant_sha") != j["mutant_sha"] or old["status"] == "survived" \
+                    or "timeout" in old.get("killer", ""):
                 results.pop((f, j["id"]), None)
                 jobs.append(j)
         # results of mutants no longer generated are dropped
@@ -508,12 +539,22 @@ def main(argv=None) -> int:
     shutil.rmtree(args.work, ignore_errors=True)
     # the summary covers every file with results (a MUTATE_FILES subset adds to earlier runs)
     done_files = sorted({r["file"] for r in results.values()} | set(files))
-    summ = summarize(list(results.values()), done_files, args.out, commit, time.monotonic() - t0)
-    for f in done_files:
-        if f in gen_counts:
-            summ["files"][f]["generated_by_tool"] = gen_counts[f]
+    # the code measured: the csrc commit(s) the results were run on
+    commits = sorted({r.get("commit", commit) for r in results.values()})
+    summ = summarize(list(results.values()), done_files, args.out, " ".join(c[:12] for c in commits),
+                     time.monotonic() - t0)
+    prev = os.path.join(args.out, "summary.prev.json")
+    ran = bool(jobs) and not args.report_only
+    if not ran and os.path.exists(prev):   # nothing ran: keep when and how long the last real run took
+        old = json.load(open(prev))
+        summ.update(date=old["date"], wall_seconds=old["wall_seconds"], load=old["load"])
+    for f in summ["files"]:
+        # how many mutants universalmutator wrote for the file (a sample tests fewer)
+        summ["files"][f]["generated_by_tool"] = len(glob.glob(os.path.join(args.out, "mutants", f[:-2], "*.c")))
     with open(os.path.join(args.out, "summary.json"), "w") as fh:
         json.dump(summ, fh, indent=1)
+    if ran:
+        shutil.copy(os.path.join(args.out, "summary.json"), prev)
     for f, c in summ["files"].items():
         print(f"  {f:16s} killed {c['killed']:4d} / non-equivalent {c['non_equivalent']:4d}"
               f"  (equivalent {c['equivalent_tce']} TCE + {c['equivalent_listed']} listed, "

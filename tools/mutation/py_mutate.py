@@ -77,7 +77,8 @@ def pending_names(mdir: str, files: list[str], sample: int) -> list[str] | None:
 
 
 def git_commit() -> str:
-    p = subprocess.run(["git", "-C", ROOT, "rev-parse", "HEAD"], capture_output=True, text=True)
+    """The last commit that changed ijc_rt/ (the code measured), +dirty-ijc_rt with local edits."""
+    p = subprocess.run(["git", "-C", ROOT, "log", "-1", "--format=%H", "--", "ijc_rt"], capture_output=True, text=True)
     head = p.stdout.strip() or "unknown"
     d = subprocess.run(["git", "-C", ROOT, "status", "--porcelain", "--", "ijc_rt"], capture_output=True, text=True)
     return head + ("+dirty-ijc_rt" if d.stdout.strip() else "")
@@ -109,6 +110,21 @@ def main(argv=None) -> int:
     t0 = time.monotonic()
     if args.fresh:
         shutil.rmtree(mdir, ignore_errors=True)
+    if not args.report_only and os.path.isdir(mdir):
+        # mutmut copies the package once and never refreshes a file it did not mutate: bring
+        # those copies up to date (a merge since the last run), so the tests see the current code
+        import filecmp
+        for top in cfg["source_paths"]:
+            for dirpath, _, names in os.walk(os.path.join(ROOT, top)):
+                for n in names:
+                    src = os.path.join(dirpath, n)
+                    rel = os.path.relpath(src, ROOT)
+                    dst = os.path.join(mdir, rel)
+                    if rel in configured or "__pycache__" in rel:
+                        continue
+                    if not os.path.exists(dst) or not filecmp.cmp(src, dst, shallow=False):
+                        os.makedirs(os.path.dirname(dst), exist_ok=True)
+                        shutil.copy2(src, dst)
     if not args.report_only:
         # mutmut re-runs every mutant named on its command line and skips the others that have
         # a result: name the ones without a result and the survivors (the tests may have
@@ -154,6 +170,8 @@ def main(argv=None) -> int:
                 if code in (33, 5):
                     c["no_tests"] += 1
                 survivors.append(name)
+        if not c["tested"]:
+            continue   # not run yet (a subset or a sample of other modules)
         c["non_equivalent"] = c["tested"] - c["equivalent_listed"]
         c["score"] = round(100.0 * c["killed"] / c["non_equivalent"], 1) if c["non_equivalent"] else None
         per[rel] = c
