@@ -167,8 +167,8 @@ def test_every_thesis_claim_has_the_same_verdict_in_float_and_double():
     verdict as the double build on every chapter-5 claim."""
     from ijc_rt.studies.thesis_claims import all_claims
     expected = {"5.2-best": False, "5.2-general": False, "5.3-recovery": False, "5.4.1-disc": True,
-                "5.4.1-runsAB": False, "5.4.1-learn": False, "5.4.2-best": False, "5.4.2-learn": True,
-                "5.5-order": False, "5.5-model3": False}
+                "5.4.1-runsAB": True, "5.4.1-runsAB-crude": False, "5.4.1-learn": False, "5.4.2-best": False,
+                "5.4.2-learn": True, "5.5-order": False, "5.5-model3": False}
     with warnings.catch_warnings():
         warnings.simplefilter("ignore")
         got = {p: {c.key: c.ok for c in all_claims({"controller": {"precision": p}})}

@@ -105,11 +105,9 @@ PINNED = {
     "5.5-model3": ("NOT confirmed", {"worst": {"5.2": "control2", "5.3": "control2", "5.4.1": "control3",
                                                "5.4.2": "control2"}}),
 }
-#: the float build (the microcontroller's): the same claims, verdicts only -- its numbers differ from the double
-#: build's by up to a factor 38 (the adaptive loop amplifies rounding through the quantised sensors), and two
-#: verdicts differ: 5.4.1-runsAB-crude is confirmed and 5.4.2-learn is not (docs/decisions.md, issue 20).
-PINNED_FLOAT = {**{k: v[0] for k, v in PINNED.items()},
-                "5.4.1-runsAB-crude": "confirmed", "5.4.2-learn": "NOT confirmed"}
+#: the float build (the microcontroller's; its RLS is the U-D factorised update, docs/theory.md §11)
+#: reaches the same verdict as the double build on every claim
+PINNED_FLOAT = {k: v[0] for k, v in PINNED.items()}
 
 
 def _close(got, want, where):
