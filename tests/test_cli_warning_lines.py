@@ -22,13 +22,23 @@ from ijc_rt.cli._user import LineTrackingStream, WarningLog, fresh_line
 
 @pytest.fixture
 def bar_from_first_step(monkeypatch: pytest.MonkeyPatch) -> None:
-    """Every run_loop progress bar is drawn at once (min_time 0) instead of after 1 s."""
+    """Every progress line is drawn at once (min_time 0, every redraw) instead of after 0.5 s, and
+    on the captured stderr although it is not a terminal: the rig's own bar and the CLI's run line."""
+    import sys
+
+    import ijc_rt.scenario.runner as runner
+
     real = rig.Progress
+    real_run = runner.RunProgress
 
     def eager(total: int, label: str = "", stream: Any = None, min_time: float = 1.0) -> Any:
         return real(total, label, stream, min_time=0.0)
 
+    def eager_run(label: str, stream: Any = None, min_time: float = 0.5, **kw: Any) -> Any:
+        return real_run(label, stream=sys.stderr, min_time=0.0, every=0.0)
+
     monkeypatch.setattr(rig, "Progress", eager)
+    monkeypatch.setattr(runner, "RunProgress", eager_run)
 
 
 def test_warning_after_open_progress_bar_is_its_own_line(bar_from_first_step: None,
@@ -36,7 +46,7 @@ def test_warning_after_open_progress_bar_is_its_own_line(bar_from_first_step: No
     rc = cli.main(["run", "centralized_op_space_pd"])
     err = capsys.readouterr().err
     assert rc == 0
-    assert "100.0%" in err, "the progress bar was not drawn: this test would not test anything"
+    assert "%  eta" in err, "the progress line was not drawn: this test would not test anything"
     warn = [ln for ln in err.split("\n") if "warning:" in ln]
     assert len(warn) == 1, err
     assert warn[0].startswith("warning: joint 3 left its stroke"), repr(warn[0])

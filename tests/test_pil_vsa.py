@@ -239,4 +239,7 @@ def test_cli_run_vsa_step_target_pil_equals_precision_float():
         assert r.returncode == 0, r.stderr
         return json.loads(r.stdout)
     a, b = run("--target", "pil"), run("--precision", "float")
+    # what ran where is reported as such; everything measured must be identical
+    assert (a.pop("target"), a.pop("ran_on")) == ("pil", "emulated Cortex-M4F (QEMU mps2-an386)")
+    assert (b.pop("target"), b.pop("ran_on")) == ("host", "host (C core via cffi)")
     assert a == b and len(a["presets"]) == 3
