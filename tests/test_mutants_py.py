@@ -243,10 +243,23 @@ def test_gains_servo_config_carries_every_gain_and_the_drive():
     assert (c0.ff_k_m, c0.ff_T_m) == (1.0, 0.1)
 
 
-def test_predict_bandwidth_beyond_the_grid_is_infinite():
-    """|Theta/Theta_d| stays above 1/sqrt(2) up to 1e4 rad/s (the grid's end) for omega_n 5e4."""
+def test_predict_bandwidth_far_beyond_the_old_grid():
+    """omega_n = 5e4: the -3 dB point of Theta/Theta_d lies above the old 1e4 rad/s scan grid (which
+    used to give inf); it is found all the same and equals a bisection on |N(jw)/D(jw)| written
+    here (relative 1e-6: the bisection's own tolerance)."""
     from ijc_rt.design.gains import Drive, design, predict
-    assert predict(design("scheme2", Drive(9.9, 0.1), 5e4, 0.7)).bandwidth == math.inf
+    p = predict(design("scheme2", Drive(9.9, 0.1), 5e4, 0.7))
+    num, den = (np.asarray(x, float) for x in p.ref_to_pos)
+
+    def mag(w: float) -> float:
+        return abs(np.polyval(num, 1j * w) / np.polyval(den, 1j * w))
+    lo, hi = 1e4, 1e7
+    assert mag(lo) > 2 ** -0.5 > mag(hi)
+    for _ in range(200):
+        mid = math.sqrt(lo * hi)
+        lo, hi = (mid, hi) if mag(mid) > 2 ** -0.5 else (lo, mid)
+    assert p.bandwidth > 1e4
+    assert p.bandwidth == pytest.approx(lo, rel=1e-6)
 
 
 @pytest.mark.parametrize("name", ["k_tp", "k_tv", "k_ta"])
