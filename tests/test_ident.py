@@ -194,6 +194,9 @@ def test_cli_refusals(tmp_path, capsys):
     assert "not a whole number of periods" in capsys.readouterr().err
     assert main(["excite", "--run", "default", "--amplitude", "200", "-o", str(tmp_path / "x.csv")]) == 2
     assert "not below the voltage limit 150 V" in capsys.readouterr().err
+    for j in ("0", "7", "-1"):
+        assert main(["excite", "--run", "default", "--joint", j, "--amplitude", "1", "-o", str(tmp_path / "x.csv")]) == 2
+        assert "the joints are 1..3" in capsys.readouterr().err
     p = tmp_path / "sig.csv"
     assert main(["excite", "--amplitude", "2", "--duration", "1", "-o", str(p)]) == 0
     rows = p.read_text().splitlines()

@@ -31,6 +31,8 @@ def cmd(a: argparse.Namespace) -> int:
         from .. import scenario as S
         s = S.load(S.resolve(a.run), variant=a.variant)
         T = s.T
+        if not 1 <= a.joint <= S.N_JOINTS:
+            raise UserError(f"--joint {a.joint}: the joints are 1..{S.N_JOINTS}")
     n = periods(a.duration, T)
     if n > 10_000_000:
         raise UserError(f"--duration {a.duration:g} s is {n} periods: more than 1e7; split the experiment")
