@@ -99,3 +99,15 @@ def check_error(exc: IjcConfigError, code: int, field: str, value=None, check_va
         assert repr(value) in msg, msg
     assert f"ijc_err_t {code}" in msg, msg
     assert isinstance(exc, ValueError)
+
+
+def pil_toolchain() -> bool:
+    """The cross toolchain and emulator are there (installed with ``make cross-toolchain`` when
+    missing): the skip condition of the PIL test files (a failure under ``make test``)."""
+    import subprocess
+
+    from ijc_rt import pil
+    if pil.toolchain_available():
+        return True
+    subprocess.run(["make", "-C", pil.ROOT, "-s", "cross-toolchain"], capture_output=True)
+    return pil.toolchain_available()

@@ -27,20 +27,13 @@ from ijc_rt.core.errors import IjcConfigError
 from ijc_rt.pil import wire
 from ijc_rt.pil.wire import ProtoErr
 from ijc_rt.core.servo import IN, OUT
-from helpers import examples
+from helpers import examples, pil_toolchain
 
 ROOT = pil.ROOT
 U8 = {f: i for i, f in enumerate(pil.CFG_U8)}
 
 
-def _toolchain() -> bool:
-    if pil.toolchain_available():
-        return True
-    subprocess.run(["make", "-C", ROOT, "-s", "cross-toolchain"], capture_output=True)
-    return pil.toolchain_available()
-
-
-pytestmark = pytest.mark.skipif(not _toolchain(),
+pytestmark = pytest.mark.skipif(not pil_toolchain(),
                                 reason="arm-none-eabi-gcc / qemu-system-arm not installable here")
 
 

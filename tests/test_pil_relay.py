@@ -9,7 +9,6 @@ from __future__ import annotations
 import gc
 import os
 import re
-import subprocess
 
 import numpy as np
 import pytest
@@ -22,17 +21,12 @@ from ijc_rt.ident.relay import run_relay
 from ijc_rt.pil import relay as prelay
 from ijc_rt.pil.wire import Msg
 
+from helpers import pil_toolchain
+
 ROOT = pil.ROOT
 
 
-def _toolchain() -> bool:
-    if pil.toolchain_available():
-        return True
-    subprocess.run(["make", "-C", ROOT, "-s", "cross-toolchain"], capture_output=True)
-    return pil.toolchain_available()
-
-
-pytestmark = pytest.mark.skipif(not _toolchain(),
+pytestmark = pytest.mark.skipif(not pil_toolchain(),
                                 reason="arm-none-eabi-gcc / qemu-system-arm not installable here")
 
 CFG = RelayConfig(d=10.0, u_max=150.0, hyst=5.0, e_max=200.0, max_steps=1500, tol=0.02)

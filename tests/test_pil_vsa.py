@@ -24,19 +24,12 @@ from ijc_rt.core.errors import IjcConfigError
 from ijc_rt.pil import vsa as pvsa
 from ijc_rt.pil.wire import ProtoErr
 from ijc_rt.core.vsa import VSA_FAULT, VSA_HI, VSA_LO, VsaCommand, VsaConfig
-from helpers import examples
+from helpers import examples, pil_toolchain
 
 ROOT = pil.ROOT
 
 
-def _toolchain() -> bool:
-    if pil.toolchain_available():
-        return True
-    subprocess.run(["make", "-C", ROOT, "-s", "cross-toolchain"], capture_output=True)
-    return pil.toolchain_available()
-
-
-pytestmark = pytest.mark.skipif(not _toolchain(),
+pytestmark = pytest.mark.skipif(not pil_toolchain(),
                                 reason="arm-none-eabi-gcc / qemu-system-arm not installable here")
 N = 6                   # the firmware's FW_VSA_MAX
 
