@@ -397,6 +397,17 @@ def drive_constants(R_a: ArrayLike, K_t: ArrayLike, K_B: ArrayLike, J_m: ArrayLi
     return gv * kt / den, R * inertia / den
 
 
+def drive_split(k_m: ArrayLike, T_m: ArrayLike, R_a: ArrayLike, K_t: ArrayLike, K_B: ArrayLike,
+                G_v: ArrayLike = 1.0) -> tuple[NDArray, NDArray]:
+    """The inverse of :func:`drive_constants` for a known motor: ``(B_v, I)`` from ``(k_m, T_m)``.
+
+    ``B_v = (G_v K_t / k_m - K_B K_t) / R_a`` [N m s/rad], ``I = T_m G_v K_t / (k_m R_a)`` [kg m²]
+    (the motor-side inertia; an identified drive gives both once the datasheet gives R_a, K_t, K_B).
+    """
+    k, T, R, kt, kb, gv = (np.asarray(x, float) for x in (k_m, T_m, R_a, K_t, K_B, G_v))
+    return (gv * kt / k - kb * kt) / R, T * gv * kt / (k * R)
+
+
 def mean_effective_inertia(
     arm: "object",
     q_low: ArrayLike,

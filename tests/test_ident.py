@@ -332,3 +332,19 @@ def test_parquet_log_reads_like_csv(tmp_path):
     from ijc_rt.ident.logs import load
     a, b = load(tmp_path / "log.parquet"), load(tmp_path / "log.csv")
     assert np.array_equal(a.q, b.q) and np.array_equal(a.u, b.u) and a.T == b.T
+
+
+def test_drive_split_inverts_drive_constants():
+    """(B_v, I) from (k_m, T_m) and the datasheet: the round trip through docs/theory.md §1."""
+    from firmware_sim.drives import drive_constants, drive_split
+    R_a, K_t, K_B, J_m, B_v, n, b = 1.3, 0.2, 0.19, 2e-4, 1e-3, 100.0, 0.8
+    k_m, T_m = drive_constants(R_a, K_t, K_B, J_m, B_v, n, b)
+    B, I = drive_split(k_m, T_m, R_a, K_t, K_B)
+    assert float(B) == pytest.approx(B_v, rel=1e-12)
+    assert float(I) == pytest.approx(J_m + b / n ** 2, rel=1e-12)
+
+
+def test_relay_config_defaults_are_the_c_defaults():
+    from ijc_rt.core.relay import RelayConfig
+    assert RelayConfig() == RelayConfig(d=1.0, bias=0.0, u_max=10.0, hyst=0.0, e_max=1.0, tol=0.05,
+                                        n_cycles=4, skip_cycles=2, max_steps=100000)

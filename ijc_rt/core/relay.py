@@ -12,8 +12,12 @@ from typing import Any
 from ._lib import backend
 from .constants import RelayFlag
 from .errors import as_real, raise_for_code
+from .rls import c_defaults
 
 __all__ = ["RelayConfig", "Relay", "RelayFlag"]
+
+#: the C core's defaults (``ijc_relay_cfg_default``): the one source of the dataclass defaults below
+_D = c_defaults("ijc_relay_cfg_t", "ijc_relay_cfg_default")
 
 
 @dataclass(frozen=True)
@@ -25,15 +29,15 @@ class RelayConfig:
     0..64; max_steps [samples] >= 4.
     """
 
-    d: float = 1.0
-    bias: float = 0.0
-    u_max: float = 10.0
-    hyst: float = 0.0
-    e_max: float = 1.0
-    tol: float = 0.05
-    n_cycles: int = 4
-    skip_cycles: int = 2
-    max_steps: int = 100000
+    d: float = float(_D.d)
+    bias: float = float(_D.bias)
+    u_max: float = float(_D.u_max)
+    hyst: float = float(_D.hyst)
+    e_max: float = float(_D.e_max)
+    tol: float = float(_D.tol)
+    n_cycles: int = int(_D.n_cycles)
+    skip_cycles: int = int(_D.skip_cycles)
+    max_steps: int = int(_D.max_steps)
 
     def to_c(self, be: Any) -> Any:
         """A new ``ijc_relay_cfg_t *`` of backend ``be``."""

@@ -107,10 +107,11 @@ def identify(log: JointLog, holdout: float = 0.3, coulomb: bool = False,
 def _derived(f: DriveFit, m: MotorData) -> dict[str, Any]:
     """Motor-side inertia and viscous friction from ``k_m = G_v K_t / (R_a B_v + K_B K_t)`` and
     ``T_m = R_a I / (R_a B_v + K_B K_t)`` (docs/theory.md §1), intervals by the delta method."""
+    from firmware_sim.drives import drive_split
+
     i_k, i_T = f.names.index("k_m"), f.names.index("T_m")
     k, T = f.k_m, f.T_m
-    B_v = (m.G_v * m.K_t / k - m.K_B * m.K_t) / m.R_a
-    I = T * m.G_v * m.K_t / (k * m.R_a)
+    B_v, I = (float(x) for x in drive_split(k, T, m.R_a, m.K_t, m.K_B, m.G_v))
     C = f.cov[np.ix_([i_T, i_k], [i_T, i_k])]
     gB = np.array([0.0, -m.G_v * m.K_t / (k * k * m.R_a)])
     gI = np.array([m.G_v * m.K_t / (k * m.R_a), -T * m.G_v * m.K_t / (k * k * m.R_a)])
