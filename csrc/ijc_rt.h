@@ -777,25 +777,39 @@ typedef struct {
 #define IJC_ST_FAULT        0x00080000u  /**< a fault is latched: output is the safe output */
 #define IJC_ST_FAULT_ANY    0x000F0000u
 
+/** The servo's integrator state (the PI block's ijc_pi_state_t without u_prev:
+ * the servo's last command is u_last). */
+typedef struct {
+    real_t I;            /**< integrator state [V] */
+    real_t e_prev;       /**< previous integrator-stage input [input unit] (Tustin) */
+} ijc_servo_pi_state_t;
+
+/** The servo's filter state (the SVF block's ijc_svf_state_t without w_prev,
+ * which the servo never reads: a non-finite input faults the servo instead). */
+typedef struct {
+    real_t x[2];         /**< discrete state (input unit, input unit / s for ZOH) */
+} ijc_servo_svf_state_t;
+
 /** @brief Run-time state of the joint servo: cleared by its reset call, never read before init. */
 typedef struct {
-    ijc_pi_state_t  pi;      /**< the scheme's integrator */
-    ijc_sat_state_t sat_v;   /**< velocity-reference limiter state */
-    ijc_sat_state_t sat_a;   /**< acceleration-reference limiter state */
-    ijc_sat_state_t sat_u;   /**< voltage limiter state */
-    ijc_svf_state_t svf;   /**< state variable filter state */
-    real_t          u_last;  /**< last good command [V] */
-    real_t          pos_last;/**< last good position estimate [rad] (reported while faulted) */
-    uint32_t        fault;   /**< latched fault bits (IJC_ST_FAULT_*) */
+    ijc_servo_pi_state_t  pi;      /**< the scheme's integrator */
+    ijc_sat_state_t       sat_v;   /**< velocity-reference limiter state */
+    ijc_sat_state_t       sat_a;   /**< acceleration-reference limiter state */
+    ijc_sat_state_t       sat_u;   /**< voltage limiter state */
+    ijc_servo_svf_state_t svf;     /**< state variable filter state */
+    real_t                u_last;  /**< last good command [V] */
+    real_t                pos_last;/**< last good position estimate [rad] (reported while faulted) */
+    uint32_t              fault;   /**< latched fault bits (IJC_ST_FAULT_*) */
 } ijc_servo_state_t;
 
 /** Limiter coefficients inside the servo (its memory y_prev is in
- * ijc_servo_state_t): y = clamp(x, lo, hi), then |y - y_prev| <= dmax. */
+ * ijc_servo_state_t): y = clamp(x, lo, hi), then |y - y_prev| <= dmax.  A
+ * disabled limiter has lo = -REAL_MAX, hi = REAL_MAX, dmax = 0: the same code
+ * passes every finite input unchanged (enabled / rate-limited: bits of pflags). */
 typedef struct {
-    real_t lo;        /**< lower limit [unit of the signal] */
-    real_t hi;        /**< upper limit [unit of the signal] */
+    real_t lo;        /**< lower limit [unit of the signal] (-REAL_MAX: disabled) */
+    real_t hi;        /**< upper limit [unit of the signal] (REAL_MAX: disabled) */
     real_t dmax;      /**< rate * T: largest change per sample [unit]; 0 = no rate limit */
-    bool   on;        /**< the limiter is enabled */
 } ijc_lim_t;
 
 /** The parts of the configuration a servo reads after init (the instance keeps
@@ -807,8 +821,8 @@ typedef struct {
     ijc_svf_input_t   svf_input;   /**< svf input */
     ijc_safe_mode_t   safe_mode;   /**< safe mode */
     uint8_t           law;        /**< control law chosen at init for the hot path (internal) */
-    uint8_t           pflags;     /**< integrator / input-check choices made at init (internal) */
     uint8_t           n_bus;      /**< bus entries the scheme reads (adaptive models 1, 3), else 0 */
+    uint16_t          pflags;     /**< integrator / limiter / filter choices made at init (internal) */
     real_t            T;          /**< sample period [s] */
     real_t            kpp;        /**< K_P k_tp: position gain [scheme units, see above] */
     real_t            k_tv;       /**< velocity transducer constant [-] */

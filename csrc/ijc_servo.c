@@ -282,13 +282,22 @@ enum { LAW_POLY = 0, LAW_S2 = 1, LAW_S3 = 2, LAW_ADAPT = 3 };
 #define PF_VEL_IN   0x10u   /* the filter is fed the measured velocity */
 #define PF_TACH     0x20u   /* velocity feedback: the measured velocity */
 #define PF_ZOH      0x40u   /* ZOH filter: outputs 0, 1 are the state */
+#define PF_V_ON     0x80u   /* sat_v enabled (the limits alone say it, but for +-REAL_MAX) */
+#define PF_A_ON     0x100u  /* sat_a enabled */
+#define PF_U_ON     0x200u  /* sat_u enabled */
+#define PF_V_RATE   0x400u  /* sat_v rate-limited (dmax > 0) */
+#define PF_A_RATE   0x800u  /* sat_a rate-limited */
+#define PF_U_RATE   0x1000u /* sat_u rate-limited */
 
-static void lim_init(ijc_lim_t *l, const ijc_sat_cfg_t *c, real_t T)
+/* a disabled limiter clamps at +-REAL_MAX: the identity on finite inputs, so
+ * the step runs one code for both; returns its PF_*_ON | PF_*_RATE bits */
+IJC_COLD static uint16_t lim_init(ijc_lim_t *l, const ijc_sat_cfg_t *c, real_t T, uint16_t on,
+                                  uint16_t rate)
 {
-    l->on = c->enabled;
-    l->lo = c->lo;
-    l->hi = c->hi;
+    l->lo = c->enabled ? c->lo : -IJC_REAL_MAX;
+    l->hi = c->enabled ? c->hi : IJC_REAL_MAX;
     l->dmax = c->enabled ? c->rate * T : R(0.0);
+    return (uint16_t)((c->enabled ? on : 0u) | (l->dmax > R(0.0) ? rate : 0u));
 }
 
 IJC_COLD ijc_err_t ijc_servo_init(ijc_servo_t *s, const ijc_servo_cfg_t *c)
@@ -297,7 +306,7 @@ IJC_COLD ijc_err_t ijc_servo_init(ijc_servo_t *s, const ijc_servo_cfg_t *c)
     ijc_svf_cfg_t svf;
     ijc_svf_coef_t f;
     servo_coeffs_t k;
-    uint8_t pf = 0u;
+    uint16_t pf = 0u;
     int i, j;
     if (!s) return IJC_E_NULL;
     s->ok = false;
@@ -327,6 +336,9 @@ IJC_COLD ijc_err_t ijc_servo_init(ijc_servo_t *s, const ijc_servo_cfg_t *c)
     if (c->svf.input == IJC_SVF_VELOCITY) pf |= PF_VEL_IN;
     if (c->vel_source == IJC_VEL_TACH) pf |= PF_TACH;
     if (c->svf.disc == IJC_SVF_ZOH) pf |= PF_ZOH;
+    pf |= lim_init(&s->sat_u, &c->sat_u, c->T, PF_U_ON, PF_U_RATE);
+    pf |= lim_init(&s->sat_v, &c->sat_v, c->T, PF_V_ON, PF_V_RATE);
+    pf |= lim_init(&s->sat_a, &c->sat_a, c->T, PF_A_ON, PF_A_RATE);
     s->p.pflags = pf;
     s->p.n_bus = 0u;
     if (c->scheme == IJC_SCHEME_ADAPTIVE &&
@@ -344,9 +356,6 @@ IJC_COLD ijc_err_t ijc_servo_init(ijc_servo_t *s, const ijc_servo_cfg_t *c)
     s->kp = k.K * k.Ti;
     s->ki = (c->disc == IJC_DISC_TUSTIN) ? k.K * c->T * R(0.5) : k.K * c->T;
     s->kt = (c->aw == IJC_AW_BACKCALC) ? c->T / c->Tt : R(0.0);
-    lim_init(&s->sat_u, &c->sat_u, c->T);
-    lim_init(&s->sat_v, &c->sat_v, c->T);
-    lim_init(&s->sat_a, &c->sat_a, c->T);
     for (i = 0; i < 2; ++i) {
         for (j = 0; j < 2; ++j) s->Ad[i][j] = f.Ad[i][j];
         s->Bd[i] = f.Bd[i];
@@ -363,9 +372,10 @@ IJC_COLD ijc_err_t ijc_servo_init(ijc_servo_t *s, const ijc_servo_cfg_t *c)
     return IJC_OK;
 }
 
+/* (a disabled limiter's +-REAL_MAX clamp leaves every finite y0 as it is) */
 static real_t lim_reset(const ijc_lim_t *l, real_t y0)
 {
-    return l->on ? ijc_clamp(y0, l->lo, l->hi) : y0;
+    return ijc_clamp(y0, l->lo, l->hi);
 }
 
 IJC_COLD void ijc_servo_reset(ijc_servo_t *s, real_t pos0)
@@ -374,9 +384,8 @@ IJC_COLD void ijc_servo_reset(ijc_servo_t *s, real_t pos0)
     /* a reset position the step would reject as an input is not a valid start */
     if (!ijc_finite(pos0) || !(IJC_FABS(pos0) <= s->p.input_max)) pos0 = R(0.0);
     /* the integrator starts at 0 (clamped into the limits it is kept in) */
-    s->st.pi.I = s->sat_u.on ? ijc_clamp(R(0.0), s->sat_u.lo, s->sat_u.hi) : R(0.0);
+    s->st.pi.I = lim_reset(&s->sat_u, R(0.0));
     s->st.pi.e_prev = R(0.0);
-    s->st.pi.u_prev = s->st.pi.I;
     s->st.sat_v.y_prev = lim_reset(&s->sat_v, R(0.0));
     s->st.sat_a.y_prev = lim_reset(&s->sat_a, R(0.0));
     s->st.sat_u.y_prev = lim_reset(&s->sat_u, R(0.0));
@@ -385,7 +394,6 @@ IJC_COLD void ijc_servo_reset(ijc_servo_t *s, real_t pos0)
         real_t w0 = (s->p.pflags & PF_VEL_IN) ? R(0.0) : pos0;
         s->st.svf.x[0] = R(1.0) * w0;
         s->st.svf.x[1] = R(0.0) * w0;
-        s->st.svf.w_prev = w0;
     }
     s->st.u_last = R(0.0);
     s->st.pos_last = pos0;
@@ -430,22 +438,29 @@ static bool input_ok(const ijc_servo_in_t *in, real_t lim, uint32_t n_bus)
 
 /* limiter with the ijc_sat_apply semantics; *y_prev is the (new) memory.
  * Limiting sets the status bits hi / lo (and IJC_ST_RATE) in *st directly; a
- * non-finite input sets *bad and holds the memory. */
-static inline real_t lim_apply(const ijc_lim_t *l, real_t *y_prev, real_t x, uint32_t *st,
-                               uint32_t hi, uint32_t lo, bool *bad)
+ * non-finite input sets *bad and holds the memory.  The finite test rides on
+ * the limit compares (a disabled limiter's limits are +-REAL_MAX): NaN fails
+ * x <= hi, +inf exceeds hi and REAL_MAX, -inf is below lo and -REAL_MAX, so an
+ * input inside the limits costs the two compares only. */
+static inline real_t lim_apply(const ijc_lim_t *l, bool rate, real_t *y_prev, real_t x,
+                               uint32_t *st, uint32_t hi, uint32_t lo, bool *bad)
 {
     real_t y = x;
-    if (!ijc_finite(x)) { *bad = true; return *y_prev; }
-    if (l->on) {
-        if (y > l->hi) { y = l->hi; *st |= hi; }
-        else if (y < l->lo) { y = l->lo; *st |= lo; }
-        if (l->dmax > R(0.0)) {
-            real_t up = *y_prev + l->dmax;
-            real_t dn = *y_prev - l->dmax;
-            if (y > up) { y = up; *st |= hi | IJC_ST_RATE; }
-            else if (y < dn) { y = dn; *st |= lo | IJC_ST_RATE; }
-            y = ijc_clamp(y, l->lo, l->hi);
-        }
+    if (!(x <= l->hi)) {                              /* above, or NaN */
+        if (!(x <= IJC_REAL_MAX)) { *bad = true; return *y_prev; }
+        y = l->hi;
+        *st |= hi;
+    } else if (x < l->lo) {
+        if (!(x >= -IJC_REAL_MAX)) { *bad = true; return *y_prev; }
+        y = l->lo;
+        *st |= lo;
+    }
+    if (rate) {
+        real_t up = *y_prev + l->dmax;
+        real_t dn = *y_prev - l->dmax;
+        if (y > up) { y = up; *st |= hi | IJC_ST_RATE; }
+        else if (y < dn) { y = dn; *st |= lo | IJC_ST_RATE; }
+        y = ijc_clamp(y, l->lo, l->hi);
     }
     *y_prev = y;
     return y;
@@ -460,11 +475,11 @@ static inline real_t lim_apply(const ijc_lim_t *l, real_t *y_prev, real_t x, uin
  * would be kept in memory, not registers: +11 % instructions per step). */
 
 /* estimate: the state variable filter (the new state stays in x0, x1 until commit) */
-static inline void step_estimate(const ijc_servo_t *s, const ijc_servo_in_t *in, real_t *w_out,
-                                 real_t *x0, real_t *x1, real_t *pos_e, real_t *vel_e, real_t *acc_e)
+static inline void step_estimate(const ijc_servo_t *s, const ijc_servo_in_t *in, real_t *x0,
+                                  real_t *x1, real_t *pos_e, real_t *vel_e, real_t *acc_e)
 {
     const ijc_servo_state_t *S = &s->st;
-    uint8_t pf = s->p.pflags;
+    uint32_t pf = s->p.pflags;
     real_t w = (pf & PF_VEL_IN) ? in->vel : in->pos;
     real_t s0 = S->svf.x[0], s1 = S->svf.x[1];
     real_t y0, y1, y2 = s->Cd[2][0] * s0 + s->Cd[2][1] * s1 + s->Dd[2] * w;
@@ -475,7 +490,6 @@ static inline void step_estimate(const ijc_servo_t *s, const ijc_servo_in_t *in,
         y0 = s->Cd[0][0] * s0 + s->Cd[0][1] * s1 + s->Dd[0] * w;
         y1 = s->Cd[1][0] * s0 + s->Cd[1][1] * s1 + s->Dd[1] * w;
     }
-    *w_out = w;
     *x0 = s->Ad[0][0] * s0 + s->Ad[0][1] * s1 + s->Bd[0] * w;
     *x1 = s->Ad[1][0] * s0 + s->Ad[1][1] * s1 + s->Bd[1] * w;
     if (pf & PF_VEL_IN) {
@@ -513,12 +527,12 @@ static inline real_t step_references(const ijc_servo_t *s, const ijc_servo_in_t 
         } else {
             uP = uP + s->ff_p * in->vel_d;
         }
-        *ref_v = lim_apply(&s->sat_v, yv, uP, status, IJC_ST_SAT_V_HI, IJC_ST_SAT_V_LO, bad);
+        *ref_v = lim_apply(&s->sat_v, (c->pflags & PF_V_RATE) != 0u, yv, uP, status, IJC_ST_SAT_V_HI, IJC_ST_SAT_V_LO, bad);
         if (law == LAW_S2) {
             x = *ref_v - c->k_tv * vel_e + s->ff_v * in->acc_d;
         } else if (law == LAW_S3) {
             real_t uV = c->K_V * (*ref_v - c->k_tv * vel_e) + s->ff_a * in->acc_d;
-            *ref_a = lim_apply(&s->sat_a, ya, uV, status, IJC_ST_SAT_A_HI, IJC_ST_SAT_A_LO, bad);
+            *ref_a = lim_apply(&s->sat_a, (c->pflags & PF_A_RATE) != 0u, ya, uV, status, IJC_ST_SAT_A_HI, IJC_ST_SAT_A_LO, bad);
             x = *ref_a - c->k_ta * acc_e;
         }
     }
@@ -533,13 +547,13 @@ static inline real_t step_integrate(const ijc_servo_t *s, const ijc_servo_in_t *
                                     bool *bad)
 {
     const ijc_servo_state_t *S = &s->st;
-    uint8_t pf = s->p.pflags;
+    uint32_t pf = s->p.pflags;
     real_t inc = (pf & PF_TUSTIN) ? s->ki * (x + S->pi.e_prev) : s->ki * x;
     real_t d, v, u, In;
     v = s->kp * x + S->pi.I + inc;
     if (s->p.law == LAW_POLY) v = v + (s->ff_uv * in->vel_d + s->ff_ua * in->acc_d);
     v = v + in->v_ff;
-    u = lim_apply(&s->sat_u, yu, v, status, IJC_ST_SAT_U_HI, IJC_ST_SAT_U_LO, bad);
+    u = lim_apply(&s->sat_u, (pf & PF_U_RATE) != 0u, yu, v, status, IJC_ST_SAT_U_HI, IJC_ST_SAT_U_LO, bad);
     d = u - v;                                 /* < 0: limited from above */
     if ((pf & PF_CLAMP) && ((d < R(0.0) && inc > R(0.0)) || (d > R(0.0) && inc < R(0.0))))
         In = S->pi.I + R(0.0);
@@ -562,7 +576,7 @@ static inline real_t step_adapt(const ijc_servo_t *s, const ijc_servo_in_t *in, 
     real_t ua = ijc_adapt_output(s->ad, upd, in->pos, vel_e, in->bus_pos, in->bus_vel, ref_v, &af);
     real_t vff = (af & IJC_AD_OPEN) ? R(0.0) : in->v_ff;
     *v_out = ua + vff;
-    *u_out = lim_apply(&s->sat_u, yu, *v_out, status, IJC_ST_SAT_U_HI, IJC_ST_SAT_U_LO, bad);
+    *u_out = lim_apply(&s->sat_u, (s->p.pflags & PF_U_RATE) != 0u, yu, *v_out, status, IJC_ST_SAT_U_HI, IJC_ST_SAT_U_LO, bad);
     if (af & IJC_AD_LEARNING) *status |= IJC_ST_AD_LEARN;
     if (af & IJC_RLS_PROJECTED) *status |= IJC_ST_AD_PROJ;
     if (af & IJC_RLS_COV_RESET) *status |= IJC_ST_AD_COV;
@@ -604,7 +618,7 @@ uint32_t ijc_servo_step(ijc_servo_t *s, const ijc_servo_in_t *in, ijc_servo_out_
 {
     ijc_servo_state_t *S;
     ijc_adapt_upd_t upd;
-    real_t w, x0, x1, pos_e, vel_e, acc_e, x, v, u, In = R(0.0), vff_used = R(0.0), z;
+    real_t x0, x1, pos_e, vel_e, acc_e, x, v, u, In = R(0.0), vff_used = R(0.0), z;
     real_t ref_v = R(0.0), ref_a = R(0.0), yv, ya, yu;
     uint32_t status = 0u;
     bool bad = false, adapt;
@@ -623,7 +637,7 @@ uint32_t ijc_servo_step(ijc_servo_t *s, const ijc_servo_in_t *in, ijc_servo_out_
     yv = S->sat_v.y_prev;
     ya = S->sat_a.y_prev;
     yu = S->sat_u.y_prev;
-    step_estimate(s, in, &w, &x0, &x1, &pos_e, &vel_e, &acc_e);
+    step_estimate(s, in, &x0, &x1, &pos_e, &vel_e, &acc_e);
     x = step_references(s, in, vel_e, acc_e, &yv, &ya, &ref_v, &ref_a, &status, &bad);
     if (adapt)
         vff_used = step_adapt(s, in, vel_e, ref_v, &upd, &yu, &v, &u, &status, &bad);
@@ -639,14 +653,12 @@ uint32_t ijc_servo_step(ijc_servo_t *s, const ijc_servo_in_t *in, ijc_servo_out_
     }
     S->svf.x[0] = x0;
     S->svf.x[1] = x1;
-    S->svf.w_prev = w;
     S->sat_v.y_prev = yv;
     S->sat_a.y_prev = ya;
     S->sat_u.y_prev = yu;
     if (!adapt) {
         S->pi.I = In;
         S->pi.e_prev = x;
-        S->pi.u_prev = u;
     }
     S->u_last = u;
     S->pos_last = pos_e;
@@ -669,7 +681,7 @@ uint32_t ijc_servo_step(ijc_servo_t *s, const ijc_servo_in_t *in, ijc_servo_out_
 /* the parts of two servos' coefficients that a gain change must leave alone */
 static bool lim_same(const ijc_lim_t *a, const ijc_lim_t *b)
 {
-    return a->on == b->on && a->lo == b->lo && a->hi == b->hi && a->dmax == b->dmax;
+    return a->lo == b->lo && a->hi == b->hi && a->dmax == b->dmax;
 }
 IJC_COLD static bool same_structure(const ijc_servo_t *a, const ijc_servo_t *b)
 {
@@ -722,7 +734,6 @@ IJC_COLD ijc_err_t ijc_servo_set_gains(ijc_servo_t *s, const ijc_servo_cfg_t *cf
         if (t.p.pflags & PF_ILIM) I = ijc_clamp(I, t.sat_u.lo, t.sat_u.hi);
         if (!ijc_finite(I)) return IJC_E_COEFF;
         t.st.pi.I = I;
-        t.st.pi.u_prev = s->st.pi.u_prev;
         probe = t;
         if (ijc_servo_step(&probe, in, &o) & IJC_ST_FAULT_ANY) return IJC_E_COEFF;
     }

@@ -623,10 +623,10 @@ static real_t bad_value(real_t input_max)
 
 static int state_finite(const ijc_servo_state_t *st)
 {
-    return is_finite_r(st->pi.I) && is_finite_r(st->pi.e_prev) && is_finite_r(st->pi.u_prev) &&
+    return is_finite_r(st->pi.I) && is_finite_r(st->pi.e_prev) &&
            is_finite_r(st->sat_v.y_prev) && is_finite_r(st->sat_a.y_prev) &&
            is_finite_r(st->sat_u.y_prev) && is_finite_r(st->svf.x[0]) &&
-           is_finite_r(st->svf.x[1]) && is_finite_r(st->svf.w_prev) && is_finite_r(st->u_last);
+           is_finite_r(st->svf.x[1]) && is_finite_r(st->u_last) && is_finite_r(st->pos_last);
 }
 
 static void random_config(ijc_servo_cfg_t *c, int scheme, int ff, int tach, int aw, int disc)
@@ -721,9 +721,9 @@ static void dump_case(const ijc_servo_cfg_t *c, const ijc_servo_in_t *in,
            (double)c->sat_u.hi, (double)c->sat_u.rate, (double)c->input_max);
     printf("  in:");
     for (i = 0; i < IJC_SERVO_IN_N; ++i) printf(" %.9g", (double)v[i]);
-    printf("\n  state before: I %.9g e_prev %.9g u_prev %.9g svf %.9g %.9g w_prev %.9g\n",
-           (double)st->pi.I, (double)st->pi.e_prev, (double)st->pi.u_prev,
-           (double)st->svf.x[0], (double)st->svf.x[1], (double)st->svf.w_prev);
+    printf("\n  state before: I %.9g e_prev %.9g u_last %.9g svf %.9g %.9g\n",
+           (double)st->pi.I, (double)st->pi.e_prev, (double)st->u_last,
+           (double)st->svf.x[0], (double)st->svf.x[1]);
     printf("  out u %.9g\n", (double)out->u);
 }
 
