@@ -401,9 +401,24 @@ IJC_COLD void ijc_servo_reset(ijc_servo_t *s, real_t pos0)
     if (s->p.scheme == IJC_SCHEME_ADAPTIVE && s->ad) ijc_adapt_reset(s->ad);
 }
 
-/* the safe output and the outputs of a faulted / discarded sample, written once */
-static uint32_t fault_out(const ijc_servo_t *s, ijc_servo_out_t *out, uint32_t ret)
+/* The fault paths are out of line and compiled for size (IJC_COLD_PATH): a
+ * fault happens once per run, and keeping them out of ijc_servo_step leaves
+ * the hot step short.  GCC only: elsewhere they are ordinary functions. */
+#if defined(__GNUC__) && !defined(__clang__)
+#define IJC_COLD_PATH __attribute__((cold, noinline, optimize("Os")))
+#elif defined(__GNUC__)
+#define IJC_COLD_PATH __attribute__((cold, noinline))
+#else
+#define IJC_COLD_PATH
+#endif
+
+/* a faulted / discarded sample: latch the fault bits, then write the safe
+ * output and the outputs of the sample once; returns the status word */
+IJC_COLD_PATH static uint32_t step_fault(ijc_servo_t *s, ijc_servo_out_t *out, uint32_t latch,
+                                         uint32_t status)
 {
+    uint32_t ret = latch | IJC_ST_FAULT | status;
+    s->st.fault = latch;
     if (out) {
         real_t u = s->p.safe_mode == IJC_SAFE_HOLD ? s->st.u_last
                  : (s->p.safe_mode == IJC_SAFE_VALUE ? s->p.safe_value : R(0.0));
@@ -466,8 +481,11 @@ static inline real_t lim_apply(const ijc_lim_t *l, bool rate, real_t *y_prev, re
     return y;
 }
 
-/* 0 * x is 0 for every finite x and NaN otherwise: one test for many values */
-#define FIN0(x) (R(0.0) * (x))
+/* finite(a) && finite(b) && ... as one product: 0 * a is +-0 for a finite a and
+ * NaN otherwise, +-0 * b stays +-0 for a finite b and is NaN otherwise, and NaN
+ * stays NaN; so the chain 0 * a * b * ... == 0 iff every factor is finite (one
+ * multiply per value, the same verdict as a sum of the 0 * x terms). */
+#define FIN_CHAIN(z, x) ((z) * (x))
 
 /* The steps of one control period (docs/theory.md section 2): estimate,
  * references, integrate (or adapt), then commit only a finite sample.  Each
@@ -507,12 +525,12 @@ static inline void step_estimate(const ijc_servo_t *s, const ijc_servo_in_t *in,
  * memories in *yv, *ya), or the polynomial of the equivalent regulator.
  * Returns the integrator-stage input x; *ref_v is the limited velocity
  * reference (the velocity demand of the adaptive scheme). */
-static inline real_t step_references(const ijc_servo_t *s, const ijc_servo_in_t *in, real_t vel_e,
+static inline real_t step_references(const ijc_servo_t *s, const ijc_servo_in_t *in, uint8_t law,
+                                     real_t vel_e,
                                      real_t acc_e, real_t *yv, real_t *ya, real_t *ref_v,
                                      real_t *ref_a, uint32_t *status, bool *bad)
 {
     const ijc_servo_params_t *c = &s->p;
-    uint8_t law = c->law;
     real_t e = in->pos_d - in->pos, x = R(0.0);
     if (law == LAW_POLY) {
         real_t de = s->sp_d * in->vel_d - vel_e;
@@ -600,66 +618,35 @@ static inline uint32_t step_commit_adapt(ijc_servo_t *s, const ijc_adapt_upd_t *
 }
 
 /* the outputs of an unconfigured servo, member by member */
-static void zero_out(ijc_servo_out_t *out)
+IJC_COLD_PATH static uint32_t step_unconfigured(ijc_servo_out_t *out)
 {
-    out->u = R(0.0);
-    out->pos_est = R(0.0);
-    out->vel_est = R(0.0);
-    out->acc_est = R(0.0);
-    out->ref_v = R(0.0);
-    out->ref_a = R(0.0);
-    out->u_unsat = R(0.0);
-    out->b0_est = R(0.0);
-    out->eps = R(0.0);
-    out->trace_f = R(0.0);
+    if (out) {
+        out->u = R(0.0);
+        out->pos_est = R(0.0);
+        out->vel_est = R(0.0);
+        out->acc_est = R(0.0);
+        out->ref_v = R(0.0);
+        out->ref_a = R(0.0);
+        out->u_unsat = R(0.0);
+        out->b0_est = R(0.0);
+        out->eps = R(0.0);
+        out->trace_f = R(0.0);
+    }
+    return IJC_ST_FAULT_CONFIG | IJC_ST_FAULT;
 }
 
-uint32_t ijc_servo_step(ijc_servo_t *s, const ijc_servo_in_t *in, ijc_servo_out_t *out)
+/* commit: the new filter state, limiter memories, last good command and
+ * position, and the outputs of a kept sample (the integrator is the caller's) */
+static inline void step_commit(ijc_servo_t *s, real_t x0, real_t x1, real_t yv, real_t ya,
+                               real_t yu, real_t u, real_t v, real_t pos_e, real_t vel_e,
+                               real_t acc_e, real_t ref_v, real_t ref_a, ijc_servo_out_t *out)
 {
-    ijc_servo_state_t *S;
-    ijc_adapt_upd_t upd;
-    real_t x0, x1, pos_e, vel_e, acc_e, x, v, u, In = R(0.0), vff_used = R(0.0), z;
-    real_t ref_v = R(0.0), ref_a = R(0.0), yv, ya, yu;
-    uint32_t status = 0u;
-    bool bad = false, adapt;
-
-    if (!s || !s->ok || !in) {
-        if (out) zero_out(out);
-        return IJC_ST_FAULT_CONFIG | IJC_ST_FAULT;
-    }
-    S = &s->st;
-    if (S->fault) return fault_out(s, out, S->fault | IJC_ST_FAULT);
-    if (!input_ok(in, s->p.input_max, s->p.n_bus)) {
-        S->fault = IJC_ST_FAULT_INPUT;
-        return fault_out(s, out, IJC_ST_FAULT_INPUT | IJC_ST_FAULT);
-    }
-    adapt = s->p.law == LAW_ADAPT;
-    yv = S->sat_v.y_prev;
-    ya = S->sat_a.y_prev;
-    yu = S->sat_u.y_prev;
-    step_estimate(s, in, &x0, &x1, &pos_e, &vel_e, &acc_e);
-    x = step_references(s, in, vel_e, acc_e, &yv, &ya, &ref_v, &ref_a, &status, &bad);
-    if (adapt)
-        vff_used = step_adapt(s, in, vel_e, ref_v, &upd, &yu, &v, &u, &status, &bad);
-    else
-        In = step_integrate(s, in, x, &yu, &v, &u, &status, &bad);
-
-    /* commit only a finite sample (u = lim(v) is finite whenever v is: the limits are finite) */
-    z = FIN0(v) + FIN0(pos_e) + FIN0(vel_e) + FIN0(acc_e) + FIN0(x0) + FIN0(x1) + FIN0(x) + FIN0(In);
-    if (adapt) z = z + FIN0(u - vff_used);   /* phi(k)[0] */
-    if (!(z == R(0.0)) || bad) {
-        S->fault = IJC_ST_FAULT_NUMERIC;           /* discard the sample */
-        return fault_out(s, out, IJC_ST_FAULT_NUMERIC | IJC_ST_FAULT | status);
-    }
+    ijc_servo_state_t *S = &s->st;
     S->svf.x[0] = x0;
     S->svf.x[1] = x1;
     S->sat_v.y_prev = yv;
     S->sat_a.y_prev = ya;
     S->sat_u.y_prev = yu;
-    if (!adapt) {
-        S->pi.I = In;
-        S->pi.e_prev = x;
-    }
     S->u_last = u;
     S->pos_last = pos_e;
     if (out) {
@@ -674,7 +661,59 @@ uint32_t ijc_servo_step(ijc_servo_t *s, const ijc_servo_in_t *in, ijc_servo_out_
         out->eps = R(0.0);
         out->trace_f = R(0.0);
     }
-    if (adapt) status |= step_commit_adapt(s, &upd, u - vff_used, out);
+}
+
+/* one period of the adaptive scheme (docs/theory.md section 7): out of line,
+ * so the fixed-gain period keeps neither its update record nor its tests */
+static uint32_t step_adaptive(ijc_servo_t *s, const ijc_servo_in_t *in, ijc_servo_out_t *out)
+{
+    const ijc_servo_state_t *S = &s->st;
+    ijc_adapt_upd_t upd;
+    real_t x0, x1, pos_e, vel_e, acc_e, x, v, u, vff_used, z;
+    real_t ref_v = R(0.0), ref_a = R(0.0), yv = S->sat_v.y_prev, ya = S->sat_a.y_prev;
+    real_t yu = S->sat_u.y_prev;
+    uint32_t status = 0u;
+    bool bad = false;
+    step_estimate(s, in, &x0, &x1, &pos_e, &vel_e, &acc_e);
+    x = step_references(s, in, LAW_ADAPT, vel_e, acc_e, &yv, &ya, &ref_v, &ref_a, &status, &bad);
+    vff_used = step_adapt(s, in, vel_e, ref_v, &upd, &yu, &v, &u, &status, &bad);
+    /* commit only a finite sample (u = lim(v) is finite whenever v is: the limits are finite) */
+    z = FIN_CHAIN(FIN_CHAIN(FIN_CHAIN(FIN_CHAIN(FIN_CHAIN(FIN_CHAIN(FIN_CHAIN(
+            R(0.0) * v, pos_e), vel_e), acc_e), x0), x1), x), u - vff_used);   /* phi(k)[0] */
+    if (!(z == R(0.0)) || bad)
+        return step_fault(s, out, IJC_ST_FAULT_NUMERIC, status);   /* discard the sample */
+    step_commit(s, x0, x1, yv, ya, yu, u, v, pos_e, vel_e, acc_e, ref_v, ref_a, out);
+    return status | step_commit_adapt(s, &upd, u - vff_used, out);
+}
+
+uint32_t ijc_servo_step(ijc_servo_t *s, const ijc_servo_in_t *in, ijc_servo_out_t *out)
+{
+    const ijc_servo_state_t *S;
+    real_t x0, x1, pos_e, vel_e, acc_e, x, v, u, In, z;
+    real_t ref_v = R(0.0), ref_a = R(0.0), yv, ya, yu;
+    uint32_t status = 0u;
+    bool bad = false;
+
+    if (!s || !s->ok || !in) return step_unconfigured(out);
+    S = &s->st;
+    if (S->fault) return step_fault(s, out, S->fault, 0u);
+    if (!input_ok(in, s->p.input_max, s->p.n_bus)) return step_fault(s, out, IJC_ST_FAULT_INPUT, 0u);
+    if (s->p.law == LAW_ADAPT) return step_adaptive(s, in, out);
+    /* a fixed-gain period: law POLY, S2 or S3 */
+    yv = S->sat_v.y_prev;
+    ya = S->sat_a.y_prev;
+    yu = S->sat_u.y_prev;
+    step_estimate(s, in, &x0, &x1, &pos_e, &vel_e, &acc_e);
+    x = step_references(s, in, s->p.law, vel_e, acc_e, &yv, &ya, &ref_v, &ref_a, &status, &bad);
+    In = step_integrate(s, in, x, &yu, &v, &u, &status, &bad);
+    /* commit only a finite sample (u = lim(v) is finite whenever v is: the limits are finite) */
+    z = FIN_CHAIN(FIN_CHAIN(FIN_CHAIN(FIN_CHAIN(FIN_CHAIN(FIN_CHAIN(FIN_CHAIN(
+            R(0.0) * v, pos_e), vel_e), acc_e), x0), x1), x), In);
+    if (!(z == R(0.0)) || bad)
+        return step_fault(s, out, IJC_ST_FAULT_NUMERIC, status);   /* discard the sample */
+    s->st.pi.I = In;
+    s->st.pi.e_prev = x;
+    step_commit(s, x0, x1, yv, ya, yu, u, v, pos_e, vel_e, acc_e, ref_v, ref_a, out);
     return status;
 }
 
