@@ -411,6 +411,15 @@ IJC_COLD void ijc_servo_reset(ijc_servo_t *s, real_t pos0)
 #else
 #define IJC_COLD_PATH
 #endif
+#if defined(__GNUC__)
+#define IJC_NOINLINE __attribute__((noinline))
+#define IJC_LIKELY(c) __builtin_expect(!!(c), 1)
+#define IJC_UNLIKELY(c) __builtin_expect(!!(c), 0)
+#else
+#define IJC_NOINLINE
+#define IJC_LIKELY(c) (c)
+#define IJC_UNLIKELY(c) (c)
+#endif
 
 /* a faulted / discarded sample: latch the fault bits, then write the safe
  * output and the outputs of the sample once; returns the status word */
@@ -461,11 +470,11 @@ static inline real_t lim_apply(const ijc_lim_t *l, bool rate, real_t *y_prev, re
                                uint32_t *st, uint32_t hi, uint32_t lo, bool *bad)
 {
     real_t y = x;
-    if (!(x <= l->hi)) {                              /* above, or NaN */
+    if (IJC_UNLIKELY(!(x <= l->hi))) {                /* above, or NaN */
         if (!(x <= IJC_REAL_MAX)) { *bad = true; return *y_prev; }
         y = l->hi;
         *st |= hi;
-    } else if (x < l->lo) {
+    } else if (IJC_UNLIKELY(x < l->lo)) {
         if (!(x >= -IJC_REAL_MAX)) { *bad = true; return *y_prev; }
         y = l->lo;
         *st |= lo;
@@ -526,7 +535,7 @@ static inline void step_estimate(const ijc_servo_t *s, const ijc_servo_in_t *in,
  * Returns the integrator-stage input x; *ref_v is the limited velocity
  * reference (the velocity demand of the adaptive scheme). */
 static inline real_t step_references(const ijc_servo_t *s, const ijc_servo_in_t *in, uint8_t law,
-                                     real_t vel_e,
+                                     bool adaptive, real_t vel_e,
                                      real_t acc_e, real_t *yv, real_t *ya, real_t *ref_v,
                                      real_t *ref_a, uint32_t *status, bool *bad)
 {
@@ -538,7 +547,7 @@ static inline real_t step_references(const ijc_servo_t *s, const ijc_servo_in_t 
         x = s->pg_e * e + s->pg_de * de + s->pg_dde * dde;
     } else {
         real_t uP = c->kpp * e;
-        if (law == LAW_ADAPT) {
+        if (adaptive) {
             /* docs/theory.md §7: wd(k+1) = w_r(k+1) + c (y_r(k) - y(k)), w_r one sample ahead */
             real_t wr = in->vel_d + c->T * in->acc_d + R(0.5) * c->T * c->T * in->jerk_d;
             uP = uP + wr;
@@ -548,7 +557,7 @@ static inline real_t step_references(const ijc_servo_t *s, const ijc_servo_in_t 
         *ref_v = lim_apply(&s->sat_v, (c->pflags & PF_V_RATE) != 0u, yv, uP, status, IJC_ST_SAT_V_HI, IJC_ST_SAT_V_LO, bad);
         if (law == LAW_S2) {
             x = *ref_v - c->k_tv * vel_e + s->ff_v * in->acc_d;
-        } else if (law == LAW_S3) {
+        } else if (!adaptive) {          /* LAW_S3 */
             real_t uV = c->K_V * (*ref_v - c->k_tv * vel_e) + s->ff_a * in->acc_d;
             *ref_a = lim_apply(&s->sat_a, (c->pflags & PF_A_RATE) != 0u, ya, uV, status, IJC_ST_SAT_A_HI, IJC_ST_SAT_A_LO, bad);
             x = *ref_a - c->k_ta * acc_e;
@@ -573,12 +582,16 @@ static inline real_t step_integrate(const ijc_servo_t *s, const ijc_servo_in_t *
     v = v + in->v_ff;
     u = lim_apply(&s->sat_u, (pf & PF_U_RATE) != 0u, yu, v, status, IJC_ST_SAT_U_HI, IJC_ST_SAT_U_LO, bad);
     d = u - v;                                 /* < 0: limited from above */
-    if ((pf & PF_CLAMP) && ((d < R(0.0) && inc > R(0.0)) || (d > R(0.0) && inc < R(0.0))))
+    if ((pf & PF_CLAMP) && IJC_UNLIKELY(d != R(0.0)) &&
+        ((d < R(0.0) && inc > R(0.0)) || (d > R(0.0) && inc < R(0.0))))
         In = S->pi.I + R(0.0);
     else
         In = S->pi.I + inc;
     if (pf & PF_BACKCALC) In += s->kt * d;
-    if (pf & PF_ILIM) In = ijc_clamp(In, s->sat_u.lo, s->sat_u.hi);
+    if (pf & PF_ILIM) {                        /* ijc_clamp, inside the limits expected */
+        if (IJC_UNLIKELY(In < s->sat_u.lo)) In = s->sat_u.lo;
+        else if (IJC_UNLIKELY(In > s->sat_u.hi)) In = s->sat_u.hi;
+    }
     *v_out = v;
     *u_out = u;
     return In;
@@ -665,7 +678,7 @@ static inline void step_commit(ijc_servo_t *s, real_t x0, real_t x1, real_t yv, 
 
 /* one period of the adaptive scheme (docs/theory.md section 7): out of line,
  * so the fixed-gain period keeps neither its update record nor its tests */
-static uint32_t step_adaptive(ijc_servo_t *s, const ijc_servo_in_t *in, ijc_servo_out_t *out)
+IJC_NOINLINE static uint32_t step_adaptive(ijc_servo_t *s, const ijc_servo_in_t *in, ijc_servo_out_t *out)
 {
     const ijc_servo_state_t *S = &s->st;
     ijc_adapt_upd_t upd;
@@ -675,12 +688,12 @@ static uint32_t step_adaptive(ijc_servo_t *s, const ijc_servo_in_t *in, ijc_serv
     uint32_t status = 0u;
     bool bad = false;
     step_estimate(s, in, &x0, &x1, &pos_e, &vel_e, &acc_e);
-    x = step_references(s, in, LAW_ADAPT, vel_e, acc_e, &yv, &ya, &ref_v, &ref_a, &status, &bad);
+    x = step_references(s, in, LAW_ADAPT, true, vel_e, acc_e, &yv, &ya, &ref_v, &ref_a, &status, &bad);
     vff_used = step_adapt(s, in, vel_e, ref_v, &upd, &yu, &v, &u, &status, &bad);
     /* commit only a finite sample (u = lim(v) is finite whenever v is: the limits are finite) */
     z = FIN_CHAIN(FIN_CHAIN(FIN_CHAIN(FIN_CHAIN(FIN_CHAIN(FIN_CHAIN(FIN_CHAIN(
             R(0.0) * v, pos_e), vel_e), acc_e), x0), x1), x), u - vff_used);   /* phi(k)[0] */
-    if (!(z == R(0.0)) || bad)
+    if (IJC_UNLIKELY(!(z == R(0.0)) || bad))
         return step_fault(s, out, IJC_ST_FAULT_NUMERIC, status);   /* discard the sample */
     step_commit(s, x0, x1, yv, ya, yu, u, v, pos_e, vel_e, acc_e, ref_v, ref_a, out);
     return status | step_commit_adapt(s, &upd, u - vff_used, out);
@@ -694,22 +707,22 @@ uint32_t ijc_servo_step(ijc_servo_t *s, const ijc_servo_in_t *in, ijc_servo_out_
     uint32_t status = 0u;
     bool bad = false;
 
-    if (!s || !s->ok || !in) return step_unconfigured(out);
+    if (IJC_UNLIKELY(!s || !s->ok || !in)) return step_unconfigured(out);
     S = &s->st;
-    if (S->fault) return step_fault(s, out, S->fault, 0u);
-    if (!input_ok(in, s->p.input_max, s->p.n_bus)) return step_fault(s, out, IJC_ST_FAULT_INPUT, 0u);
+    if (IJC_UNLIKELY(S->fault != 0u)) return step_fault(s, out, S->fault, 0u);
+    if (IJC_UNLIKELY(!input_ok(in, s->p.input_max, s->p.n_bus))) return step_fault(s, out, IJC_ST_FAULT_INPUT, 0u);
     if (s->p.law == LAW_ADAPT) return step_adaptive(s, in, out);
     /* a fixed-gain period: law POLY, S2 or S3 */
     yv = S->sat_v.y_prev;
     ya = S->sat_a.y_prev;
     yu = S->sat_u.y_prev;
     step_estimate(s, in, &x0, &x1, &pos_e, &vel_e, &acc_e);
-    x = step_references(s, in, s->p.law, vel_e, acc_e, &yv, &ya, &ref_v, &ref_a, &status, &bad);
+    x = step_references(s, in, s->p.law, false, vel_e, acc_e, &yv, &ya, &ref_v, &ref_a, &status, &bad);
     In = step_integrate(s, in, x, &yu, &v, &u, &status, &bad);
     /* commit only a finite sample (u = lim(v) is finite whenever v is: the limits are finite) */
     z = FIN_CHAIN(FIN_CHAIN(FIN_CHAIN(FIN_CHAIN(FIN_CHAIN(FIN_CHAIN(FIN_CHAIN(
             R(0.0) * v, pos_e), vel_e), acc_e), x0), x1), x), In);
-    if (!(z == R(0.0)) || bad)
+    if (IJC_UNLIKELY(!(z == R(0.0)) || bad))
         return step_fault(s, out, IJC_ST_FAULT_NUMERIC, status);   /* discard the sample */
     s->st.pi.I = In;
     s->st.pi.e_prev = x;
