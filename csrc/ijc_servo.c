@@ -525,7 +525,7 @@ static inline void step_estimate(const ijc_servo_t *s, const ijc_servo_in_t *in,
         *acc_e = y1;
     } else {
         *pos_e = y0;
-        *vel_e = (pf & PF_TACH) ? in->vel : y1;
+        *vel_e = IJC_UNLIKELY(pf & PF_TACH) ? in->vel : y1;
         *acc_e = y2;
     }
 }
