@@ -149,9 +149,14 @@ IJC_COLD ijc_err_t ijc_adapt_init(ijc_adapt_t *a, const ijc_adapt_cfg_t *c, real
     if (!a) return IJC_E_NULL;
     e = validate_and_rls(c, T, &rc, &a1, &b0);
     if (e != IJC_OK) return e;
-    a->cfg = *c;
-    a->cfg.rls = rc;
-    a->T = T;
+    a->cfg.model = c->model;
+    a->cfg.learn_closed = c->learn_closed;
+    a->cfg.n_joints = (uint8_t)c->n_joints;   /* validated: <= IJC_MAX_JOINTS */
+    a->cfg.joint = (uint8_t)c->joint;
+    a->cfg.c_R1 = c->c_R1;
+    a->cfg.learn_amp = c->learn_amp;
+    a->cfg.learn_hold = c->learn_hold;
+    a->cfg.learn_seed = c->learn_seed;
     a->np = rc.n;
     a->learn_n = ijc_count(c->learn_time, T);
     if (c->learn_amp == R(0.0)) a->learn_n = 0u;
@@ -193,7 +198,7 @@ real_t ijc_adapt_output(const ijc_adapt_t *a, ijc_adapt_upd_t *upd, real_t y, re
                         const real_t *bus_pos, const real_t *bus_vel, real_t wd_next,
                         uint32_t *flags)
 {
-    const ijc_adapt_cfg_t *c;
+    const ijc_adapt_kept_t *c;
     const ijc_adapt_state_t *st;
     const real_t *theta;
     real_t *phi, num, u, wd_prev;

@@ -594,9 +594,22 @@ typedef struct {
 } ijc_adapt_state_t;
 
 /** @brief Instance of the adaptive velocity loop: configuration, coefficients precomputed at init and state, all caller-owned (no allocation). */
+/** The parts of ijc_adapt_cfg_t the adaptive loop reads after init (the
+ * estimator's own config is kept once, in ijc_rls_t.cfg; the drive constants
+ * only enter the crude model a1, b0 and theta0). */
 typedef struct {
-    ijc_adapt_cfg_t   cfg;   /**< configuration, copied at init */
-    real_t            T;           /**< sample period [s] */
+    ijc_ad_model_t model;      /**< subsystem model 1, 2 or 3 */
+    bool           learn_closed; /**< false: u = PRBS only; true: u = adaptive law + PRBS */
+    uint8_t        n_joints;   /**< N, joints on the bus, 1..IJC_MAX_JOINTS */
+    uint8_t        joint;      /**< own index i, < n_joints */
+    real_t         c_R1;       /**< C_R(z^-1) = 1 + c_R1 z^-1 [-] */
+    real_t         learn_amp;  /**< learning-signal amplitude [V] */
+    uint32_t       learn_hold; /**< samples per PRBS bit, >= 1 */
+    uint32_t       learn_seed; /**< LFSR seed (0 is replaced by 0xACE1) */
+} ijc_adapt_kept_t;
+
+typedef struct {
+    ijc_adapt_kept_t  cfg;         /**< the configuration fields kept after init */
     uint32_t          np;          /**< number of parameters */
     uint32_t          learn_n;     /**< learning samples = round(learn_time / T) */
     real_t            a1;          /**< crude drive model: pole a1 [-] (0 for init = ZERO) */

@@ -43,7 +43,7 @@ def render(rep: dict) -> dict[str, str]:
         f"| `ijc_servo_t`, every scheme (state {sz['ijc_servo_state_t']} + kept parameters "
         f"{sz['ijc_servo_params_t']} + 3 limiters x {sz['ijc_lim_t']} + filter matrices {sz['svf_matrices']} + "
         f"gains {sz['gains']} + ok flag and `ad` pointer {sz['tail']}; the full `ijc_servo_cfg_t` is read at init only) | {sv} |",
-        f"| `ijc_adapt_t` with `IJC_RLS_MAX` = {sz['rls_max']} (config {sz['ijc_adapt_cfg_t']}, `ijc_rls_t` "
+        f"| `ijc_adapt_t` with `IJC_RLS_MAX` = {sz['rls_max']} (kept config fields `ijc_adapt_kept_t` {sz['ijc_adapt_kept_t']}, `ijc_rls_t` "
         f"{sz['ijc_rls_t']} with the live estimator state, `ijc_adapt_state_t` {sz['ijc_adapt_state_t']}) | {ad} |",
         f"| **fixed-gain servo** (scheme 1/2/3, pi/pid/pidd2) | **{sz['servo_without_adapt']}** |",
         f"| **adaptive servo**, any model (servo + attached `ijc_adapt_t`) | **{sv + ad}** |",

@@ -170,7 +170,7 @@ def main() -> int:
     print(f"    enum {szs['enum_ijc_scheme_t']} B, bool {szs['bool_t']} B")
     print(f"  per-joint I/O in the firmware: in {szs['ijc_servo_in_t']} + out {szs['ijc_servo_out_t']}"
           f" + status 4 (IJC_SERVO_IN_N / IJC_SERVO_OUT_N real_t)")
-    print(f"  ijc_adapt_t (IJC_RLS_MAX = {szs['rls_max']}): {szs['ijc_adapt_t']}  = config {szs['ijc_adapt_cfg_t']}"
+    print(f"  ijc_adapt_t (IJC_RLS_MAX = {szs['rls_max']}): {szs['ijc_adapt_t']}  = kept config ijc_adapt_kept_t {szs['ijc_adapt_kept_t']}"
           f" + ijc_rls_t {szs['ijc_rls_t']} (its state {szs['ijc_rls_state_t']}) + ijc_adapt_state_t "
           f"{szs['ijc_adapt_state_t']} + scalars")
     if "ijc_vsa_t" in szs:      # the VSA command block (vsa_fw.c holds FW_VSA_MAX of them)

@@ -25,7 +25,7 @@ SZ(enum_ijc_scheme_t, sizeof(ijc_scheme_t));
 SZ(bool_t, sizeof(bool));
 /* live (evolving) state per scheme: integrator, filter, the limiters the scheme
  * uses (sat_u always; sat_v for 2, 3; sat_a for 3), last command, fault word */
-#define LIVE(nsat) (sizeof(ijc_pi_state_t) + sizeof(ijc_svf_state_t) + \
+#define LIVE(nsat) (sizeof(ijc_servo_pi_state_t) + sizeof(ijc_servo_svf_state_t) + \
                     (nsat) * sizeof(ijc_sat_state_t) + sizeof(real_t) + sizeof(uint32_t))
 SZ(live_scheme1, LIVE(1));
 SZ(live_scheme2, LIVE(2));
@@ -35,6 +35,7 @@ SZ(live_scheme3, LIVE(3));
 SZ(ijc_adapt_t, sizeof(ijc_adapt_t));
 SZ(ijc_adapt_state_t, sizeof(ijc_adapt_state_t));
 SZ(ijc_adapt_cfg_t, sizeof(ijc_adapt_cfg_t));
+SZ(ijc_adapt_kept_t, sizeof(ijc_adapt_kept_t));   /* the config fields ijc_adapt_t keeps */
 SZ(ijc_rls_t, sizeof(ijc_rls_t));
 SZ(ijc_rls_state_t, sizeof(ijc_rls_state_t));
 SZ(servo_without_adapt, sizeof(ijc_servo_t));
