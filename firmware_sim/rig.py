@@ -230,11 +230,13 @@ class LogBuffers:
 
 
 class Progress:
-    """A minimal terminal progress bar (stderr), shown only for runs > 1 s."""
+    """A minimal terminal progress bar, shown only for runs > 1 s: on a given ``stream`` always,
+    on the default (stderr) only when it is a terminal (a log file gets no ``\\r`` debris)."""
 
     def __init__(self, total: int, label: str = "", stream: Any = None, min_time: float = 1.0):
         self.total, self.label = total, label
         self.stream = stream or sys.stderr
+        self.enabled = stream is not None or bool(getattr(sys.stderr, "isatty", lambda: False)())
         self.t0 = time.perf_counter()
         self.min_time = min_time
         self.shown = False
@@ -243,7 +245,7 @@ class Progress:
     def update(self, k: int) -> None:
         """Show progress after step ``k`` (at most every 0.1 s, only for runs longer than ``min_time``)."""
         now = time.perf_counter()
-        if now - self.t0 < self.min_time or now - self._last < 0.1:
+        if not self.enabled or now - self.t0 < self.min_time or now - self._last < 0.1:
             return
         self._last = now
         self.shown = True

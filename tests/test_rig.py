@@ -151,3 +151,24 @@ def test_measurement_noise_is_seeded():
     np.testing.assert_array_equal(a.pos_meas, b.pos_meas)
     assert not np.array_equal(a.pos_meas, c.pos_meas)
     assert np.std(a.pos_meas[:10] - a.pos[:10]) == pytest.approx(1e-3, rel=0.5)
+
+
+def test_progress_bar_draws_on_a_terminal_or_a_given_stream_only(monkeypatch):
+    import io
+    import sys
+    from firmware_sim.rig import Progress
+
+    class Tty(io.StringIO):
+        def isatty(self) -> bool:
+            return True
+
+    for stream, drawn in ((io.StringIO(), False), (Tty(), True)):
+        monkeypatch.setattr(sys, "stderr", stream)
+        p = Progress(10, "run", min_time=0.0)
+        p.update(4)
+        p.close()
+        assert bool(stream.getvalue()) is drawn, stream.getvalue()
+    given = io.StringIO()                  # an explicit stream is the caller's choice: always drawn
+    p = Progress(10, "run", stream=given, min_time=0.0)
+    p.update(4)
+    assert "50.0%" in given.getvalue()      # update(k): steps 0..k done, 5 of 10

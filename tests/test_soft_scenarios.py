@@ -100,6 +100,23 @@ def test_vsa_file_errors_name_the_key(raw, key):
     assert ei.value.key == key
 
 
+@pytest.mark.parametrize("T", [0.04, 1.0])
+def test_vsa_period_too_long_for_the_motor_servos_is_blamed_on_T(T):
+    # the bench motor servos' SVF runs at 100 rad/s: wn T < pi needs T < 0.0314 s; the bench
+    # has no servo keys, so the refusal names the period the user set, not "svf.wn"
+    raw = {**_vsa("impact", time=0.1), "scenario": {"duration": 5.0, "T": T, "substep": T / 4}}
+    with pytest.raises(ScenarioError) as ei:
+        from_dict(raw, "<t>")
+    assert ei.value.key == "scenario.T" and ei.value.value == T
+    assert "vsa.omega_n" in str(ei.value)
+
+
+def test_vsa_period_below_the_servo_limit_is_accepted():
+    # 0.02 s: wn T = 2.0 < pi, the same file as above one step inside the limit
+    raw = {**_vsa("impact", time=0.1), "scenario": {"duration": 5.0, "T": 0.02, "substep": 0.005}}
+    assert from_dict(raw, "<t>").T == 0.02
+
+
 def test_elastic_keys_refused_on_rigid_plants_and_damping_on_rigid_joints():
     raw = load(SCENARIO_DIR / "sea_stanford.toml")    # parses
     assert raw.plant.type == "elastic"

@@ -49,6 +49,25 @@ def _refuse_rigid_keys(pl: Table, kind: str) -> None:
             raise pl.err(name, f'only for plant.type = "elastic" (this plant is "{kind}")')
 
 
+def _check_motor_servos(T: float, spec: VsaSpec, src: str) -> None:
+    """The bench's motor servos must exist at this period, in both precisions: a refusal is the
+    period's (``[scenario] T``), since the bench has no servo keys of its own but ``vsa.omega_n``,
+    ``vsa.zeta``."""
+    from ..core.errors import IjcConfigError
+    from ..design import DesignError
+    from firmware_sim.vsa import vsa_bench_drives
+    from .vsa_bench import motor_servo_config
+    try:
+        cfg = motor_servo_config(vsa_bench_drives(), T, spec.omega_n, spec.zeta)
+        for precision in ("double", "float"):
+            cfg.validate(precision)
+    except DesignError as exc:
+        raise ScenarioError("vsa.omega_n", spec.omega_n, f"no motor-servo design: {exc}", src) from None
+    except IjcConfigError as exc:
+        raise ScenarioError("scenario.T", T, f"the bench's motor servos (scheme 2, vsa.omega_n = {spec.omega_n} "
+                                             f"rad/s) cannot run at this period: {exc}", src) from None
+
+
 def vsa_scenario(raw: dict[str, Any], v: dict[str, Any], plant: PlantSpec, src: str, name: str) -> Scenario:
     """The ``[vsa]`` bench scenario (``plant.type = "vsa"``); ``v`` are the ``[scenario]`` keys."""
     pl = Table(raw.get("plant", {}), "plant", src)
@@ -72,4 +91,5 @@ def vsa_scenario(raw: dict[str, Any], v: dict[str, Any], plant: PlantSpec, src: 
         raise vt.err("time", f"must be inside the run (duration {v['duration']} s)")
     if spec.law == "sinh" and vt.has("eta"):
         raise vt.err("eta", 'only the exp law has the η q̇ term (law = "exp")')
+    _check_motor_servos(v["T"], spec, src)
     return Scenario(name=name, source=src, plant=plant, vsa=spec, **v)
