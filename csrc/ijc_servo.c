@@ -403,7 +403,8 @@ IJC_COLD void ijc_servo_reset(ijc_servo_t *s, real_t pos0)
 
 /* The fault paths are out of line and compiled for size (IJC_COLD_PATH): a
  * fault happens once per run, and keeping them out of ijc_servo_step leaves
- * the hot step short.  GCC only: elsewhere they are ordinary functions. */
+ * the hot step short (-Os with GCC; other compilers: ordinary functions).
+ * IJC_UNLIKELY marks the rare branch so the common path is laid out straight. */
 #if defined(__GNUC__) && !defined(__clang__)
 #define IJC_COLD_PATH __attribute__((cold, noinline, optimize("Os")))
 #elif defined(__GNUC__)
@@ -413,11 +414,9 @@ IJC_COLD void ijc_servo_reset(ijc_servo_t *s, real_t pos0)
 #endif
 #if defined(__GNUC__)
 #define IJC_NOINLINE __attribute__((noinline))
-#define IJC_LIKELY(c) __builtin_expect(!!(c), 1)
 #define IJC_UNLIKELY(c) __builtin_expect(!!(c), 0)
 #else
 #define IJC_NOINLINE
-#define IJC_LIKELY(c) (c)
 #define IJC_UNLIKELY(c) (c)
 #endif
 
