@@ -14,6 +14,7 @@ closed-loop equivalents (docs/theory.md §2, 5).
 from __future__ import annotations
 
 import math
+import re
 
 import numpy as np
 import pytest
@@ -521,3 +522,27 @@ def test_position_estimate_while_faulted_is_the_last_good_one():
     out, st = bank.step([np.nan, 2.0, 5.0, 0, 0, 0, 0])
     assert st[0] & St.FAULT
     assert out[0, 1] == good == 5.0
+
+
+@pytest.mark.parametrize("shape", [(4, 7), (3, 5), (3, 19, 1), (2, 7), (6,), ()])
+def test_step_with_inputs_of_a_wrong_shape_names_the_shape(shape):
+    # (4, 7) for 3 servos used to broadcast-fail inside numpy without naming ServoBank.step;
+    # (2, 7) for 3 servos and (6,) must not be broadcast either
+    bank = ServoBank(ServoConfig(), n=3)
+    with pytest.raises(ValueError, match=re.escape(f"inputs of shape {shape}")):
+        bank.step(np.zeros(shape))
+
+
+def test_step_with_non_numbers_names_the_call():
+    bank = ServoBank(ServoConfig(), n=2)
+    with pytest.raises(ValueError, match="ServoBank.step: inputs must be numbers"):
+        bank.step([["a"] * 7] * 2)
+
+
+def test_step_with_one_row_gives_it_to_every_servo():
+    bank = ServoBank(ServoConfig(), n=3)
+    row = np.array([0.0, 0.0, 0.5, 0.0, 0.0, 0.0, 0.0])
+    out_row = bank.step(row)[0].copy()
+    bank.reset()
+    out_full = bank.step(np.tile(row, (3, 1)))[0]
+    assert np.array_equal(out_row, out_full) and out_row[0, 0] == out_row[2, 0] != 0.0

@@ -169,7 +169,9 @@ class ServoBank:
         ----------
         inputs : array_like or None
             (n, 19) inputs (columns :data:`IN_FIELDS`), or (n, 7) base inputs (the bus columns are
-            left as they are); None: use :attr:`inputs` as filled in place.
+            left as they are); one row ((19,), (7,), (1, 19) or (1, 7)) is given to every servo;
+            None: use :attr:`inputs` as filled in place.  Any other shape, or values that are not
+            numbers, raise ValueError naming the shape.
 
         Returns
         -------
@@ -183,11 +185,18 @@ class ServoBank:
         Both are views of internal buffers, overwritten by the next call (copy to keep).
         """
         if inputs is not None:
-            a = np.asarray(inputs)
-            if a.ndim >= 1 and a.shape[-1] == len(IN_BASE):
+            try:
+                a = np.asarray(inputs, dtype=np.float64)
+            except (TypeError, ValueError) as exc:
+                raise ValueError(f"ServoBank.step: inputs must be numbers ({exc})") from None
+            rows_ok = a.ndim == 1 or (a.ndim == 2 and a.shape[0] in (1, self.n))
+            if rows_ok and a.shape[-1] == len(IN_BASE):
                 self.inputs[:, :len(IN_BASE)] = a
-            else:
+            elif rows_ok and a.shape[-1] == len(IN_FIELDS):
                 self.inputs[...] = a
+            else:
+                raise ValueError(f"ServoBank.step: inputs of shape {a.shape}: expected ({self.n}, {len(IN_FIELDS)}) "
+                                 f"or ({self.n}, {len(IN_BASE)}) for n = {self.n} servos (or one such row for all)")
         if self.bus is not None:
             J = self.bus
             x = self.inputs.reshape(-1, J, len(IN_FIELDS))
