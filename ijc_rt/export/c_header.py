@@ -240,6 +240,10 @@ def joints_of(s: Any) -> list[JointExport]:
         raise NotExportable(f"controller.schedule = {c.schedule!r}: the gains change at run time "
                             "(ijc_servo_set_gains), and a header holds one configuration per joint; export "
                             "the gains before or after the switch as their own scenario (schedule = 'none')")
+    if c.adaptive is not None and c.adaptive.coordinates == "joint" and "adaptive" in c.scheme:
+        raise NotExportable("controller.adaptive.coordinates = 'joint': the rig divides the motor-side "
+                            "measurements by the gear before the servo (a host study of the thesis's "
+                            "coordinates); the firmware is fed motor-side angles: export with 'motor'")
     t = np.arange(s.steps) * s.T
     q_d = s.trajectory.sample(t)[0]
     b_bar = effective_inertia(s, q_d)

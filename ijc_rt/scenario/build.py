@@ -20,6 +20,7 @@ from ..control.feedforward import computed_torque_voltage
 from ..design.gains import DesignError, Drive, Gains, design
 from ..design.remedy import Knob, nothing_passes, suggest
 from ..core.errors import IjcConfigError
+from .coordinates import in_coordinates
 from .joint_models import effective_inertia as _inertia
 from .model import Scenario
 from .reader import ScenarioError
@@ -117,8 +118,9 @@ def _adaptive_config(s: Scenario, j: int, b_bar: np.ndarray) -> ServoConfig:
     a = c.adaptive
     assert a is not None and d is not None
     gear = _pj(d.gear, j)
+    joint_side = a.coordinates == "joint"      # the loop fed q = θ/n (JointCoordinates), crude α/n
     J = _pj(d.J_m, j) + float(b_bar[j]) / gear**2
-    ad = AdaptiveConfig(
+    ad = AdaptiveConfig(joint_side=joint_side,
         model=int(a.model), n_joints=N_JOINTS, joint=j, c_R1=a.c_R1, lam=a.lam, sigma=a.sigma,
         form=a.form, fact=a.fact, bound=a.bound, trace_max=a.trace_max, reset_sigma=a.reset_sigma,
         dead_zone=a.dead_zone, init=a.init, J=J, B_v=_pj(d.B_v, j), K_t=_pj(d.K_t, j), K_B=_pj(d.K_B, j),
@@ -129,8 +131,8 @@ def _adaptive_config(s: Scenario, j: int, b_bar: np.ndarray) -> ServoConfig:
     v_sup = _pj(d.v_supply, j) / _pj(d.G_v, j)
     sat_u = float(c.sat_u[j]) if c.sat_u is not None else v_sup
     extra: dict[str, Any] = {}
-    if c.sat_v is not None:
-        extra["sat_v"] = Limit.symmetric(float(c.sat_v[j]) * gear)
+    if c.sat_v is not None:            # sat_v is joint side [rad/s or m/s]: motor side times n
+        extra["sat_v"] = Limit.symmetric(float(c.sat_v[j]) * (1.0 if joint_side else gear))
     cfg = ServoConfig(scheme="adaptive", T=s.T, K_P=float(a.c[j]), k_tp=1.0, vel_source="tach",
                       sat_u=Limit.symmetric(sat_u), adaptive=ad, input_max=1e7, **extra)
     try:
@@ -373,6 +375,7 @@ def build(s: Scenario, batch: int = 1, servo_factory: Callable[..., Any] | None 
             from ..core.servo import ServoBank
             servos = ServoBank(flat, precision=c.precision)
         servos = _schedule(s, servos, batch, q_d)
+        servos = in_coordinates([s] * batch, servos, gear)      # coordinates = 'joint': q = θ/n
         servos.reset(np.tile(gear * q_d[0], batch))
     else:
         cfgs, gains = [], [None] * N_JOINTS

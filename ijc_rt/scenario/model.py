@@ -156,6 +156,7 @@ class AdaptiveSpec(_Replace):
     learn_closed: bool = spec("controller.adaptive.learn_closed")
     b0_range: float = spec("controller.adaptive.b0_range")
     init_J_scale: np.ndarray = spec("controller.adaptive.init_J_scale")
+    coordinates: str = spec("controller.adaptive.coordinates")
 
 
 @dataclass(kw_only=True)

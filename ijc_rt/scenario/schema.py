@@ -284,6 +284,10 @@ KEYS: tuple[Key, ...] = (
     _k("controller.adaptive", "init_J_scale", "joint", "-", 1.0, "initial estimate from the crude drive model "
        "with its inertia J times this factor (thesis Fig. 5.10 runs A/B: perturbed initial estimates; "
        "the b̂0 interval stays around the unscaled model)", **POS, hi=1e3),
+    _k("controller.adaptive", "coordinates", "str", "-", "motor", "coordinates the loop regresses on: "
+       "`motor` (θ = n q, the measured motor shaft) or `joint` (q = θ/n, the thesis's y; the same "
+       "measurements divided by the gear; F(0) = σ I, the dead zone and the trace bound then act in joint "
+       "units: docs/theory.md §7)", choices=("motor", "joint")),
     # [trajectory]
     _k("trajectory", "start", "vec", "rad, rad, m", REQUIRED, "start configuration (or `start_cartesian`)",
        size=3, default_doc="required (or `start_cartesian`)", lo=-100.0, hi=100.0),

@@ -383,11 +383,12 @@ def run_group(task: Task, pts: list[Point], bkeys: dict[str, str] | None = None)
     if not ok:
         return rows
     from ..core.servo import ServoBank
+    from ..scenario.coordinates import in_coordinates
 
     B = len(ok)
     plant = ManipulatorPlant(s0.arm, s0.drives, batch=B, dt_control=s0.T, substep=s0.substep, q0=q_d[0],
                              warn_limits=False)
-    servos = ServoBank(cfgs, precision=c0.precision)
+    servos = in_coordinates([s for _, s in ok], ServoBank(cfgs, precision=c0.precision), gear)
     servos.reset(np.tile(gear * q_d[0], B))
 
     def tile(x: np.ndarray) -> np.ndarray:
