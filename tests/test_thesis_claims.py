@@ -135,6 +135,59 @@ def test_the_verdict_table_is_pinned(claims):
         assert (c.reason != "") == (c.ok is None), k
 
 
+#: The structural row "joint-side coordinates" (``controller.adaptive.coordinates = "joint"``, issue 20 item 5):
+#: the loop regresses on q = θ/n with F(0) = σ I in joint units (σ D² in motor terms, docs/theory.md §7), the
+#: files' λ, σ.  Two verdicts move against the files as shipped (5.4.1-runsAB: confirmed -> NOT, run B's
+#: 0.4-0.6 s error 0.675 mm above control 2's 0.380; 5.5-model3: NOT -> confirmed, control 2 the worst on all
+#: four experiments); 5.2-best does not (control 2 still worst, 10.0 mrad on joint 1).  Tolerance: perturbing
+#: λ by 1e-12 .. 1e-9 (relative) moves none of these numbers (spread 0: the 16-bit DAC absorbs the estimate's
+#: 2e-9 change); REL as above, below every margin that decides a verdict here (the smallest: 5.4.2-learn,
+#: 0.81 vs 0.82 s, whole samples pinned exactly).
+JOINT_SIDE = {"controller": {"adaptive": {"coordinates": "joint"}}}
+PINNED_JOINT_SIDE = {
+    "5.2-best": ("NOT confirmed", {"max": {"control1": [3.22776e-3, 1.69567e-3, 9.62802e-4],
+                                           "control2": [1.00409e-2, 3.03560e-3, 1.83986e-3],
+                                           "control3": [2.78882e-3, 1.87813e-3, 1.89277e-3]}, "wins": 0}),
+    "5.2-general": ("NOT confirmed", {"out": {"wins": 0}, "return": {"wins": 0}}),
+    "5.3-recovery": ("NOT confirmed", {"recovery": [0.23, 0.5, 0.62, 0.6],
+                                       "droop": [8.86373e-3, 4.86646e-3, 7.39272e-3, 2.33206e-3]}),
+    "5.4.1-disc": ("confirmed", {"max": [2.68901e-4, 3.79809e-4, 1.73168e-4]}),
+    "5.4.1-runsAB": ("NOT confirmed", {"early": [6.07569e-4, 8.64036e-4], "disc": [2.58717e-4, 6.74893e-4, 3.79809e-4]}),
+    "5.4.1-runsAB-crude": ("NOT confirmed", {"early": [6.18644e-4, 7.39370e-4],
+                                             "disc": [2.63036e-4, 5.53187e-4, 3.79809e-4]}),
+    "5.4.1-learn": ("NOT confirmed", {"lt": [0.11, 0.19, 0.08]}),
+    "5.4.2-best": ("NOT confirmed", {"max": [8.11157e-4, 9.63151e-4, 9.08441e-4]}),
+    "5.4.2-learn": ("confirmed", {"lt": [math.inf, 0.81, 0.82]}),
+    "5.5-order": ("NOT confirmed", {"5.4.1": [0.11, 0.19, 0.08], "5.4.2": [math.inf, 0.81, 0.82]}),
+    "5.5-model3": ("confirmed", {"worst": {"5.2": "control2", "5.3": "control2", "5.4.1": "control2",
+                                           "5.4.2": "control2"}}),
+}
+
+
+def test_the_joint_side_coordinates_row_is_pinned():
+    got = {c.key: c for c in TC.all_claims(JOINT_SIDE)}
+    assert set(got) == set(PINNED_JOINT_SIDE)
+    for k, (verdict, numbers) in PINNED_JOINT_SIDE.items():
+        assert got[k].verdict == verdict, (k, got[k].measured)
+        _close(got[k].values, numbers, k)
+    moved = {k for k in PINNED if PINNED[k][0] != PINNED_JOINT_SIDE[k][0]}
+    assert moved == {"5.4.1-runsAB", "5.5-model3"}
+    # the float build (the MCU's) reaches the same verdicts in joint coordinates
+    fl = {c.key: c.verdict for c in TC.all_claims({"controller": {"precision": "float", "adaptive":
+                                                                  {"coordinates": "joint"}}})}
+    assert fl == {k: v[0] for k, v in PINNED_JOINT_SIDE.items()}
+
+
+def test_the_structural_table_has_the_joint_side_row_with_its_numbers(claims):
+    row = next(r for r in AR.STRUCTURAL if r[1] == JOINT_SIDE)
+    text = AR.structural(list(claims.values()), (row,))
+    line = next(x for x in text.splitlines() if x.startswith(f"| {row[0]} |"))
+    cells = [c.strip() for c in line.strip("|").split("|")]
+    assert cells[2] == "3.23 / 10 / 2.79"                   # 5.2 joint-1 max |e| of controls 1 / 2 / 3 [mrad]
+    sym = {"confirmed": "✓", "NOT confirmed": "✗"}
+    assert cells[3:] == [sym[PINNED_JOINT_SIDE[c.key][0]] for c in claims.values()]
+
+
 def test_the_float_build_verdict_table_is_pinned():
     got = {c.key: c.verdict for c in TC.all_claims({"controller": {"precision": "float"}})}
     assert got == PINNED_FLOAT

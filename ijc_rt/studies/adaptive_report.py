@@ -6,9 +6,9 @@ Fig. 5.10's runs A/B, 5.4.2 and the conclusions of 5.5) run from the shipped fil
 Every claim is measured by :mod:`.thesis_claims` on the signal, joint and window the thesis
 uses and printed with its verdict (confirmed / NOT confirmed / no verdict, with the reason).
 Where the claims hold is the claim map (:mod:`.claim_map`, the shipped sweep
-``thesis_claim_map``: λ × σ); the structural alternatives that were tried and did not move
-the verdicts are rows of :func:`structural` (override documents merged over the files and
-printed in the report).  Measurement is here and in :mod:`.thesis_claims`; plotting is in
+``thesis_claim_map``: λ × σ); the structural alternatives that were tried are rows of
+:func:`structural` (override documents merged over the files and printed in the report; none
+makes control 2 best on 5.2).  Measurement is here and in :mod:`.thesis_claims`; plotting is in
 :func:`plot_experiment` and :mod:`.claim_map` only.
 """
 from __future__ import annotations
@@ -31,7 +31,8 @@ WINDOW = {"5.2": (None, 0.2, 1.5), "5.3": (2, 0.75, 1.8), "5.4.1": (3, 0.2, 0.6)
 
 #: structural alternatives (issue 20): modelling choices the thesis leaves open, one at a time, as override
 #: documents merged over every file and variant, at the files' λ, σ (the report's table; none makes
-#: control 2 best on 5.2)
+#: control 2 best on 5.2).  "joint-side coordinates": the loop regresses on q = θ/n as the thesis writes
+#: it, with F(0) = σ I in joint units -- σ D² in motor terms, a different prior (docs/theory.md §7)
 STRUCTURAL: tuple[tuple[str, dict[str, Any]], ...] = (
     ("C_R = 1 - 0.5 z⁻¹ (c_R1 -0.5)", {"controller": {"adaptive": {"c_R1": -0.5}}}),
     ("b̂0 bounds x/÷ 2 (b0_range 2)", {"controller": {"adaptive": {"b0_range": 2.0}}}),
@@ -44,9 +45,9 @@ STRUCTURAL: tuple[tuple[str, dict[str, Any]], ...] = (
     ("learning signal 1 V", {"controller": {"adaptive": {"learn_amp": 1.0}}}),
     ("learning signal open loop", {"controller": {"adaptive": {"learn_closed": False}}}),
     ("learning signal off", {"controller": {"adaptive": {"learn_amp": 0.0}}}),
+    ("joint-side coordinates (q = θ/n, F(0) = σ I in joint units)",
+     {"controller": {"adaptive": {"coordinates": "joint"}}}),
 )
-#: alternatives an outside audit of the thesis replication tried that have no scenario key here (not re-run by the report)
-NOT_RERUN = ("joint-side coordinates for the regressors (no scenario key; control 2 still worst on 5.2 there)",)
 #: the lead for 5.2: the line passes 0.17 m from the shoulder axis; the same line
 #: moved away from it, and the same line in twice the time (smoother accelerations)
 LINES_5_2: tuple[tuple[str, dict[str, Any]], ...] = (
@@ -272,8 +273,11 @@ def run_report(outdir: str = "out/adaptive", plots: bool = True, quick: bool = F
                   CM.section(os.path.join(outdir, "claim_map"), plots=plots, plot_dir=outdir), "",
                   "## Structural alternatives at the files' λ, σ", "",
                   "Each row changes one modelling choice the thesis leaves open (docs/decisions.md) on every "
-                  "run at the files' λ, σ; ✓ confirmed, ✗ not, – no verdict.", "", structural(base), "",
-                  "Tried in the audit of issue 20 and not re-run here: " + "; ".join(NOT_RERUN) + ".", "",
+                  "run at the files' λ, σ; ✓ confirmed, ✗ not, – no verdict. Joint-side coordinates map the "
+                  "position loop, the control law and the crude θ̂(0) exactly (b̂0 / n); F(0) = σ I in joint "
+                  "units is σ D² in motor terms (D = diag(1, 1/n_i, 1/n_j, .., 1)), a prior 1/n² tighter on "
+                  "the velocity and coupling parameters: a different estimator (docs/theory.md §7).", "",
+                  structural(base), "",
                   "### 5.2: the path near the shoulder", "",
                   "The thesis expects model 1 to win where accelerations vary rapidly (5.5). The 5.2 line passes "
                   "0.17 m from the shoulder axis; moved away from it, or run in twice the time:", "",
