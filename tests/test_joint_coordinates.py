@@ -197,3 +197,26 @@ def test_joint_coordinates_are_not_exported(tmp_path, capsys):
     code = main(["export-c", str(p), "--variant", "js", "-o", str(tmp_path / "h.h")])
     err = capsys.readouterr().err
     assert code == 2 and "coordinates" in err and "Traceback" not in err
+
+
+def test_a_sweep_runs_joint_coordinates_as_the_scenario_runner_does(tmp_path):
+    """The sweep's batched path wraps its bank like ``scenario.build`` (one batch, motor and joint points
+    side by side): each point's error trace equals the single run's sample for sample."""
+    pytest.importorskip("pyarrow", reason="the sweep extra (ijc_rt[sweep]) is installed by make test")
+    from ijc_rt.sweep import load_results, run_sweep
+    from ijc_rt.sweep.spec import parse
+
+    ad = {"controller.scheme": "adaptive", "controller.adaptive.model": 3, "controller.adaptive.learn_amp": 0.3,
+          "controller.adaptive.learn_time": 0.2, "controller.adaptive.learn_closed": True}
+    spec = parse({"sweep": {"name": "coords", "base": "thesis_5_4_1", "metrics": ["err_trace"], "metrics_from": 0.0},
+                  "axes": {"run": [{"name": c, "set": {**ad, "controller.adaptive.coordinates": c}}
+                                   for c in ("motor", "joint")]}}, rel=S.SCENARIO_DIR)
+    run_sweep(spec, tmp_path, workers=1, progress=False)
+    rows = {r["run"]: r for r in load_results(tmp_path).to_pylist()}
+    assert {r["status"] for r in rows.values()} == {"ok"}
+    for c in ("motor", "joint"):
+        ov = {"controller": {"adaptive": {"coordinates": c}}}
+        want = R.errors(R.run("5.4.1", "control3", ov)).e
+        got = np.array([rows[c][f"err_trace_j{j}"] for j in (1, 2, 3)], float).T
+        np.testing.assert_array_equal(got, want, err_msg=c)
+    assert not np.array_equal(rows["motor"]["err_trace_j3"], rows["joint"]["err_trace_j3"])
