@@ -84,28 +84,35 @@ def test_motor_side_default_is_not_wrapped():
     assert in_coordinates([s], bank, GEAR) is bank
 
 
-def _frozen(coords: str, model: int) -> object:
+def _frozen(coords: str, model: int, precision: str) -> object:
     # a dead zone no |ε| reaches (motor side ~1e2 rad/s at most): θ̂ stays at the crude θ̂(0) in both
     # coordinates; ideal encoder and DAC, so that rounding-level differences cross no quantiser step
-    ov = {"controller": {"adaptive": {"coordinates": coords, "dead_zone": 1e6}},
+    ov = {"controller": {"precision": precision, "adaptive": {"coordinates": coords, "dead_zone": 1e6}},
           "sensors": {"encoder_cpr": 0.0, "dac_bits": 0, "tach_bits": 24}}
     return R.run("5.4.1", f"control{model}", ov)
 
 
+#: relative bound on the difference of the frozen runs per build: measured max |Δu| / max |u| 3.6e-15 (double),
+#: 2.4e-6 (float), positions 3.6e-16 / 1.5e-8 -- the rounding of the /n and ·n; the bounds leave 40x and more
+#: and a missing factor n anywhere changes u by O(1)
+FROZEN_REL = {"double": 1e-12, "float": 1e-4}
+
+
+@pytest.mark.parametrize("precision", ["double", "float"])
 @pytest.mark.parametrize("model", [1, 2, 3])
-def test_frozen_estimator_runs_are_the_same_in_both_coordinates(model):
+def test_frozen_estimator_runs_are_the_same_in_both_coordinates(model, precision):
     """Position loop, crude θ̂(0) (b̂0 / n), b̂0 interval and control law map exactly: with the estimator
-    frozen, the joint-side loop applies the motor-side voltages.  Measured max |Δu| / max |u| 3.6e-15, positions
-    3.6e-16 (rounding of the /n and ·n); 1e-9 leaves five decades and catches any missing factor n."""
-    m, j = _frozen("motor", model), _frozen("joint", model)
+    frozen, the joint-side loop applies the motor-side voltages (both builds)."""
+    m, j = _frozen("motor", model, precision), _frozen("joint", model, precision)
+    tol = FROZEN_REL[precision]
     um, uj = m.log.u_applied[:, 0, :], j.log.u_applied[:, 0, :]
-    assert np.max(np.abs(uj - um)) <= 1e-9 * np.max(np.abs(um))
-    assert np.max(np.abs(j.log.pos - m.log.pos)) <= 1e-9 * np.max(np.abs(m.log.pos))
+    assert np.max(np.abs(uj - um)) <= tol * np.max(np.abs(um))
+    assert np.max(np.abs(j.log.pos - m.log.pos)) <= tol * np.max(np.abs(m.log.pos))
     bm, bj = m.log.extra["b0_est"][0, 0], j.log.extra["b0_est"][0, 0]     # logged motor side
-    assert bj == pytest.approx(bm, rel=1e-12)
+    assert bj == pytest.approx(bm, rel=tol)
     th_m, th_j = m.log.extra["theta_j3"][-1], j.log.extra["theta_j3"][-1]  # the loop's own units
-    assert th_j[0] == pytest.approx(th_m[0] / GEAR[2], rel=1e-12)         # b̂0 / n_3
-    assert th_j[1] == pytest.approx(th_m[1], rel=1e-12)                   # r0 = c_R1 - a1: no unit change
+    assert th_j[0] == pytest.approx(th_m[0] / GEAR[2], rel=tol)           # b̂0 / n_3
+    assert th_j[1] == pytest.approx(th_m[1], rel=tol)                     # r0 = c_R1 - a1: no unit change
 
 
 def _regressors(m: int = 400) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
