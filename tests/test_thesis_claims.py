@@ -178,6 +178,22 @@ def test_the_joint_side_coordinates_row_is_pinned():
     assert fl == {k: v[0] for k, v in PINNED_JOINT_SIDE.items()}
 
 
+def test_the_docs_quote_the_pinned_joint_side_numbers():
+    """docs/theory.md §7 and docs/decisions.md quote the row's 5.2 joint-1 errors and the two flipped claims'
+    numbers: they must be the pinned ones (a re-pin that moves them fails here until the docs follow)."""
+    from pathlib import Path
+    root = Path(__file__).resolve().parents[1]
+    theory = (root / "docs" / "theory.md").read_text(encoding="utf-8")
+    dec = (root / "docs" / "decisions.md").read_text(encoding="utf-8")
+    mx = PINNED_JOINT_SIDE["5.2-best"][1]["max"]
+    e1 = [1e3 * mx[c][0] for c in ("control1", "control2", "control3")]
+    assert "joint 1: {:.2f} / {:.1f} / {:.2f} mrad".format(*e1) in theory
+    assert "3.42/9.93/3.10 → {:.2f}/{:.2f}/{:.2f} mrad".format(*e1) in dec
+    disc = PINNED_JOINT_SIDE["5.4.1-runsAB"][1]["disc"]
+    assert f"run B's 0.4–0.6 s error {1e3 * disc[1]:.3f} mm, above control 2's {1e3 * disc[2]:.3f}" in theory
+    assert f"0.259/0.675 mm against control 2's {1e3 * disc[2]:.3f}" in dec
+
+
 def test_the_structural_table_has_the_joint_side_row_with_its_numbers(claims):
     row = next(r for r in AR.STRUCTURAL if r[1] == JOINT_SIDE)
     text = AR.structural(list(claims.values()), (row,))
