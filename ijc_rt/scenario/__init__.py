@@ -8,7 +8,8 @@ One module per job:
   of :mod:`.model`, every variant validated), :mod:`.meaning` (in-domain values that still make
   no sense: refused), :mod:`.shipped` (the shipped files by name);
 * building and running: :mod:`.build` (design glue: scenario -> servo configs, plant,
-  references), :mod:`.joint_models` (per-joint drive models of an arm), :mod:`.resources` (the
+  references), :mod:`.coordinates` (the adaptive loop fed joint-side coordinates),
+  :mod:`.joint_models` (per-joint drive models of an arm), :mod:`.resources` (the
   memory a run will record, refused up front), :mod:`.runner` (run and metrics),
   :mod:`.progress` (the progress line from the build on), :mod:`.predict` (linear sampled-data
   prediction), :mod:`.report` (text, faults and plots);
