@@ -99,3 +99,18 @@ def test_refused_boot_configuration_names_joint_and_code(target, tmp_path):
         st = b.stats()
     assert (st["boot_joint"], st["boot_err"], st["cfg_mask"]) == (1, int(Err.K_A), 0)
     assert pil.live_emulators() == []
+
+
+@pytest.mark.parametrize("model_variant", ["control1", "control2", "control3"])
+def test_joint_side_coordinates_bit_identical_on_the_target(target, model_variant):
+    # controller.adaptive.coordinates = "joint" wraps the bank (inputs / n, outputs · n) in the
+    # host process: the emulated MCU behind the wrapper must still equal the host float build
+    over = {"controller": {"precision": "float", "adaptive": {"coordinates": "joint"}}}
+
+    def log(factory=None):
+        s = TR.scenario("5.4.1", model_variant, over)
+        with warnings.catch_warnings():
+            warnings.simplefilter("ignore")
+            return S.run(s, progress=False, servo_factory=factory).log
+
+    _assert_identical(log(pil.servo_factory), log())
