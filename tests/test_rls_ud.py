@@ -5,8 +5,10 @@
   close to the double reference;
 * the defaults of the Python configs are the C core's, per build (U-D in float);
 * every thesis run (chapter 5, every variant): covariance resets in float <= double + 2, the
-  float tracking errors close to double, and every thesis claim has the same verdict in both
-  precisions.
+  float tracking errors within 5 % of double or within the double build's own spread under
+  half-ulp input perturbations (the quantised adaptive loop amplifies them), the float and
+  double ensembles alike, float = double within 5 % with ideal quantisers, and every thesis
+  claim has the same verdict in both precisions.
 """
 from __future__ import annotations
 
@@ -136,30 +138,89 @@ def _measure(exp: str, variant: str, precision: str) -> tuple[list[int], list[fl
 
 
 RUNS = [(exp, v) for exp in ("5.2", "5.3", "5.4.1", "5.4.2") for v in _variants(exp)]
-# Tolerances (measured, docs/decisions.md "issue 21"): 5 % where the float build is as stable as
-# double.  Model 1 (control1*) in float is sensitive at the rounding level itself: its max
-# joint-1 error on 5.2 moves 3.10-4.38 mrad when the crude inertia is perturbed by one float ulp
-# (init_J_scale 1 +- 1.2e-7; double moves < 1 %), so it is held to 30 %.  Model 2 on 5.2
-# joint 3 differs systematically (1.83 vs 1.99 mm, the same with either factorisation and
-# under those perturbations: not the covariance; cause not found): 10 %.
-KNOWN_SPREAD = {("5.2", "control2"): 0.10}
-MODEL1_SPREAD = 0.30
+# Tolerances (docs/theory.md section 11, docs/decisions.md "issue 21 item 1"): 5 % of double plus
+# one encoder count where the loop is smooth.  Where it is not, a single float run cannot be
+# held closer to the double run than the double build is to itself: the double build with its
+# inputs multiplied by (1 + d), |d| <= 2^-24 (half a float ulp: what rounding the inputs to
+# float does), 16 members plus the unperturbed run, spreads over (max - min) / double =
+# ENVELOPE (measured: .venv/bin/python bench/rls_precision.py --ensemble 16, 2 decimals, rounded
+# up; only joints above 5 % listed).  The spread comes from the loop, not from the float
+# arithmetic: with ideal quantisers the float run is within 1.1 % of double everywhere
+# (test_float_matches_double_with_ideal_quantisers), and over an ensemble the float and double
+# medians agree within 1.4 % (test_sensitive_runs_float_and_double_ensembles_agree).
+ENVELOPE = {("5.2", "control1"): (0.31, 0.09, 0.14), ("5.2", "control2"): (0.0, 0.0, 0.15),
+            ("5.2", "control3"): (0.17, 0.0, 0.0), ("5.3", "control1"): (0.33, 0.14, 0.0),
+            ("5.3", "control3"): (0.0, 0.10, 0.06), ("5.4.1", "fixed"): (0.0, 0.32, 0.0),
+            ("5.4.1", "control1"): (0.06, 0.0, 0.0), ("5.4.1", "control3"): (0.0, 0.0, 0.07),
+            ("5.4.2", "control1"): (0.06, 0.0, 0.0), ("5.4.2", "control3"): (0.06, 0.0, 0.0)}
+#: the runs whose float-double gap exceeds 5 % for some joint (measured 9.3 %, 9.4 %, 11 %)
+BEYOND_5 = [("5.2", "control1"), ("5.2", "control2"), ("5.3", "control1")]
+
+
+def _count(exp: str, variant: str) -> np.ndarray:
+    """One encoder count, joint side (4096 counts per motor revolution / gear) [rad or m]."""
+    from ijc_rt.studies import thesis_runs as TR
+    return 2 * np.pi / 4096 / np.asarray(TR.scenario(exp, variant).drives.gear, float)
 
 
 @pytest.mark.parametrize("exp,variant", RUNS)
 def test_thesis_run_float_resets_and_errors_match_double(exp, variant):
-    """Resets per joint in float <= double + 2; max joint errors within 5 % of double plus one
-    encoder count (4096 counts per motor revolution / gear: joint-side quantisation, which is
-    what a 0.02 mrad error of a fixed-gain joint consists of)."""
-    from ijc_rt.studies import thesis_runs as TR
+    """Resets per joint in float <= double + 2; max joint errors within max(5 %, ENVELOPE) of
+    double plus one encoder count (joint-side quantisation, which is what a 0.02 mrad error of
+    a fixed-gain joint consists of)."""
     rd, ed = _measure(exp, variant, "double")
     rf, ef = _measure(exp, variant, "float")
     assert all(f <= d + 2 for f, d in zip(rf, rd)), (rf, rd)
-    gear = np.asarray(TR.scenario(exp, variant).drives.gear, float)
-    count = 2 * np.pi / 4096 / gear
-    tol = MODEL1_SPREAD if variant.startswith("control1") else KNOWN_SPREAD.get((exp, variant), 0.05)
+    count = _count(exp, variant)
+    env = ENVELOPE.get((exp, variant), (0.0, 0.0, 0.0))
     for j in range(3):
-        assert abs(ef[j] - ed[j]) <= tol * ed[j] + count[j], (j, ef[j], ed[j])
+        assert abs(ef[j] - ed[j]) <= max(0.05, env[j]) * ed[j] + count[j], (j, ef[j], ed[j])
+
+
+def _bench() -> object:
+    import importlib.util
+    from pathlib import Path
+    path = Path(__file__).resolve().parents[1] / "bench" / "rls_precision.py"
+    spec = importlib.util.spec_from_file_location("rls_precision", path)
+    mod = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(mod)
+    return mod
+
+
+@pytest.mark.parametrize("exp,variant", BEYOND_5)
+def test_sensitive_runs_float_and_double_ensembles_agree(exp, variant):
+    """Where one float run misses double by more than 5 %, the double build misses itself by
+    as much: 24 double runs with inputs perturbed by half a float ulp spread by more than 5 %
+    (measured 9-35 %) on every joint ENVELOPE exempts, and the float build's ensemble (the same
+    perturbations) has the same median within 5 % plus one count (measured <= 1.4 %).  Fails if
+    the float build drifts (its distribution moves) or if the loop stops being sensitive (then
+    the exemption in ENVELOPE must go)."""
+    rp = _bench()
+    D = rp.ensemble(exp, variant, "double", 24)
+    F = rp.ensemble(exp, variant, "float", 24)
+    md, mf = np.median(D, 0), np.median(F, 0)
+    count = 1e3 * _count(exp, variant)
+    for j, w in enumerate(ENVELOPE[(exp, variant)]):
+        if w > 0.05:
+            assert (D[:, j].max() - D[:, j].min()) / md[j] > 0.05, (j, D[:, j])
+        assert abs(mf[j] - md[j]) <= 0.05 * md[j] + count[j], (j, mf[j], md[j])
+
+
+@pytest.mark.parametrize("exp,variant", RUNS)
+def test_float_matches_double_with_ideal_quantisers(exp, variant):
+    """The same runs with an ideal encoder and DAC and a 32-bit tachometer (no quantiser in
+    the loop): the float build's max errors are within 5 % of double plus one count (measured
+    <= 1.1 %, docs/theory.md section 11) and neither resets.  So the float arithmetic of the
+    core is not what moves the quantised runs (the float full-covariance form fails this:
+    8.24 vs 3.55 mrad on 5.2 control 1, 149 resets per joint)."""
+    rp = _bench()
+    d = rp.measure(exp, variant, "double", ideal=True)
+    f = rp.measure(exp, variant, "float", ideal=True)
+    assert d["resets"] == f["resets"] == [0, 0, 0]
+    count = 1e3 * _count(exp, variant)
+    for j in range(3):
+        ed, ef = d["err_mrad"][j], f["err_mrad"][j]
+        assert abs(ef - ed) <= 0.05 * ed + count[j], (j, ef, ed)
 
 
 def test_every_thesis_claim_has_the_same_verdict_in_float_and_double():
