@@ -12,7 +12,8 @@ size the float build's input rounding makes; printed: min and max of the ensembl
 ``--round-inputs`` adds the double build fed the inputs rounded to float (no other float
 arithmetic).  ``--events`` prints, per joint, the first sample at which float and double differ in a DAC code,
 an encoder count, a tachometer code or the status word.  ``--replay`` runs the estimator alone
-(open loop) on the regressors of the double run and compares float with double.  ``--ideal`` replaces the encoder, tachometer and DAC by ideal ones (tachometer
+(open loop) on the regressors of the double run (thesis sensors) and compares float with double.
+``--ideal`` replaces the encoder, tachometer and DAC by ideal ones (tachometer
 32 bits: the adaptive loop needs one), which removes every quantiser from the loop.
 
     .venv/bin/python bench/rls_precision.py [--fact FORM] [--exp 5.2 ...] [--ensemble M]
@@ -203,7 +204,7 @@ def main(argv: list[str] | None = None) -> int:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--json")
     ap.add_argument("--fact", default=None)
-    ap.add_argument("--exp", nargs="*", default=list(TR.FILES))
+    ap.add_argument("--exp", nargs="*", default=list(TR.FILES), choices=list(TR.FILES))
     ap.add_argument("--variant", nargs="*", default=None, help="only these variants")
     ap.add_argument("--ensemble", type=int, default=0, metavar="M")
     ap.add_argument("--round-inputs", action="store_true")
@@ -213,6 +214,11 @@ def main(argv: list[str] | None = None) -> int:
     a = ap.parse_args(argv)
     if a.ensemble < 0:
         ap.error(f"--ensemble {a.ensemble}: a member count >= 0")
+    if a.variant is not None:
+        known = {v for exp in a.exp for v in variants(exp)}
+        bad = [v for v in a.variant if v not in known]
+        if bad:
+            ap.error(f"--variant {bad[0]}: not a variant of {', '.join(a.exp)} (variants: {', '.join(sorted(known))})")
     rows = []
     for exp in a.exp:
         for v in variants(exp):
