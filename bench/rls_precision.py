@@ -8,7 +8,8 @@ joint-side position error [mrad, prismatic joint 3: mm].  ``--json FILE`` writes
 ``--ensemble M`` adds the loop's own sensitivity (docs/theory.md section 11): the same run
 repeated M times in each build with every servo input multiplied by (1 + d), d uniform in
 +-2^-24 (half a float ulp, seeded per member), so the double build sees perturbations of the
-size the float build's input rounding makes; printed: min and max of the ensemble per joint.
+size the float build's input rounding makes; printed: min, median and max per joint.
+``--init-ulp M`` perturbs instead the crude inertia of each joint by one float ulp (M runs).
 ``--round-inputs`` adds the double build fed the inputs rounded to float (no other float
 arithmetic).  ``--events`` prints, per joint, the first sample at which float and double differ in a DAC code,
 an encoder count, a tachometer code or the status word.  ``--replay`` runs the estimator alone
@@ -16,7 +17,7 @@ an encoder count, a tachometer code or the status word.  ``--replay`` runs the e
 ``--ideal`` replaces the encoder, tachometer and DAC by ideal ones (tachometer
 32 bits: the adaptive loop needs one), which removes every quantiser from the loop.
 
-    .venv/bin/python bench/rls_precision.py [--fact FORM] [--exp 5.2 ...] [--ensemble M]
+    .venv/bin/python bench/rls_precision.py [--fact FORM] [--exp 5.2 ...] [--ensemble M] [--init-ulp M]
                                             [--round-inputs] [--events] [--replay] [--ideal] [--json out.json]
 """
 from __future__ import annotations
@@ -108,6 +109,22 @@ def ensemble(exp: str, variant: str, precision: str, m: int, form: str | None = 
                      for k in range(m)])
 
 
+def init_ulp_ensemble(exp: str, variant: str, precision: str, m: int) -> np.ndarray:
+    """(m, joints) max errors of runs whose crude inertia per joint is scaled by 1 + k 2^-23,
+    k in {-1, 0, 1} drawn from ``numpy.random.default_rng(1)`` (one float ulp at 1)."""
+    ks = np.random.default_rng(1).integers(-1, 2, size=(m, 3))
+    out = []
+    for k in ks:
+        over = {"controller": {"precision": precision,
+                               "adaptive": {"init_J_scale": (1.0 + 2.0 ** -23 * k).tolist()}}}
+        with warnings.catch_warnings():
+            warnings.showwarning = lambda *a, **kw: None
+            r = TR.S.run(TR.scenario(exp, variant, over), progress=False)
+        e = TR.errors(r)
+        out.append([1e3 * e.max(j + 1, 0.0) for j in range(3)])
+    return np.array(out)
+
+
 def events(exp: str, variant: str, ideal: bool = False) -> list[dict[str, Any]]:
     """Per joint, the first sample at which the float and double runs differ in each discrete
     signal of the loop: the DAC code (``u_applied``), the encoder count (``pos_meas``), the
@@ -191,8 +208,13 @@ def replay(exp: str, variant: str) -> list[dict[str, Any]]:
             h = RLS(cfg, theta0=f32(th[0]), precision=prec).run(f32(P), f32(Y))["theta"]
             return float(np.max(np.abs(h - ref) / scale))
 
-        out.append({"joint": j + 1, "double_full": dev("double", "full"), "float_ud": dev("float", "ud"),
-                    "double_ud_float_data": dev("double", "ud", True)})
+        row = {"joint": j + 1, "double_full": dev("double", "full"), "float_ud": dev("float", "ud"),
+               "double_ud_float_data": dev("double", "ud", True)}
+        if model == 1:    # command change [V] for one encoder count in the largest position term
+            cpr = float(np.broadcast_to(np.asarray(s.sensors.encoder_cpr, float), (n_j,))[j])
+            per = np.abs(th[:, 2:]).max(1) * (2 * np.pi / cpr) / th[:, 0]
+            row["du_per_count_V"] = float(np.median(per))
+        out.append(row)
     return out
 
 
@@ -208,12 +230,14 @@ def main(argv: list[str] | None = None) -> int:
     ap.add_argument("--variant", nargs="*", default=None, help="only these variants")
     ap.add_argument("--ensemble", type=int, default=0, metavar="M")
     ap.add_argument("--round-inputs", action="store_true")
+    ap.add_argument("--init-ulp", type=int, default=0, metavar="M",
+                    help="ensemble of M runs with the crude inertia moved by one float ulp")
     ap.add_argument("--ideal", action="store_true")
     ap.add_argument("--events", action="store_true", help="first sample of each discrete difference")
     ap.add_argument("--replay", action="store_true", help="the RLS alone on the double run's data")
     a = ap.parse_args(argv)
-    if a.ensemble < 0:
-        ap.error(f"--ensemble {a.ensemble}: a member count >= 0")
+    if a.ensemble < 0 or a.init_ulp < 0:
+        ap.error(f"--ensemble / --init-ulp {min(a.ensemble, a.init_ulp)}: a member count >= 0")
     if a.variant is not None:
         known = {v for exp in a.exp for v in variants(exp)}
         bad = [v for v in a.variant if v not in known]
@@ -246,13 +270,21 @@ def main(argv: list[str] | None = None) -> int:
                 for rp in row["replay"]:
                     print(f"{'':21s} joint {rp['joint']} open-loop RLS vs logged double theta: rebuild "
                           f"{rp['double_full']:.1e}, float U-D {rp['float_ud']:.1e}, double U-D on "
-                          f"float-rounded data {rp['double_ud_float_data']:.1e}", flush=True)
+                          f"float-rounded data {rp['double_ud_float_data']:.1e}"
+                          + (f"; one encoder count in a position term moves u by {rp['du_per_count_V']:.3g} V "
+                             "(median)" if "du_per_count_V" in rp else ""), flush=True)
+            if a.init_ulp and v != "fixed":
+                for p in ("double", "float"):
+                    E = init_ulp_ensemble(exp, v, p, a.init_ulp)
+                    row[f"{p}_init_ulp"] = E.tolist()
+                    print(f"{'':21s} {p}, crude inertia x (1 + k 2^-23), {a.init_ulp} runs: min {_r(E.min(0))} "
+                          f"max {_r(E.max(0))}", flush=True)
             if a.ensemble:
                 for p in ("double", "float"):
                     E = ensemble(exp, v, p, a.ensemble, form, a.ideal)
                     row[f"{p}_ensemble"] = E.tolist()
                     print(f"{'':21s} {p} ensemble of {a.ensemble} (inputs x (1 +- 2^-24)): "
-                          f"min {_r(E.min(0))} max {_r(E.max(0))} (max-min)/double "
+                          f"min {_r(E.min(0))} median {_r(np.median(E, 0))} max {_r(E.max(0))} (max-min)/double "
                           f"{_r((E.max(0) - E.min(0)) / np.asarray(d['err_mrad']))}", flush=True)
             rows.append(row)
     if a.json:
