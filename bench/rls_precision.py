@@ -287,6 +287,16 @@ def main(argv: list[str] | None = None) -> int:
                           f"min {_r(E.min(0))} median {_r(np.median(E, 0))} max {_r(E.max(0))} (max-min)/double "
                           f"{_r((E.max(0) - E.min(0)) / np.asarray(d['err_mrad']))}", flush=True)
             rows.append(row)
+    if a.ensemble:       # tests/test_rls_ud.py ENVELOPE: (max - min) / double over members + the run
+        env = {}
+        for row in rows:
+            d = np.asarray(row["double"]["err_mrad"])
+            E = np.vstack([np.asarray(row["double_ensemble"]), d])
+            w = (E.max(0) - E.min(0)) / d
+            if (w > 0.05).any():
+                env[(row["exp"], row["variant"])] = tuple(
+                    float(np.ceil(x * 100) / 100) if x > 0.05 else 0.0 for x in w)
+        print("ENVELOPE =", env)
     if a.json:
         with open(a.json, "w", encoding="utf-8") as fh:
             json.dump(rows, fh, indent=1)

@@ -15,6 +15,7 @@ from __future__ import annotations
 import tomllib
 import warnings
 from dataclasses import fields
+from functools import lru_cache
 
 import numpy as np
 import pytest
@@ -143,14 +144,14 @@ RUNS = [(exp, v) for exp in ("5.2", "5.3", "5.4.1", "5.4.2") for v in _variants(
 # held closer to the double run than the double build is to itself: the double build with its
 # inputs multiplied by (1 + d), |d| <= 2^-24 (half a float ulp: what rounding the inputs to
 # float does), 16 members plus the unperturbed run, spreads over (max - min) / double =
-# ENVELOPE (measured: .venv/bin/python bench/rls_precision.py --ensemble 16, 2 decimals, rounded
-# up; only joints above 5 % listed).  The spread comes from the loop, not from the float
+# ENVELOPE (measured and printed in this form by .venv/bin/python bench/rls_precision.py
+# --ensemble 16: 2 decimals, rounded up; only runs with a joint above 5 %).  The spread comes from the loop, not from the float
 # arithmetic: with ideal quantisers the float run is within 1.1 % of double everywhere
 # (test_float_matches_double_with_ideal_quantisers), and over an ensemble the float and double
 # medians agree within 1.4 % (test_sensitive_runs_float_and_double_ensembles_agree).
 ENVELOPE = {("5.2", "control1"): (0.31, 0.09, 0.14), ("5.2", "control2"): (0.0, 0.0, 0.15),
             ("5.2", "control3"): (0.17, 0.0, 0.0), ("5.3", "control1"): (0.33, 0.14, 0.0),
-            ("5.3", "control3"): (0.0, 0.10, 0.06), ("5.4.1", "fixed"): (0.0, 0.32, 0.0),
+            ("5.3", "control3"): (0.0, 0.10, 0.07), ("5.4.1", "fixed"): (0.0, 0.32, 0.0),
             ("5.4.1", "control1"): (0.06, 0.0, 0.0), ("5.4.1", "control3"): (0.0, 0.0, 0.07),
             ("5.4.2", "control1"): (0.06, 0.0, 0.0), ("5.4.2", "control3"): (0.06, 0.0, 0.0)}
 #: the runs whose float-double gap exceeds 5 % for some joint (measured 9.3 %, 9.4 %, 11 %)
@@ -177,6 +178,7 @@ def test_thesis_run_float_resets_and_errors_match_double(exp, variant):
         assert abs(ef[j] - ed[j]) <= max(0.05, env[j]) * ed[j] + count[j], (j, ef[j], ed[j])
 
 
+@lru_cache(maxsize=1)
 def _bench() -> object:
     import importlib.util
     from pathlib import Path
