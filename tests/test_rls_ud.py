@@ -146,7 +146,7 @@ RUNS = [(exp, v) for exp in ("5.2", "5.3", "5.4.1", "5.4.2") for v in _variants(
 # float does), 16 members plus the unperturbed run, spreads over (max - min) / double =
 # ENVELOPE (measured and printed in this form by .venv/bin/python bench/rls_precision.py
 # --ensemble 16: 2 decimals, rounded up; only runs with a joint above 5 %).  The spread comes from the loop, not from the float
-# arithmetic: with ideal quantisers the float run is within 1.1 % of double everywhere
+# arithmetic: with ideal quantisers the float run is within 1.1 % of double (or one count)
 # (test_float_matches_double_with_ideal_quantisers), and over an ensemble the float and double
 # medians agree within 1.4 % (test_sensitive_runs_float_and_double_ensembles_agree).
 ENVELOPE = {("5.2", "control1"): (0.31, 0.09, 0.14), ("5.2", "control2"): (0.0, 0.0, 0.15),
@@ -212,7 +212,8 @@ def test_sensitive_runs_float_and_double_ensembles_agree(exp, variant):
 def test_float_matches_double_with_ideal_quantisers(exp, variant):
     """The same runs with an ideal encoder and DAC and a 32-bit tachometer (no quantiser in
     the loop): the float build's max errors are within 5 % of double plus one count (measured
-    <= 1.1 %, docs/theory.md section 11) and neither resets.  So the float arithmetic of the
+    <= 1.1 %, or below one count: 0.005 vs 0.006 mrad; docs/theory.md section 11) and neither
+    resets.  So the float arithmetic of the
     core is not what moves the quantised runs (the float full-covariance form fails this:
     8.24 vs 3.55 mrad on 5.2 control 1, 149 resets per joint)."""
     rp = _bench()
