@@ -145,10 +145,11 @@ RUNS = [(exp, v) for exp in ("5.2", "5.3", "5.4.1", "5.4.2") for v in _variants(
 # inputs multiplied by (1 + d), |d| <= 2^-24 (half a float ulp: what rounding the inputs to
 # float does), 16 members plus the unperturbed run, spreads over (max - min) / double =
 # ENVELOPE (measured and printed in this form by .venv/bin/python bench/rls_precision.py
-# --ensemble 16: 2 decimals, rounded up; only runs with a joint above 5 %).  The spread comes from the loop, not from the float
-# arithmetic: with ideal quantisers the float run is within 1.1 % of double (or one count)
-# (test_float_matches_double_with_ideal_quantisers), and over an ensemble the float and double
-# medians agree within 1.4 % (test_sensitive_runs_float_and_double_ensembles_agree).
+# --ensemble 16: 2 decimals, rounded up; only runs with a joint above 5 %).  The spread comes
+# from the loop, not from the float arithmetic: with ideal quantisers the float run is within
+# 1.1 % of double or one count (test_float_matches_double_with_ideal_quantisers), and over an
+# ensemble the float and double medians agree within 1.4 %
+# (test_sensitive_runs_float_and_double_ensembles_agree).
 ENVELOPE = {("5.2", "control1"): (0.31, 0.09, 0.14), ("5.2", "control2"): (0.0, 0.0, 0.15),
             ("5.2", "control3"): (0.17, 0.0, 0.0), ("5.3", "control1"): (0.33, 0.14, 0.0),
             ("5.3", "control3"): (0.0, 0.10, 0.07), ("5.4.1", "fixed"): (0.0, 0.32, 0.0),
