@@ -78,6 +78,12 @@ def clear_caches() -> None:
         m.hits = m.misses = 0
 
 
+#: the rig path of a batched run (:func:`firmware_sim.rig.run_loop`): ``auto`` takes the fused C
+#: period where the loop allows it; ``reference`` forces the numpy loop (the tests compare both)
+RIG_MODE = "auto"
+#: the signals :func:`metric_table` and :func:`_finish` read (the rig records nothing else)
+SIGNALS = ("pos", "u_applied", "status")
+
 _ENC = json.JSONEncoder(sort_keys=True, default=repr)
 
 
@@ -391,30 +397,28 @@ def run_group(task: Task, pts: list[Point], bkeys: dict[str, str] | None = None)
     servos.reset(np.tile(gear * q_d[0], B))
 
     def tile(x: np.ndarray) -> np.ndarray:
-        return np.repeat((x * gear)[:, None, :], B, axis=1)
+        # every copy follows the same path: a read-only view with batch stride 0 (as scenario.build)
+        return np.broadcast_to((x * gear)[:, None, :], (N, B, N_JOINTS))
 
     ref = Reference(tile(q_d), tile(qd_d), tile(qdd_d), tile(jerk_d))
-    v_ff = np.stack(ffs, axis=1)
+    # copies designed at one inertia share one feedforward (the memo returns the same array)
+    v_ff = (np.broadcast_to(ffs[0][:, None, :], (N, B, N_JOINTS)) if all(f is ffs[0] for f in ffs)
+            else np.stack(ffs, axis=1))
     dist = None
     if s0.disturbances:
         dist = np.zeros((N, B, N_JOINTS))
         for d in s0.disturbances:
             on = sample_window(d.time, d.until, s0.T)           # integer sample indices
             dist[on, :, d.joint] += -d.torque / gear[d.joint]
-    on_tick = None
-    if s0.payload is not None:
-        k_pay = sample_index(s0.payload.time, s0.T)
+    arms: list[tuple[int, Any]] = []
+    if s0.payload is not None:     # the grasp: the loaded arm (each copy its own mass) from period k_pay on
         masses = np.array([s.payload.mass for _, s in ok])
-        loaded = stanford_cube_payload(s0.arm, masses if B > 1 else masses[0], s0.payload.side)
-
-        def on_tick(k: int) -> None:
-            if k == k_pay:
-                plant.set_arm(loaded)
-
+        arms.append((sample_index(s0.payload.time, s0.T),
+                     stanford_cube_payload(s0.arm, masses if B > 1 else masses[0], s0.payload.side)))
     with warnings.catch_warnings():
         warnings.simplefilter("ignore")
         log = run_loop(servos, plant, ref, s0.T, sensors=s0.sensors, v_ff=v_ff, disturbance=dist,
-                       on_tick=on_tick, progress=False)
+                       arms=arms, progress=False, mode=RIG_MODE, signals=SIGNALS)
     t_from = np.array([_t_from(task, s) for _, s in ok])
     mt = metric_table(s0, [s for _, s in ok], log, q_d, t_from, families(task.metrics))
     return rows + _finish(task, [p for p, _ in ok], mt, log.status, log.t)
