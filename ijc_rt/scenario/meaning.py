@@ -40,12 +40,34 @@ def check(s: Scenario) -> None:
     ScenarioError
         Naming the key, its value and the reason.
     """
+    t, q = check_unloaded(s)
+    check_payload(s, t, q)
+
+
+def check_unloaded(s: Scenario) -> tuple[np.ndarray, np.ndarray]:
+    """Every check of :func:`check` but the payload's (the last one it makes), so that
+    ``check_payload(s, *check_unloaded(s))`` raises what ``check(s)`` raises.
+
+    Returns
+    -------
+    t, q : numpy.ndarray
+        The run samples (RUN_SAMPLES,) [s] and the desired joint path at them (RUN_SAMPLES, 3).
+    """
     _stroke(s)
     t = np.linspace(0.0, s.duration, min(s.steps + 1, RUN_SAMPLES))
     assert s.trajectory is not None and s.drives is not None
     q, qd, _, _ = s.trajectory.sample(t)
     _quantisers(s, qd)
     _loads(s, t, q)
+    return t, q
+
+
+def check_payload(s: Scenario, t: np.ndarray, q: np.ndarray) -> None:
+    """The payload's check of :func:`check`: the drives hold the loaded arm along the path
+    (``t``, ``q`` from :func:`check_unloaded`).  It reads only the arm, the drives, ``plant.gravity``
+    and ``[payload]``: a sweep runs it once per payload, the other checks once per scenario."""
+    assert s.drives is not None
+    _payload_load(s, holding_capacity(s.drives), t, q)
 
 
 def _stroke(s: Scenario) -> None:
@@ -125,6 +147,10 @@ def _loads(s: Scenario, t: np.ndarray, q: np.ndarray) -> None:
             raise ScenarioError(key, val, f"the drives cannot hold the arm: gravity needs {need[j]:.4g} "
                                 f"{unit[j]} at joint {j + 1} along the path, more than its stall torque n K_t "
                                 f"min(v_supply/R_a, i_max) = {cap[j]:.4g} {unit[j]}", s.source)
+
+
+def _payload_load(s: Scenario, cap: np.ndarray, t: np.ndarray, q: np.ndarray) -> None:
+    unit = ["N m", "N m", "N"]
     if s.payload is not None and s.plant.gravity:
         after = t >= s.payload.time
         loaded = s.arm.with_payload(s.payload.mass)

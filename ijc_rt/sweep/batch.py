@@ -63,9 +63,10 @@ class Memo:
         return got
 
 
-#: the caches of this process: group scenarios, tables re-read per point, meaning checks,
+#: the caches of this process: group scenarios, tables re-read per point, meaning checks (the
+#: payload's apart),
 #: effective inertias, servo designs (with their sampled-data checks) and feedforward voltages
-MEMOS = {name: Memo() for name in ("controller", "payload", "meaning", "b_bar", "design", "ff")}
+MEMOS = {name: Memo() for name in ("controller", "payload", "meaning", "meaning_payload", "b_bar", "design", "ff")}
 #: a group's key leaves out its first point's own controller/payload values, which may be
 #: what makes that point invalid: a failed group is not cached (the next first point may pass)
 MEMOS["group"] = Memo(errors=False)
@@ -212,8 +213,11 @@ def _point(task: Task, g: Group, p: Point) -> tuple[Scenario, str]:
     s.controller, s.payload = c, pay
     if s.plant.type != "vsa":
         sat = None if c.sat_u is None else tuple(np.asarray(c.sat_u, float).tolist())
-        mk = (g.key, sat, None if pay is None else (pay.time, pay.mass, pay.side))
-        MEMOS["meaning"].get(mk, lambda: meaning.check(s))
+        # meaning.check(s) in two parts: what the payload does not change once per group and
+        # [controller.sat_u], the payload's own check once per payload (it is the last check made)
+        t_q = MEMOS["meaning"].get((g.key, sat), lambda: meaning.check_unloaded(s))
+        if pay is not None:
+            MEMOS["meaning_payload"].get((g.key, pay.time, pay.mass), lambda: meaning.check_payload(s, *t_q))
     return s, ck
 
 
