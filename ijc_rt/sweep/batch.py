@@ -13,6 +13,7 @@ import json
 import math
 import traceback
 import warnings
+from collections import Counter
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
@@ -72,11 +73,16 @@ MEMOS = {name: Memo() for name in ("controller", "payload", "meaning", "meaning_
 MEMOS["group"] = Memo(errors=False)
 
 
+#: scenarios run by each rig path in this process (``fused``, ``reference``): what the bench prints
+PATHS: Counter[str] = Counter()
+
+
 def clear_caches() -> None:
-    """Empty every cache of this process (tests; results never depend on them)."""
+    """Empty every cache of this process and the path counts (tests; results never depend on them)."""
     for m in MEMOS.values():
         m.data.clear()
         m.hits = m.misses = 0
+    PATHS.clear()
 
 
 #: the rig path of a batched run (:func:`firmware_sim.rig.run_loop`): ``auto`` takes the fused C
@@ -253,9 +259,7 @@ def metric_table(s0: Scenario, scs: list[Scenario], log: Any, q_d: np.ndarray, t
         out["faults"] = ((log.status & FAULT_MASK) != 0).sum(axis=0).astype(float)
     cart = np.full(err.shape[1], math.nan)
     if s0.cartesian and "cart_max_err" in want:
-        p = s0.arm.fkine(log.pos / gear)                   # (steps, B, 3)
-        p_d = s0.arm.fkine(q_d)[:, None, :]
-        cart = np.where(m, np.linalg.norm(p - p_d, axis=-1), 0.0).max(axis=0)
+        cart = cartesian_max_err(s0.arm, log.pos, gear, q_d, m)
     out["cart_max_err"] = cart
     xr = np.full(err.shape[1:], math.nan)
     R_a = np.broadcast_to(np.asarray(s0.drives.R_a, float), (N_JOINTS,))
@@ -274,6 +278,29 @@ def metric_table(s0: Scenario, scs: list[Scenario], log: Any, q_d: np.ndarray, t
             xr[:, j] = np.where(area != 0, np.abs(V) / np.abs(area), math.inf)
     out["x_r_meas"] = xr
     out["err_trace"] = err.transpose(1, 2, 0)             # (B, J, steps): every sample, from t = 0
+    return out
+
+
+#: poses per block of :func:`cartesian_max_err` (its temporaries stay in the CPU caches)
+POSE_BLOCK = 8192
+
+
+def cartesian_max_err(arm: Any, pos: np.ndarray, gear: np.ndarray, q_d: np.ndarray, m: np.ndarray) -> np.ndarray:
+    """Largest gripper position error [m] of each batch copy over the samples where ``m``
+    (steps, B) holds (0 where it never does): ``|fkine(pos / gear) - fkine(q_d)|`` with ``pos``
+    the motor-side positions (steps, B, 3), ``q_d`` the desired joint path (steps, 3).
+
+    Evaluated in blocks of whole samples (about :data:`POSE_BLOCK` poses): every pose, norm and
+    maximum is computed by the same operations as over the whole array at once, so the result
+    is the same bits, at a fraction of the memory traffic."""
+    n, B = pos.shape[:2]
+    p_d = arm.fkine(q_d)                                   # (steps, 3)
+    step = max(1, POSE_BLOCK // max(B, 1))
+    out = np.zeros(B)
+    for i in range(0, n, step):
+        p = arm.fkine(pos[i:i + step] / gear)              # (block, B, 3)
+        e = np.where(m[i:i + step], np.linalg.norm(p - p_d[i:i + step, None, :], axis=-1), 0.0)
+        np.maximum(out, e.max(axis=0), out=out)
     return out
 
 
@@ -423,6 +450,7 @@ def run_group(task: Task, pts: list[Point], bkeys: dict[str, str] | None = None)
         warnings.simplefilter("ignore")
         log = run_loop(servos, plant, ref, s0.T, sensors=s0.sensors, v_ff=v_ff, disturbance=dist,
                        arms=arms, progress=False, mode=RIG_MODE, signals=SIGNALS)
+    PATHS[log.path] += B
     t_from = np.array([_t_from(task, s) for _, s in ok])
     mt = metric_table(s0, [s for _, s in ok], log, q_d, t_from, families(task.metrics))
     return rows + _finish(task, [p for p, _ in ok], mt, log.status, log.t)
