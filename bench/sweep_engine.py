@@ -4,15 +4,16 @@
 
 A Stanford 5.2 sweep (payload mass x zeta grid, 1.5 s each) through ``ijc_rt.sweep.run_sweep``
 with ``workers=1`` (the up-front check, the chunks, the Parquet files, the merged result), and
-the same scenarios as plain batched runs: ``ijc_rt.scenario.run(s, batch=B)`` of the base
-scenario for every chunk of B (one design per chunk, no per-point work: the fastest the rig
-runs these scenarios).  Both measured in this process, one after the other, by process CPU
+the same scenarios as plain batched runs: ``ijc_rt.scenario.run(s, batch=B, signals=())`` of the
+base scenario for every chunk of B (one design per chunk, no per-point work, only the signals its
+metrics read, like the engine: the fastest the rig runs these scenarios).  Both measured in this process, one after the other, by process CPU
 time (the figure that does not depend on the other load of a shared machine) and wall time.
 
 Prints both throughputs in scenarios per CPU-second and the ratio engine / batched (target
 >= 0.80) for each of ``--repeat`` alternating pairs, the ratio of the least-disturbed runs (the
-smallest CPU time of each) and the median, with the load average before and after.  A benchmark, not a test: nothing here
-asserts a speed.
+smallest CPU time of each) and the median, with the load average before and after, and the rig
+path the engine's batched runs took; ``--profile`` adds one engine run under cProfile, its CPU
+time per phase.  A benchmark, not a test: nothing here asserts a speed.
 """
 from __future__ import annotations
 
@@ -73,9 +74,40 @@ def batched(doc: dict[str, Any]) -> dict[str, float]:
     t0, c0 = time.perf_counter(), time.process_time()
     with warnings.catch_warnings():
         warnings.simplefilter("ignore")
-        for b in sizes:
-            S.run(s, batch=b, progress=False)
+        for b in sizes:       # recording only what its metrics read: its fastest honest run, as the engine's
+            S.run(s, batch=b, progress=False, signals=())
     return {"scenarios": n, "wall_s": time.perf_counter() - t0, "cpu_s": time.process_time() - c0}
+
+
+#: where the engine's time goes: (file, function) of the phases ``--profile`` reports
+PHASES = [("rig.py", "run_loop", "simulation (rig loop)"), ("build.py", "servo_configs", "servo designs"),
+          ("sampled.py", "check", "  of which sampled-data checks"), ("batch.py", "metric_table", "metrics"),
+          ("batch.py", "cartesian_max_err", "  of which Cartesian error"), ("servo.py", "__init__", "ServoBank setup"),
+          ("plan.py", "check", "up-front check"), ("plan.py", "points", "plan points"),
+          ("plan.py", "chunks", "plan hash and chunks"), ("batch.py", "_finish", "result rows"),
+          ("meaning.py", "check_unloaded", "meaning checks"), ("meaning.py", "check_payload", "payload checks"),
+          ("store.py", "to_table", "Arrow tables"), ("store.py", "write_atomic", "chunk Parquet files"),
+          ("store.py", "combine", "results.parquet")]
+
+
+def profile(doc: dict[str, Any]) -> None:
+    """One engine run under cProfile (process CPU time): the cumulative time of each phase."""
+    import cProfile
+    import pstats
+
+    engine(doc)                                   # imports and first-call costs out of the way
+    pr = cProfile.Profile(time.process_time)
+    pr.enable()
+    r = engine(doc)
+    pr.disable()
+    stats = pstats.Stats(pr).stats                # type: ignore[attr-defined]
+    total = r["cpu_s"]
+    print(f"engine run under cProfile: {total * 1e3:.0f} ms CPU (the profiler inflates Python-heavy phases); "
+          f"load {' '.join(loadavg())}")
+    print(f"{'phase':<34} {'ms CPU':>8} {'share':>6}")
+    for fname, func, label in PHASES:
+        ct = sum(v[3] for (f, _, fn), v in stats.items() if f.endswith("/" + fname) and fn == func)
+        print(f"{label:<34} {ct * 1e3:>8.0f} {ct / total:>6.0%}")
 
 
 def main(argv: list[str] | None = None) -> int:
@@ -85,12 +117,14 @@ def main(argv: list[str] | None = None) -> int:
     ap.add_argument("--chunk", type=int, default=500)
     ap.add_argument("--repeat", type=int, default=3, help="alternate the two measurements this many times")
     ap.add_argument("--json", action="store_true")
+    ap.add_argument("--profile", action="store_true", help="also one engine run under cProfile: time per phase")
     a = ap.parse_args(argv)
     for k in ("masses", "zetas", "chunk", "repeat"):
         if getattr(a, k) < 1:
             ap.error(f"--{k} must be >= 1, got {getattr(a, k)}")
     doc = spec_doc(a.masses, a.zetas, a.chunk)
     import ijc_rt.sweep.batch  # noqa: F401  imports before the clock
+    from ijc_rt.sweep.batch import PATHS
     load0 = loadavg()
     runs = []
     for _ in range(a.repeat):
@@ -98,7 +132,8 @@ def main(argv: list[str] | None = None) -> int:
         runs.append({"engine": e, "batched": b,
                      "ratio_cpu": (e["scenarios"] / e["cpu_s"]) / (b["scenarios"] / b["cpu_s"]),
                      "ratio_wall": (e["scenarios"] / e["wall_s"]) / (b["scenarios"] / b["wall_s"])})
-    res = {"masses": a.masses, "zetas": a.zetas, "chunk": a.chunk, "runs": runs,
+    paths = dict(PATHS)                 # of the last engine run (each run starts with cleared caches)
+    res = {"masses": a.masses, "zetas": a.zetas, "chunk": a.chunk, "runs": runs, "rig_paths": paths,
            "loadavg_before": load0, "loadavg_after": loadavg()}
     if a.json:
         print(json.dumps(res, indent=2))
@@ -117,6 +152,9 @@ def main(argv: list[str] | None = None) -> int:
     print(f"least-disturbed runs (min CPU of each): ratio {best_b / best_e:.2f}; median of the pairs "
           f"{ratios[len(ratios) // 2]:.2f}; target: engine >= 0.80 x the batched run (ratio by CPU time)")
     print("(on a loaded machine CPU time itself varies by tens of percent: cache and core sharing)")
+    print("engine rig paths (scenarios): " + ", ".join(f"{k} {v}" for k, v in sorted(paths.items())))
+    if a.profile:
+        profile(doc)
     return 0
 
 
