@@ -71,15 +71,53 @@ def test_the_fused_period_gives_the_rows_of_the_numpy_loop(name, tmp_path, monke
         assert len(ok[0]["err_trace_j1"]) == 150
 
 
-def test_cartesian_error_in_blocks_equals_the_whole_array_at_once():
+@pytest.fixture(scope="module")
+def arm():
     from ijc_rt import scenario as S
 
-    arm = S.load(S.SCENARIO_DIR / "thesis_5_2.toml").arm
-    rng = np.random.default_rng(7)
+    return S.load(S.SCENARIO_DIR / "thesis_5_2.toml").arm
+
+
+def whole(arm, pos, gear, q_d, m):
+    """The Cartesian error as the engine computed it before (every pose, one call)."""
+    e = np.where(m, np.linalg.norm(arm.fkine(pos / gear) - arm.fkine(q_d)[:, None, :], axis=-1), 0.0)
+    return e.max(axis=0)
+
+
+@pytest.mark.parametrize("scale", [1e-5, 1e-3, 0.05, 0.5, 3.0])
+def test_cartesian_error_equals_every_pose_evaluated_at_once(arm, scale):
+    # tracking errors from tiny to several radians (where the bound keeps many candidate samples);
+    # windows that leave a copy no sample; one copy; one sample
+    rng = np.random.default_rng(int(scale * 1e5))
     gear = np.array([2.0, 3.0, 5.0])
     for n, B in [(150, 500), (7, 1), (1, 3), (301, 37)]:
-        q_d = rng.uniform(-1, 1, (n, 3))
-        pos = (q_d[:, None, :] + rng.normal(0, 1e-2, (n, B, 3))) * gear
+        q_d = rng.uniform(-1.5, 1.5, (n, 3))
+        q_d[:, 2] = rng.uniform(0.2, 1.0, n)
+        pos = (q_d[:, None, :] + rng.normal(0, scale, (n, B, 3))) * gear
         m = rng.uniform(size=(n, B)) > 0.3
-        whole = np.where(m, np.linalg.norm(arm.fkine(pos / gear) - arm.fkine(q_d)[:, None, :], axis=-1), 0.0)
-        assert np.array_equal(Bt.cartesian_max_err(arm, pos, gear, q_d, m), whole.max(axis=0))
+        if B > 2:
+            m[:, 1] = False
+        want = whole(arm, pos, gear, q_d, m)
+        assert np.array_equal(Bt.cartesian_max_err_all(arm, pos, gear, q_d, m), want)
+        assert np.array_equal(Bt.cartesian_max_err(arm, pos, gear, q_d, m), want)
+
+
+def test_cartesian_error_with_non_finite_positions_is_every_pose(arm):
+    rng = np.random.default_rng(5)
+    gear = np.array([2.0, 3.0, 5.0])
+    q_d = rng.uniform(-1, 1, (40, 3))
+    pos = (q_d[:, None, :] + rng.normal(0, 1e-3, (40, 4, 3))) * gear
+    pos[10, 1, 0], pos[20, 2, 2] = np.nan, np.inf
+    m = np.ones((40, 4), bool)
+    got, want = Bt.cartesian_max_err(arm, pos, gear, q_d, m), whole(arm, pos, gear, q_d, m)
+    assert np.array_equal(got, want, equal_nan=True) and np.isnan(got[1])
+
+
+def test_the_reach_bound_holds_the_tool_to_every_axis(arm):
+    # |p - o_i| over random configurations never exceeds the bound (the Taylor slack relies on it)
+    rng = np.random.default_rng(11)
+    q = rng.uniform(-3, 3, (2000, 3))
+    R = Bt.reach_bound(arm, np.abs(q).max(axis=0))
+    J = arm.jacobian(q)                      # revolute columns z_i x (p - o_i): |.| <= |p - o_i|
+    assert np.all(np.linalg.norm(J, axis=1) <= R)
+    assert np.all(np.linalg.norm(arm.fkine(q), axis=-1) <= R + 1e-12)

@@ -281,18 +281,17 @@ def metric_table(s0: Scenario, scs: list[Scenario], log: Any, q_d: np.ndarray, t
     return out
 
 
-#: poses per block of :func:`cartesian_max_err` (its temporaries stay in the CPU caches)
+#: poses per block of :func:`cartesian_max_err_all` (its temporaries stay in the CPU caches)
 POSE_BLOCK = 8192
 
 
-def cartesian_max_err(arm: Any, pos: np.ndarray, gear: np.ndarray, q_d: np.ndarray, m: np.ndarray) -> np.ndarray:
+def cartesian_max_err_all(arm: Any, pos: np.ndarray, gear: np.ndarray, q_d: np.ndarray,
+                          m: np.ndarray) -> np.ndarray:
     """Largest gripper position error [m] of each batch copy over the samples where ``m``
     (steps, B) holds (0 where it never does): ``|fkine(pos / gear) - fkine(q_d)|`` with ``pos``
-    the motor-side positions (steps, B, 3), ``q_d`` the desired joint path (steps, 3).
-
-    Evaluated in blocks of whole samples (about :data:`POSE_BLOCK` poses): every pose, norm and
-    maximum is computed by the same operations as over the whole array at once, so the result
-    is the same bits, at a fraction of the memory traffic."""
+    the motor-side positions (steps, B, 3), ``q_d`` the desired joint path (steps, 3); every pose
+    evaluated, in blocks of whole samples (each pose, norm and maximum is the same operation as
+    over the whole array at once: the same bits)."""
     n, B = pos.shape[:2]
     p_d = arm.fkine(q_d)                                   # (steps, 3)
     step = max(1, POSE_BLOCK // max(B, 1))
@@ -301,6 +300,49 @@ def cartesian_max_err(arm: Any, pos: np.ndarray, gear: np.ndarray, q_d: np.ndarr
         p = arm.fkine(pos[i:i + step] / gear)              # (block, B, 3)
         e = np.where(m[i:i + step], np.linalg.norm(p - p_d[i:i + step, None, :], axis=-1), 0.0)
         np.maximum(out, e.max(axis=0), out=out)
+    return out
+
+
+def reach_bound(arm: Any, q_abs: np.ndarray) -> float:
+    """An upper bound [m] of the distance from the tool point to any joint axis, for every
+    configuration whose joint ``i`` stays within ``|q_i| <= q_abs[i]``: the sum over links of
+    ``|a| + |d|`` (a prismatic ``d`` at its largest) plus the tool offset."""
+    r = float(np.linalg.norm(arm.tool))
+    for i, lk in enumerate(arm.links):
+        r += abs(lk.a) + abs(lk.d) + (float(q_abs[i]) if lk.joint == "P" else 0.0)
+    return r
+
+
+def cartesian_max_err(arm: Any, pos: np.ndarray, gear: np.ndarray, q_d: np.ndarray, m: np.ndarray) -> np.ndarray:
+    """:func:`cartesian_max_err_all`, bit for bit, with ``fkine`` evaluated only at the samples
+    that can hold each copy's maximum.
+
+    With ``dq = q - q_d`` the tracking error, the linearised error ``|J(q_d) dq|`` differs from
+    the true ``|p(q) - p(q_d)|`` by at most ``H |dq|_1^2 / 2`` (Taylor along the segment), where
+    ``H = max(R, 1)`` bounds every second derivative of the tool point of a DH chain
+    (``z_i x (z_j x (p - o_k))`` for two revolute joints, ``z_i x z_j`` with a prismatic one, 0
+    for two prismatic ones; ``R`` = :func:`reach_bound`), plus rounding (``1e-12 (1 + R)(1 + |dq|_1)``:
+    over a hundred times the few-ulp errors of either evaluation).  A sample whose upper bound is
+    below another sample's lower bound cannot hold the maximum; the others (one or a few per copy)
+    are evaluated exactly, pose by pose as in the whole-array call.  Non-finite positions: every
+    pose evaluated."""
+    q = pos / gear                                         # the same division as the whole-array call
+    if not np.all(np.isfinite(q)):
+        return cartesian_max_err_all(arm, pos, gear, q_d, m)
+    B = pos.shape[1]
+    dq = q - q_d[:, None, :]
+    J = arm.jacobian(q_d)                                  # (steps, 3, n)
+    lin = np.linalg.norm(np.einsum("tij,tbj->tbi", J, dq), axis=-1)
+    l1 = np.abs(dq).sum(axis=-1)
+    R = reach_bound(arm, np.maximum(np.abs(q).max(axis=(0, 1)), np.abs(q_d).max(axis=0)))
+    slack = 0.5 * max(R, 1.0) * l1 ** 2 + 1e-12 * (1.0 + R) * (1.0 + l1)
+    lo = np.where(m, lin - slack, -np.inf).max(axis=0)     # (B,) no copy's maximum is below this
+    t_i, b_i = np.nonzero(m & (lin + slack >= lo[None, :]))
+    out = np.zeros(B)
+    if t_i.size:
+        p_d = arm.fkine(q_d)
+        e = np.linalg.norm(arm.fkine(q[t_i, b_i]) - p_d[t_i], axis=-1)
+        np.maximum.at(out, b_i, e)
     return out
 
 
