@@ -332,7 +332,7 @@ def cartesian_max_err(arm: Any, pos: np.ndarray, gear: np.ndarray, q_d: np.ndarr
     B = pos.shape[1]
     dq = q - q_d[:, None, :]
     J = arm.jacobian(q_d)                                  # (steps, 3, n)
-    lin = np.linalg.norm(np.einsum("tij,tbj->tbi", J, dq), axis=-1)
+    lin = np.linalg.norm(np.matmul(dq, J.transpose(0, 2, 1)), axis=-1)        # |J(q_d) dq| (steps, B)
     l1 = np.abs(dq).sum(axis=-1)
     R = reach_bound(arm, np.maximum(np.abs(q).max(axis=(0, 1)), np.abs(q_d).max(axis=0)))
     slack = 0.5 * max(R, 1.0) * l1 ** 2 + 1e-12 * (1.0 + R) * (1.0 + l1)
