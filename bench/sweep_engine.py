@@ -12,8 +12,8 @@ time (the figure that does not depend on the other load of a shared machine) and
 Prints both throughputs in scenarios per CPU-second and the ratio engine / batched (target
 >= 0.80) for each of ``--repeat`` alternating pairs, the ratio of the least-disturbed runs (the
 smallest CPU time of each) and the median, with the load average before and after, and the rig
-path the engine's batched runs took; ``--profile`` adds one engine run under cProfile, its CPU
-time per phase.  A benchmark, not a test: nothing here asserts a speed.
+path the engine's batched runs took; ``--profile`` adds ``--repeat`` engine runs with the CPU time
+of each phase counted (designs, sampled-data checks, metrics, ServoBank setup, the plan, Parquet).  A benchmark, not a test: nothing here asserts a speed.
 """
 from __future__ import annotations
 
@@ -79,35 +79,57 @@ def batched(doc: dict[str, Any]) -> dict[str, float]:
     return {"scenarios": n, "wall_s": time.perf_counter() - t0, "cpu_s": time.process_time() - c0}
 
 
-#: where the engine's time goes: (file, function) of the phases ``--profile`` reports
-PHASES = [("rig.py", "run_loop", "simulation (rig loop)"), ("build.py", "servo_configs", "servo designs"),
-          ("sampled.py", "check", "  of which sampled-data checks"), ("batch.py", "metric_table", "metrics"),
-          ("batch.py", "cartesian_max_err", "  of which Cartesian error"), ("servo.py", "__init__", "ServoBank setup"),
-          ("plan.py", "check", "up-front check"), ("plan.py", "points", "plan points"),
-          ("plan.py", "chunks", "plan hash and chunks"), ("batch.py", "_finish", "result rows"),
-          ("meaning.py", "check_unloaded", "meaning checks"), ("meaning.py", "check_payload", "payload checks"),
-          ("store.py", "to_table", "Arrow tables"), ("store.py", "write_atomic", "chunk Parquet files"),
-          ("store.py", "combine", "results.parquet")]
+#: where the engine's time goes: (module, attribute, label) of the functions ``--profile`` times
+#: (indented labels are part of the phase above them)
+PHASES = [("ijc_rt.sweep.batch", "run_loop", "simulation (rig loop, fused C)"),
+          ("ijc_rt.sweep.batch", "servo_configs", "servo designs"),
+          ("ijc_rt.design.sampled", "check", "  of which sampled-data checks"),
+          ("ijc_rt.sweep.batch", "metric_table", "metrics"),
+          ("ijc_rt.sweep.batch", "cartesian_max_err", "  of which Cartesian error"),
+          ("ijc_rt.core.servo.ServoBank", "__init__", "ServoBank setup"),
+          ("ijc_rt.sweep.batch", "_point", "point scenarios (tables re-read)"),
+          ("ijc_rt.scenario.meaning", "check_unloaded", "  of which meaning checks"),
+          ("ijc_rt.scenario.meaning", "check_payload", "  of which payload checks"),
+          ("ijc_rt.sweep", "check", "up-front check (reads points too)"),
+          ("ijc_rt.sweep", "points", "plan points"),
+          ("ijc_rt.sweep", "chunks", "plan hash and chunks"),
+          ("ijc_rt.sweep.batch", "_finish", "result rows"),
+          ("ijc_rt.sweep.store", "to_table", "Arrow tables"),
+          ("ijc_rt.sweep.store", "write_atomic", "chunk Parquet files"),
+          ("ijc_rt.sweep.store", "combine", "results.parquet")]
 
 
-def profile(doc: dict[str, Any]) -> None:
-    """One engine run under cProfile (process CPU time): the cumulative time of each phase."""
-    import cProfile
-    import pstats
+def profile(doc: dict[str, Any], repeat: int) -> None:
+    """``repeat`` engine runs with the functions of :data:`PHASES` wrapped in process-CPU-time
+    counters (no profiler: its per-call overhead would inflate the Python-heavy phases); prints
+    each phase's CPU time per run and its share of the run."""
+    import importlib
 
-    engine(doc)                                   # imports and first-call costs out of the way
-    pr = cProfile.Profile(time.process_time)
-    pr.enable()
-    r = engine(doc)
-    pr.disable()
-    stats = pstats.Stats(pr).stats                # type: ignore[attr-defined]
-    total = r["cpu_s"]
-    print(f"engine run under cProfile: {total * 1e3:.0f} ms CPU (the profiler inflates Python-heavy phases); "
-          f"load {' '.join(loadavg())}")
-    print(f"{'phase':<34} {'ms CPU':>8} {'share':>6}")
-    for fname, func, label in PHASES:
-        ct = sum(v[3] for (f, _, fn), v in stats.items() if f.endswith("/" + fname) and fn == func)
-        print(f"{label:<34} {ct * 1e3:>8.0f} {ct / total:>6.0%}")
+    acc = dict.fromkeys(range(len(PHASES)), 0.0)
+    saved = []
+    for i, (mod, attr, _) in enumerate(PHASES):
+        owner_name, _, cls = mod.rpartition(".") if mod.endswith("ServoBank") else (mod, "", "")
+        owner: Any = importlib.import_module(owner_name)
+        owner = getattr(owner, cls) if cls else owner
+        f = getattr(owner, attr)
+
+        def timed(*a: Any, _f: Any = f, _i: int = i, **k: Any) -> Any:
+            c0 = time.process_time()
+            try:
+                return _f(*a, **k)
+            finally:
+                acc[_i] += time.process_time() - c0
+        saved.append((owner, attr, f))
+        setattr(owner, attr, timed)
+    try:
+        total = sum(engine(doc)["cpu_s"] for _ in range(repeat)) / repeat
+    finally:
+        for owner, attr, f in saved:
+            setattr(owner, attr, f)
+    print(f"where the engine's CPU time goes ({repeat} runs, per run: {total * 1e3:.0f} ms; load {' '.join(loadavg())})")
+    print(f"{'phase':<36} {'ms CPU':>8} {'share':>6}")
+    for i, (_, _, label) in enumerate(PHASES):
+        print(f"{label:<36} {acc[i] / repeat * 1e3:>8.0f} {acc[i] / repeat / total:>6.0%}")
 
 
 def main(argv: list[str] | None = None) -> int:
@@ -117,7 +139,7 @@ def main(argv: list[str] | None = None) -> int:
     ap.add_argument("--chunk", type=int, default=500)
     ap.add_argument("--repeat", type=int, default=3, help="alternate the two measurements this many times")
     ap.add_argument("--json", action="store_true")
-    ap.add_argument("--profile", action="store_true", help="also one engine run under cProfile: time per phase")
+    ap.add_argument("--profile", action="store_true", help="then --repeat engine runs timed per phase (CPU)")
     a = ap.parse_args(argv)
     for k in ("masses", "zetas", "chunk", "repeat"):
         if getattr(a, k) < 1:
@@ -154,7 +176,7 @@ def main(argv: list[str] | None = None) -> int:
     print("(on a loaded machine CPU time itself varies by tens of percent: cache and core sharing)")
     print("engine rig paths (scenarios): " + ", ".join(f"{k} {v}" for k, v in sorted(paths.items())))
     if a.profile:
-        profile(doc)
+        profile(doc, a.repeat)
     return 0
 
 
