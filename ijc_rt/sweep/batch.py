@@ -348,33 +348,34 @@ def cartesian_max_err(arm: Any, pos: np.ndarray, gear: np.ndarray, q_d: np.ndarr
 
 def _finish(task: Task, pts: list[Point], mt: dict[str, np.ndarray], status: np.ndarray,
             t: np.ndarray) -> list[dict[str, Any]]:
-    rows = []
+    """The rows of a batched run: status and fault of each copy, then its metric values (Python
+    floats, or lists of them for the traces), in the order of ``task.metrics``."""
+    cols: dict[str, list[Any]] = {}                        # column -> value per copy (tolist: exact floats)
+    for name in task.metrics:
+        if name in mt:
+            v = np.asarray(mt[name], float)
+            if v.ndim > 1:                                 # per joint: (B, J) or (B, J, steps)
+                cols.update({f"{name}_j{i + 1}": v[:, i].tolist() for i in range(v.shape[1])})
+            else:
+                cols[name] = v.tolist()
+        else:
+            fam, _, jj = name.rpartition("_j")
+            cols[name] = np.asarray(mt[fam], float)[:, int(jj) - 1].tolist()
     fault = (status & FAULT_MASK) != 0                     # (steps, B, J)
+    hit = fault.any(axis=(0, 2))
+    rows = []
     for b, p in enumerate(pts):
-        f = fault[:, b, :]
-        if f.any():
+        if hit[b]:
+            f = fault[:, b, :]
             k = np.argmax(f.any(axis=1))
             j = int(np.argmax(f[k]))
             r = _row(p, "faulted", f"fault bit on joint {j + 1} at t = {t[k]:.4g} s", j + 1, float(t[k]))
         else:
             r = _row(p, "ok")
-        for name in task.metrics:
-            fam, _, jj = name.rpartition("_j")
-            if name in mt:
-                v = mt[name][b]
-                if np.ndim(v):
-                    r.update({f"{name}_j{i + 1}": _value(x) for i, x in enumerate(v)})
-                else:
-                    r[name] = float(v)
-            else:
-                r[name] = _value(mt[fam][b, int(jj) - 1])
+        for name, col in cols.items():
+            r[name] = col[b]
         rows.append(r)
     return rows
-
-
-def _value(x: Any) -> float | list[float]:
-    """A metric value of one row: a float, or a list of floats (``err_trace``)."""
-    return [float(y) for y in x] if np.ndim(x) else float(x)
 
 
 def _t_from(task: Task, s: Scenario) -> float:

@@ -84,13 +84,17 @@ class Point:
     sample: int
 
     def signature(self) -> str:
-        """Points with equal signatures can share one batched run."""
-        fixed = {k: v for k, v in self.overrides.items() if not batchable(k)}
-        sig: list[Any] = [self.base, sorted(fixed.items())]
-        pay = sorted(k for k in self.overrides if k.startswith("payload."))
-        if pay:                  # with and without a payload override do not share a run
-            sig.append(pay)
-        return json.dumps(sig, default=str)
+        """Points with equal signatures can share one batched run (computed once per point: the
+        plan orders by it and each chunk groups by it; a point's overrides are not changed)."""
+        got = self.__dict__.get("_signature")
+        if got is None:
+            fixed = {k: v for k, v in self.overrides.items() if not batchable(k)}
+            sig: list[Any] = [self.base, sorted(fixed.items())]
+            pay = sorted(k for k in self.overrides if k.startswith("payload."))
+            if pay:              # with and without a payload override do not share a run
+                sig.append(pay)
+            got = self.__dict__["_signature"] = json.dumps(sig, default=str)
+        return got
 
 
 def _draw(a: Axis, rng: np.random.Generator) -> float:
