@@ -13,6 +13,7 @@ import json
 import math
 import traceback
 import warnings
+from collections import Counter
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
@@ -63,20 +64,32 @@ class Memo:
         return got
 
 
-#: the caches of this process: group scenarios, tables re-read per point, meaning checks,
+#: the caches of this process: group scenarios, tables re-read per point, meaning checks (the
+#: payload's apart),
 #: effective inertias, servo designs (with their sampled-data checks) and feedforward voltages
-MEMOS = {name: Memo() for name in ("controller", "payload", "meaning", "b_bar", "design", "ff")}
+MEMOS = {name: Memo() for name in ("controller", "payload", "meaning", "meaning_payload", "b_bar", "design", "ff")}
 #: a group's key leaves out its first point's own controller/payload values, which may be
 #: what makes that point invalid: a failed group is not cached (the next first point may pass)
 MEMOS["group"] = Memo(errors=False)
 
 
+#: scenarios run by each rig path in this process (``fused``, ``reference``): what the bench prints
+PATHS: Counter[str] = Counter()
+
+
 def clear_caches() -> None:
-    """Empty every cache of this process (tests; results never depend on them)."""
+    """Empty every cache of this process and the path counts (tests; results never depend on them)."""
     for m in MEMOS.values():
         m.data.clear()
         m.hits = m.misses = 0
+    PATHS.clear()
 
+
+#: the rig path of a batched run (:func:`firmware_sim.rig.run_loop`): ``auto`` takes the fused C
+#: period where the loop allows it; ``reference`` forces the numpy loop (the tests compare both)
+RIG_MODE = "auto"
+#: the signals :func:`metric_table` and :func:`_finish` read (the rig records nothing else)
+SIGNALS = ("pos", "u_applied", "status")
 
 _ENC = json.JSONEncoder(sort_keys=True, default=repr)
 
@@ -206,8 +219,11 @@ def _point(task: Task, g: Group, p: Point) -> tuple[Scenario, str]:
     s.controller, s.payload = c, pay
     if s.plant.type != "vsa":
         sat = None if c.sat_u is None else tuple(np.asarray(c.sat_u, float).tolist())
-        mk = (g.key, sat, None if pay is None else (pay.time, pay.mass, pay.side))
-        MEMOS["meaning"].get(mk, lambda: meaning.check(s))
+        # meaning.check(s) in two parts: what the payload does not change once per group and
+        # [controller.sat_u], the payload's own check once per payload (it is the last check made)
+        t_q = MEMOS["meaning"].get((g.key, sat), lambda: meaning.check_unloaded(s))
+        if pay is not None:
+            MEMOS["meaning_payload"].get((g.key, pay.time, pay.mass), lambda: meaning.check_payload(s, *t_q))
     return s, ck
 
 
@@ -243,9 +259,7 @@ def metric_table(s0: Scenario, scs: list[Scenario], log: Any, q_d: np.ndarray, t
         out["faults"] = ((log.status & FAULT_MASK) != 0).sum(axis=0).astype(float)
     cart = np.full(err.shape[1], math.nan)
     if s0.cartesian and "cart_max_err" in want:
-        p = s0.arm.fkine(log.pos / gear)                   # (steps, B, 3)
-        p_d = s0.arm.fkine(q_d)[:, None, :]
-        cart = np.where(m, np.linalg.norm(p - p_d, axis=-1), 0.0).max(axis=0)
+        cart = cartesian_max_err(s0.arm, log.pos, gear, q_d, m)
     out["cart_max_err"] = cart
     xr = np.full(err.shape[1:], math.nan)
     R_a = np.broadcast_to(np.asarray(s0.drives.R_a, float), (N_JOINTS,))
@@ -267,35 +281,101 @@ def metric_table(s0: Scenario, scs: list[Scenario], log: Any, q_d: np.ndarray, t
     return out
 
 
+#: poses per block of :func:`cartesian_max_err_all` (its temporaries stay in the CPU caches)
+POSE_BLOCK = 8192
+
+
+def cartesian_max_err_all(arm: Any, pos: np.ndarray, gear: np.ndarray, q_d: np.ndarray,
+                          m: np.ndarray) -> np.ndarray:
+    """Largest gripper position error [m] of each batch copy over the samples where ``m``
+    (steps, B) holds (0 where it never does): ``|fkine(pos / gear) - fkine(q_d)|`` with ``pos``
+    the motor-side positions (steps, B, 3), ``q_d`` the desired joint path (steps, 3); every pose
+    evaluated, in blocks of whole samples (each pose, norm and maximum is the same operation as
+    over the whole array at once: the same bits)."""
+    n, B = pos.shape[:2]
+    p_d = arm.fkine(q_d)                                   # (steps, 3)
+    step = max(1, POSE_BLOCK // max(B, 1))
+    out = np.zeros(B)
+    for i in range(0, n, step):
+        p = arm.fkine(pos[i:i + step] / gear)              # (block, B, 3)
+        e = np.where(m[i:i + step], np.linalg.norm(p - p_d[i:i + step, None, :], axis=-1), 0.0)
+        np.maximum(out, e.max(axis=0), out=out)
+    return out
+
+
+def reach_bound(arm: Any, q_abs: np.ndarray) -> float:
+    """An upper bound [m] of the distance from the tool point to any joint axis, for every
+    configuration whose joint ``i`` stays within ``|q_i| <= q_abs[i]``: the sum over links of
+    ``|a| + |d|`` (a prismatic ``d`` at its largest) plus the tool offset."""
+    r = float(np.linalg.norm(arm.tool))
+    for i, lk in enumerate(arm.links):
+        r += abs(lk.a) + abs(lk.d) + (float(q_abs[i]) if lk.joint == "P" else 0.0)
+    return r
+
+
+def cartesian_max_err(arm: Any, pos: np.ndarray, gear: np.ndarray, q_d: np.ndarray, m: np.ndarray) -> np.ndarray:
+    """:func:`cartesian_max_err_all`, bit for bit, with ``fkine`` evaluated only at the samples
+    that can hold each copy's maximum.
+
+    With ``dq = q - q_d`` the tracking error, the linearised error ``|J(q_d) dq|`` differs from
+    the true ``|p(q) - p(q_d)|`` by at most ``H |dq|_1^2 / 2`` (Taylor along the segment), where
+    ``H = max(R, 1)`` bounds every second derivative of the tool point of a DH chain
+    (``z_i x (z_j x (p - o_k))`` for two revolute joints, ``z_i x z_j`` with a prismatic one, 0
+    for two prismatic ones; ``R`` = :func:`reach_bound`), plus rounding (``1e-12 (1 + R)(1 + |dq|_1)``:
+    over a hundred times the few-ulp errors of either evaluation).  A sample whose upper bound is
+    below another sample's lower bound cannot hold the maximum; the others (one or a few per copy)
+    are evaluated exactly, pose by pose as in the whole-array call.  Non-finite positions: every
+    pose evaluated."""
+    q = pos / gear                                         # the same division as the whole-array call
+    if not np.all(np.isfinite(q)):
+        return cartesian_max_err_all(arm, pos, gear, q_d, m)
+    B = pos.shape[1]
+    dq = q - q_d[:, None, :]
+    J = arm.jacobian(q_d)                                  # (steps, 3, n)
+    lin = np.linalg.norm(np.matmul(dq, J.transpose(0, 2, 1)), axis=-1)        # |J(q_d) dq| (steps, B)
+    l1 = np.abs(dq).sum(axis=-1)
+    R = reach_bound(arm, np.maximum(np.abs(q).max(axis=(0, 1)), np.abs(q_d).max(axis=0)))
+    slack = 0.5 * max(R, 1.0) * l1 ** 2 + 1e-12 * (1.0 + R) * (1.0 + l1)
+    lo = np.where(m, lin - slack, -np.inf).max(axis=0)     # (B,) no copy's maximum is below this
+    t_i, b_i = np.nonzero(m & (lin + slack >= lo[None, :]))
+    out = np.zeros(B)
+    if t_i.size:
+        p_d = arm.fkine(q_d)
+        e = np.linalg.norm(arm.fkine(q[t_i, b_i]) - p_d[t_i], axis=-1)
+        np.maximum.at(out, b_i, e)
+    return out
+
+
 def _finish(task: Task, pts: list[Point], mt: dict[str, np.ndarray], status: np.ndarray,
             t: np.ndarray) -> list[dict[str, Any]]:
-    rows = []
+    """The rows of a batched run: status and fault of each copy, then its metric values (Python
+    floats, or lists of them for the traces), in the order of ``task.metrics``."""
+    cols: dict[str, list[Any]] = {}                        # column -> value per copy (tolist: exact floats)
+    for name in task.metrics:
+        if name in mt:
+            v = np.asarray(mt[name], float)
+            if v.ndim > 1:                                 # per joint: (B, J) or (B, J, steps)
+                cols.update({f"{name}_j{i + 1}": v[:, i].tolist() for i in range(v.shape[1])})
+            else:
+                cols[name] = v.tolist()
+        else:
+            fam, _, jj = name.rpartition("_j")
+            cols[name] = np.asarray(mt[fam], float)[:, int(jj) - 1].tolist()
     fault = (status & FAULT_MASK) != 0                     # (steps, B, J)
+    hit = fault.any(axis=(0, 2))
+    rows = []
     for b, p in enumerate(pts):
-        f = fault[:, b, :]
-        if f.any():
+        if hit[b]:
+            f = fault[:, b, :]
             k = np.argmax(f.any(axis=1))
             j = int(np.argmax(f[k]))
             r = _row(p, "faulted", f"fault bit on joint {j + 1} at t = {t[k]:.4g} s", j + 1, float(t[k]))
         else:
             r = _row(p, "ok")
-        for name in task.metrics:
-            fam, _, jj = name.rpartition("_j")
-            if name in mt:
-                v = mt[name][b]
-                if np.ndim(v):
-                    r.update({f"{name}_j{i + 1}": _value(x) for i, x in enumerate(v)})
-                else:
-                    r[name] = float(v)
-            else:
-                r[name] = _value(mt[fam][b, int(jj) - 1])
+        for name, col in cols.items():
+            r[name] = col[b]
         rows.append(r)
     return rows
-
-
-def _value(x: Any) -> float | list[float]:
-    """A metric value of one row: a float, or a list of floats (``err_trace``)."""
-    return [float(y) for y in x] if np.ndim(x) else float(x)
 
 
 def _t_from(task: Task, s: Scenario) -> float:
@@ -383,38 +463,38 @@ def run_group(task: Task, pts: list[Point], bkeys: dict[str, str] | None = None)
     if not ok:
         return rows
     from ..core.servo import ServoBank
+    from ..scenario.coordinates import in_coordinates
 
     B = len(ok)
     plant = ManipulatorPlant(s0.arm, s0.drives, batch=B, dt_control=s0.T, substep=s0.substep, q0=q_d[0],
                              warn_limits=False)
-    servos = ServoBank(cfgs, precision=c0.precision)
+    servos = in_coordinates([s for _, s in ok], ServoBank(cfgs, precision=c0.precision), gear)
     servos.reset(np.tile(gear * q_d[0], B))
 
     def tile(x: np.ndarray) -> np.ndarray:
-        return np.repeat((x * gear)[:, None, :], B, axis=1)
+        # every copy follows the same path: a read-only view with batch stride 0 (as scenario.build)
+        return np.broadcast_to((x * gear)[:, None, :], (N, B, N_JOINTS))
 
     ref = Reference(tile(q_d), tile(qd_d), tile(qdd_d), tile(jerk_d))
-    v_ff = np.stack(ffs, axis=1)
+    # copies designed at one inertia share one feedforward (the memo returns the same array)
+    v_ff = (np.broadcast_to(ffs[0][:, None, :], (N, B, N_JOINTS)) if all(f is ffs[0] for f in ffs)
+            else np.stack(ffs, axis=1))
     dist = None
     if s0.disturbances:
         dist = np.zeros((N, B, N_JOINTS))
         for d in s0.disturbances:
             on = sample_window(d.time, d.until, s0.T)           # integer sample indices
             dist[on, :, d.joint] += -d.torque / gear[d.joint]
-    on_tick = None
-    if s0.payload is not None:
-        k_pay = sample_index(s0.payload.time, s0.T)
+    arms: list[tuple[int, Any]] = []
+    if s0.payload is not None:     # the grasp: the loaded arm (each copy its own mass) from period k_pay on
         masses = np.array([s.payload.mass for _, s in ok])
-        loaded = stanford_cube_payload(s0.arm, masses if B > 1 else masses[0], s0.payload.side)
-
-        def on_tick(k: int) -> None:
-            if k == k_pay:
-                plant.set_arm(loaded)
-
+        arms.append((sample_index(s0.payload.time, s0.T),
+                     stanford_cube_payload(s0.arm, masses if B > 1 else masses[0], s0.payload.side)))
     with warnings.catch_warnings():
         warnings.simplefilter("ignore")
         log = run_loop(servos, plant, ref, s0.T, sensors=s0.sensors, v_ff=v_ff, disturbance=dist,
-                       on_tick=on_tick, progress=False)
+                       arms=arms, progress=False, mode=RIG_MODE, signals=SIGNALS)
+    PATHS[log.path] += B
     t_from = np.array([_t_from(task, s) for _, s in ok])
     mt = metric_table(s0, [s for _, s in ok], log, q_d, t_from, families(task.metrics))
     return rows + _finish(task, [p for p, _ in ok], mt, log.status, log.t)
