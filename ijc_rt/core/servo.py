@@ -86,6 +86,12 @@ class ServoBank:
     bus : int or None
         Joints per scenario J (1..``MAX_JOINTS``, dividing ``n``) whose bus columns the bank fills
         itself; None: the caller fills them.
+    converted : dict or None
+        A cache of C conversions (``cfg.to_c``) shared by banks built from the same config
+        objects, ``id(cfg) -> (cfg, cdata)``: a config found there (the same object) is not
+        converted again, new ones are added.  The caller promises not to change a config
+        after its first use with the cache (the conversion would be stale); None: each
+        distinct config object is converted once per bank.
 
     Raises
     ------
@@ -99,7 +105,8 @@ class ServoBank:
     out_fields = OUT_FIELDS
 
     def __init__(self, configs: ServoConfig | Sequence[ServoConfig], n: int | None = None,
-                 precision: str = "double", bus: int | None = None) -> None:
+                 precision: str = "double", bus: int | None = None,
+                 converted: dict[int, tuple[ServoConfig, Any]] | None = None) -> None:
         cfg_list = config_list(configs, n, "ServoBank")
         self._be = be = backend(precision)
         self.n = len(cfg_list)
@@ -117,13 +124,15 @@ class ServoBank:
                 schemes[id(c)] = scheme_code(c.scheme)
         n_ad = sum(1 for c in cfg_list if schemes[id(c)] == Scheme.adaptive)
         self._adapt = be.ffi.new("ijc_adapt_t[]", n_ad) if n_ad else None
-        cache: dict[int, Any] = {}
+        cache: dict[int, tuple[ServoConfig, Any]] = {} if converted is None else converted
         k_ad = 0
         for i, cfg in enumerate(cfg_list):
-            c = cache.get(id(cfg))
-            if c is None:
+            got = cache.get(id(cfg))
+            if got is not None and got[0] is cfg:   # the same object (an id may be reused)
+                c = got[1]
+            else:
                 c = cfg.to_c(be)
-                cache[id(cfg)] = c
+                cache[id(cfg)] = (cfg, c)
             if schemes[id(cfg)] == Scheme.adaptive:
                 be.lib.ijc_servo_attach_adaptive(self._servos + i, self._adapt + k_ad)
                 k_ad += 1

@@ -7,7 +7,6 @@ same loop as :func:`ijc_rt.scenario.run`, so a copy's numbers equal a single run
 """
 from __future__ import annotations
 
-import copy
 import hashlib
 import json
 import math
@@ -73,6 +72,19 @@ MEMOS = {name: Memo() for name in ("controller", "payload", "meaning", "meaning_
 MEMOS["group"] = Memo(errors=False)
 
 
+#: C conversions of the cached designs' servo configs, per precision (``ServoBank(converted=)``):
+#: a design memo's configs are never changed, so each is converted once per process, not per chunk
+CONVERTED: dict[str, dict[int, Any]] = {}
+
+
+def converted(precision: str) -> dict[int, Any]:
+    """The conversion cache of ``precision`` (emptied, like a :class:`Memo`, at 4096 entries)."""
+    got = CONVERTED.setdefault(precision, {})
+    if len(got) >= 4096:
+        got.clear()
+    return got
+
+
 #: scenarios run by each rig path in this process (``fused``, ``reference``): what the bench prints
 PATHS: Counter[str] = Counter()
 
@@ -82,6 +94,7 @@ def clear_caches() -> None:
     for m in MEMOS.values():
         m.data.clear()
         m.hits = m.misses = 0
+    CONVERTED.clear()
     PATHS.clear()
 
 
@@ -190,12 +203,30 @@ def point_scenario(task: Task, g: Group, p: Point) -> Scenario:
     return _point(task, g, p)[0]
 
 
-def _table_key(g: Group, p: Point, table: str) -> str:
-    """What determines ``table`` of ``p``'s document: its base (by content) and, in order, the
-    overrides whose path is in that table (``apply`` sets them in order; no other changes it)."""
-    ov = [(k, v) for k, v in p.overrides.items() if k == table or k.startswith(table + ".")]
+def _key_of(g: Group, p: Point, ov: list[tuple[str, Any]]) -> str:
+    """The content key of one table of ``p``'s document: its base (by content) and, in order, the
+    overrides ``ov`` whose path is in that table (``apply`` sets them in order; no other changes it)."""
     # repr of TOML values (str, int, float, bool, lists, tables) is exact: equal texts, equal values
     return f"{g.key.split(':', 1)[0]}:{p.base}:{ov!r}"
+
+
+def _table_keys(g: Group, p: Point) -> tuple[str, str]:
+    """:func:`_key_of` of ``[controller]`` and of ``[payload]``, in one pass over the overrides."""
+    ctl: list[tuple[str, Any]] = []
+    pay: list[tuple[str, Any]] = []
+    for k, v in p.overrides.items():
+        head = k.partition(".")[0]
+        if head == "controller":
+            ctl.append((k, v))
+        elif head == "payload":
+            pay.append((k, v))
+    return _key_of(g, p, ctl), _key_of(g, p, pay)
+
+
+def _controller(table: Any, src: str) -> tuple[Any, tuple[float, ...] | None]:
+    """The parsed ``[controller]`` table and its ``sat_u`` as a tuple (the meaning cache's key)."""
+    c = parse_controller(table or {}, src)
+    return c, None if c.sat_u is None else tuple(np.asarray(c.sat_u, float).tolist())
 
 
 def _point(task: Task, g: Group, p: Point) -> tuple[Scenario, str]:
@@ -209,16 +240,16 @@ def _point(task: Task, g: Group, p: Point) -> tuple[Scenario, str]:
             doc.append(point_doc(task, p))
         return doc[0].get(name)
 
-    ck = _table_key(g, p, "controller")
-    c = MEMOS["controller"].get((src, ck), lambda: parse_controller(table("controller") or {}, src))
-    pk = _table_key(g, p, "payload")
+    ck, pk = _table_keys(g, p)
+    c, sat = MEMOS["controller"].get((src, ck), lambda: _controller(table("controller"), src))
     pay = MEMOS["payload"].get((src, pk, g.s0.duration),
                                lambda: None if table("payload") is None else
                                parse_payload(table("payload"), g.s0.duration, src))
-    s = copy.copy(g.s0)      # = s0.replace(controller=c, payload=pay): Scenario has no __post_init__
+    # = s0.replace(controller=c, payload=pay) (Scenario has no __post_init__), as copy.copy does it
+    s = object.__new__(Scenario)
+    s.__dict__.update(g.s0.__dict__)
     s.controller, s.payload = c, pay
     if s.plant.type != "vsa":
-        sat = None if c.sat_u is None else tuple(np.asarray(c.sat_u, float).tolist())
         # meaning.check(s) in two parts: what the payload does not change once per group and
         # [controller.sat_u], the payload's own check once per payload (it is the last check made)
         t_q = MEMOS["meaning"].get((g.key, sat), lambda: meaning.check_unloaded(s))
@@ -468,7 +499,8 @@ def run_group(task: Task, pts: list[Point], bkeys: dict[str, str] | None = None)
     B = len(ok)
     plant = ManipulatorPlant(s0.arm, s0.drives, batch=B, dt_control=s0.T, substep=s0.substep, q0=q_d[0],
                              warn_limits=False)
-    servos = in_coordinates([s for _, s in ok], ServoBank(cfgs, precision=c0.precision), gear)
+    servos = in_coordinates([s for _, s in ok], ServoBank(cfgs, precision=c0.precision,
+                                                                   converted=converted(c0.precision)), gear)
     servos.reset(np.tile(gear * q_d[0], B))
 
     def tile(x: np.ndarray) -> np.ndarray:

@@ -120,6 +120,9 @@ def points(spec: SweepSpec) -> list[Point]:
     for vals in itertools.product(*[a.values for a in grid]):
         chosen = dict(zip([a.name for a in grid], vals))
         ignored = {ig for a in grid if a.kind == "variant" for ig in chosen[a.name].get("ignore", [])}
+        if not ignored:                 # values are unique per axis (spec: "repeated values"): a new combination
+            combos.append(chosen)
+            continue
         for ig in ignored:
             chosen[ig] = None
         k = json.dumps([(n, v) for n, v in chosen.items()], default=str, sort_keys=True)
