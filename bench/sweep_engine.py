@@ -15,8 +15,9 @@ does not depend on the other load of a shared machine) and wall time:
 - ``bare`` (a lower bound, not the same scenarios): ``ijc_rt.scenario.run(s, batch=B, signals=())``
   of the base scenario for every chunk of B: one design, one mass, metrics of copy 0 only.
 
-Prints the throughputs in scenarios per CPU-second and both ratios engine / reference (target
-engine / same >= 0.80) for each of ``--repeat`` rounds, the ratio of the least-disturbed runs (the
+After ``--warmup`` untimed rounds (default 1: imports and first-touch memory, which round 1 would
+charge to the engine, measured first), prints the throughputs in scenarios per CPU-second and both
+ratios engine / reference (target engine / same >= 0.80) for each of ``--repeat`` rounds, the ratio of the least-disturbed runs (the
 smallest CPU time of each) and the median, with the load average before and after, and the rig
 path the engine's batched runs took; ``--profile`` adds ``--repeat`` engine runs with the CPU time
 of each phase counted (designs, sampled-data checks, metrics, ServoBank setup, the plan, Parquet).
@@ -233,15 +234,21 @@ def main(argv: list[str] | None = None) -> int:
     ap.add_argument("--zetas", type=int, default=100)
     ap.add_argument("--chunk", type=int, default=500)
     ap.add_argument("--repeat", type=int, default=3, help="alternate the two measurements this many times")
+    ap.add_argument("--warmup", type=int, default=1,
+                    help="untimed rounds first (imports, first-touch memory: round 1 would charge them to the engine)")
     ap.add_argument("--json", action="store_true")
     ap.add_argument("--profile", action="store_true", help="then --repeat engine runs timed per phase (CPU)")
     a = ap.parse_args(argv)
     for k in ("masses", "zetas", "chunk", "repeat"):
         if getattr(a, k) < 1:
             ap.error(f"--{k} must be >= 1, got {getattr(a, k)}")
+    if a.warmup < 0:
+        ap.error(f"--warmup must be >= 0, got {a.warmup}")
     doc = spec_doc(a.masses, a.zetas, a.chunk)
     import ijc_rt.sweep.batch  # noqa: F401  imports before the clock
     from ijc_rt.sweep.batch import PATHS
+    for _ in range(a.warmup):
+        engine(doc), same_scenarios(doc), bare(doc)
     load0 = loadavg()
     runs = []
     for r in range(a.repeat):
@@ -259,14 +266,14 @@ def main(argv: list[str] | None = None) -> int:
                      **{f"ratio_{ref}_{c}": (e["scenarios"] / e[f"{c}_s"]) / (x["scenarios"] / x[f"{c}_s"])
                         for ref, x in (("same", same), ("bare", b)) for c in ("cpu", "wall")}})
     paths = dict(PATHS)                 # of the last engine run (each run starts with cleared caches)
-    res = {"masses": a.masses, "zetas": a.zetas, "chunk": a.chunk, "runs": runs, "rig_paths": paths,
+    res = {"masses": a.masses, "zetas": a.zetas, "chunk": a.chunk, "warmup": a.warmup, "runs": runs, "rig_paths": paths,
            "identical_points": identical, "loadavg_before": load0, "loadavg_after": loadavg()}
     if a.json:
         print(json.dumps(res, indent=2))
         return 0
     n = runs[0]["engine"]["scenarios"]
     print(f"sweep engine vs plain batched runs: {n} Stanford 5.2 scenarios ({a.masses} payloads x {a.zetas} zeta), "
-          f"chunks of {a.chunk}, one process; load {' '.join(load0)} before, {' '.join(res['loadavg_after'])} after")
+          f"chunks of {a.chunk}, one process, after {a.warmup} untimed round(s); load {' '.join(load0)} before, {' '.join(res['loadavg_after'])} after")
     print(f"same-scenarios reference: max_err_j1..j3 and cart_max_err of all {identical} points equal the "
           f"engine's rows bit for bit (checked)")
     print(f"{'':>8} {'engine':>8} {'same':>8} {'bare':>8}   {'engine/same':>11} {'engine/bare':>11}  (sc/CPU-s; "

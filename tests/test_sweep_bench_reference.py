@@ -23,7 +23,7 @@ def _bench():
 
 def test_same_scenarios_reference_equals_the_engine_bit_for_bit(capsys):
     m = _bench()
-    assert m.main(["--masses", "2", "--zetas", "3", "--chunk", "4", "--repeat", "1", "--json"]) == 0
+    assert m.main(["--masses", "2", "--zetas", "3", "--chunk", "4", "--repeat", "1", "--warmup", "0", "--json"]) == 0
     res = json.loads(capsys.readouterr().out)
     assert res["identical_points"] == 6                       # 2 x 3 points, chunks of 4 and 2
     assert res["rig_paths"] == {"fused": 6}
