@@ -1,6 +1,7 @@
-"""The servo bank's conversion cache (``ServoBank(converted=)``, which the sweep engine keeps per
-process so a memoised design is converted to its C struct once, not once per chunk): reused only
-for the very same config object, with the same outputs as an uncached bank."""
+"""The sweep engine's identity-keyed shortcuts: the servo bank's conversion cache
+(``ServoBank(converted=)``, kept per process so a memoised design is converted to its C struct once,
+not once per chunk) is reused only for the very same config object, with the same outputs as an
+uncached bank; ``plan.sign`` gives every point its own signature text."""
 from __future__ import annotations
 
 import numpy as np
@@ -40,3 +41,24 @@ def test_servo_bank_conversion_cache_is_reused_only_for_the_same_object(monkeypa
     got = _outputs(ServoBank(cfgs, converted=cache))
     assert calls == [a] and np.array_equal(got, want)
     assert not np.array_equal(want[:, 0], want[:, 1])     # the two configs do step differently
+
+
+def test_signatures_encoded_once_per_distinct_objects_equal_each_points_own():
+    """``plan.sign`` (each distinct signature encoded once, keyed by the parts' identity) gives
+    every point the text its own :meth:`Point.signature` computes, with several groups (a
+    non-batchable axis, with and without equal-valued but distinct objects)."""
+    from ijc_rt.sweep import parse, points
+    from ijc_rt.sweep.plan import Point, sign
+
+    doc = {"sweep": {"name": "sig", "base": "thesis_5_2", "chunk": 5, "metrics": ["max_err"]},
+           "set": {"payload": {"time": 0.5, "mass": 1.0}},
+           "axes": {"payload.mass": [0.5, 2.0], "controller.zeta": [0.7, 0.8],
+                    "sensors.pos_noise": [0.0, 1e-4, 2e-4]}}
+    pts = points(parse(doc, source="sig.toml"))
+    fresh = [Point(p.id, p.axes, p.base, dict(p.overrides), p.seed, p.sample) for p in pts]
+    fresh[0].overrides["payload"] = {"time": 0.5, "mass": 1.0}    # equal value, another object
+    fresh[1].overrides["sensors.pos_noise"] = 3e-4                 # another value: another group
+    want = [Point(p.id, p.axes, p.base, dict(p.overrides), p.seed, p.sample).signature() for p in fresh]
+    sign(fresh)
+    assert [p.signature() for p in fresh] == want
+    assert len(set(want)) == 4                                     # 3 noise values + the changed one

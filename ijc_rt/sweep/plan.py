@@ -88,13 +88,33 @@ class Point:
         plan orders by it and each chunk groups by it; a point's overrides are not changed)."""
         got = self.__dict__.get("_signature")
         if got is None:
-            fixed = {k: v for k, v in self.overrides.items() if not batchable(k)}
-            sig: list[Any] = [self.base, sorted(fixed.items())]
-            pay = sorted(k for k in self.overrides if k.startswith("payload."))
-            if pay:              # with and without a payload override do not share a run
-                sig.append(pay)
-            got = self.__dict__["_signature"] = json.dumps(sig, default=str)
+            got = self.__dict__["_signature"] = json.dumps(self._sig(), default=str)
         return got
+
+    def _sig(self) -> list[Any]:
+        fixed = {k: v for k, v in self.overrides.items() if not batchable(k)}
+        sig: list[Any] = [self.base, sorted(fixed.items())]
+        pay = sorted(k for k in self.overrides if k.startswith("payload."))
+        if pay:                  # with and without a payload override do not share a run
+            sig.append(pay)
+        return sig
+
+
+def sign(pts: list[Point]) -> None:
+    """Set every point's :meth:`Point.signature`, encoding each distinct signature once: points
+    whose signature parts are the very same objects (a grid shares ``[set]``'s values and the
+    axis values) share the text.  Keyed by object identity within this call only, while ``pts``
+    keeps every object alive, so equal keys are the same objects and give the same text."""
+    memo: dict[tuple[Any, ...], str] = {}
+    for p in pts:
+        if "_signature" in p.__dict__:
+            continue
+        sig = p._sig()
+        key = (sig[0], tuple((k, id(v)) for k, v in sig[1]), tuple(sig[2]) if len(sig) > 2 else None)
+        got = memo.get(key)
+        if got is None:
+            got = memo[key] = json.dumps(sig, default=str)
+        p.__dict__["_signature"] = got
 
 
 def _draw(a: Axis, rng: np.random.Generator) -> float:
@@ -288,6 +308,7 @@ def chunks(spec: SweepSpec, pts: list[Point]) -> tuple[str, list[Chunk]]:
     """The plan hash and the chunks: points ordered by batch signature (stable), cut every
     ``spec.chunk`` points; a chunk may hold several signatures (each one batched run)."""
     h = plan_hash(spec, pts)
+    sign(pts)
     order = sorted(pts, key=lambda p: p.signature())
     out = []
     for i in range(0, len(order), spec.chunk):
