@@ -2,7 +2,7 @@
 # ASan + UBSan, clang from Debian) and a line/branch coverage report of csrc/.
 # Included by the main Makefile (-include mk/*.mk).
 #
-#   make fuzz            every target for FUZZ_TIME_<target> s (5-30; FUZZ_SECONDS=N for all); part of `make test`
+#   make fuzz            every target for FUZZ_TIME_<target> s (5-30; FUZZ_SECONDS=N for all), FUZZ_JOBS (2) at a time; part of `make test`
 #   make fuzz-coverage   replay the corpora with an instrumented build: llvm-cov report of csrc/
 #   make fuzz-corpus     merge the new inputs that reach new coverage into tests/fuzz/corpus/
 #
@@ -49,7 +49,7 @@ FUZZ_DEF_pi    := -DIJC_REAL_FLOAT
 FUZZ_DEF_sat   := -DIJC_REAL_FLOAT
 FUZZ_DEF_vsa   :=
 
-.PHONY: fuzz fuzz-coverage fuzz-corpus fuzz-toolchain
+.PHONY: fuzz fuzz-bins fuzz-coverage fuzz-corpus fuzz-toolchain
 
 fuzz-toolchain:  ## (internal) apt-install clang (libFuzzer runtime) and llvm (llvm-cov) when missing
 	@if ! command -v $(FUZZ_CC) >/dev/null 2>&1 || ! command -v llvm-profdata >/dev/null 2>&1; then \
@@ -65,10 +65,26 @@ $(FDIR)/cov_%: tests/fuzz/*.c tests/fuzz/*.h $(CSRC) $(CHDR) firmware_sim/mcu/pr
 	@mkdir -p $(@D)
 	$(FUZZ_CC) $(FUZZ_CFLAGS) $(FUZZ_COV) $(FUZZ_DEF_$*) $(FUZZ_SRC_$*) -lm -o $@
 
-FUZZ_PLAN = $(foreach t,$(FUZZ_TARGETS),$(t):$(or $(FUZZ_SECONDS),$(FUZZ_TIME_$(t))))
+# the runs go FUZZ_JOBS at a time (one core each: libFuzzer is single-threaded, so a target gets the
+# same executions per second as alone on an idle machine), longest first: 105 s of fuzzing in ~55 s
+# on 2 cores.  The builds go FUZZ_JOBS at a time too.  FUZZ_JOBS=1: one after the other.
+FUZZ_JOBS  ?= 2
+FUZZ_ORDER := adapt rls servo vsa proto pi sat
+FUZZ_BINS  := $(patsubst %,$(FDIR)/fuzz_%,$(FUZZ_TARGETS))
+FUZZ_RUNS  := $(patsubst %,fuzz-run-%,$(filter $(FUZZ_TARGETS),$(FUZZ_ORDER)) $(filter-out $(FUZZ_ORDER),$(FUZZ_TARGETS)))
+.SECONDARY: $(FUZZ_BINS)
 
-fuzz: $(patsubst %,$(FDIR)/fuzz_%,$(FUZZ_TARGETS))  ## libFuzzer + ASan/UBSan on servo, adaptive loop, RLS, frame decoder, PI, saturation, VSA (FUZZ_TIME_<target> s each, or FUZZ_SECONDS)
-	@for p in $(FUZZ_PLAN); do t=$${p%%:*}; s=$${p##*:}; \
+fuzz:  ## libFuzzer + ASan/UBSan on servo, adaptive loop, RLS, frame decoder, PI, saturation, VSA (FUZZ_TIME_<target> s each, or FUZZ_SECONDS; FUZZ_JOBS at a time)
+	@$(MAKE) --no-print-directory -j$(FUZZ_JOBS) fuzz-bins
+	@$(MAKE) --no-print-directory -s -j$(FUZZ_JOBS) -O $(FUZZ_RUNS)
+	@echo "fuzz: no findings"
+
+fuzz-bins: $(FUZZ_BINS)  ## (internal) the seven instrumented fuzzing binaries
+	@:
+
+# one target's bounded run (not .PHONY: make matches no pattern rule for a phony target)
+fuzz-run-%: $(FDIR)/fuzz_%
+	@t=$*; s=$(or $(FUZZ_SECONDS),$(FUZZ_TIME_$*)); \
 	  mkdir -p $(FDIR)/work/$$t tests/fuzz/corpus/$$t; \
 	  ./$(FDIR)/fuzz_$$t -max_total_time=$$s -seed=$(FUZZ_SEED) -timeout=10 -rss_limit_mb=2048 -max_len=512 \
 	    -artifact_prefix=$(FDIR)/crash_$$t- -print_final_stats=1 \
@@ -77,8 +93,7 @@ fuzz: $(patsubst %,$(FDIR)/fuzz_%,$(FUZZ_TARGETS))  ## libFuzzer + ASan/UBSan on
 	  printf "fuzz %-6s %10s executions in %ss, corpus %s inputs, %s\n" $$t \
 	    "$$(grep -o 'stat::number_of_executed_units: *[0-9]*' $(FDIR)/log_$$t.txt | grep -o '[0-9]*$$')" \
 	    $$s "$$(ls $(FDIR)/work/$$t tests/fuzz/corpus/$$t | wc -l)" \
-	    "$$(grep -o 'cov: [0-9]* ft: [0-9]*' $(FDIR)/log_$$t.txt | tail -1)"; \
-	done; echo "fuzz: no findings"
+	    "$$(grep -o 'cov: [0-9]* ft: [0-9]*' $(FDIR)/log_$$t.txt | tail -1)"
 
 fuzz-corpus:  ## merge the fuzzing inputs that reach new coverage into tests/fuzz/corpus/ (-merge=1)
 	@for t in $(FUZZ_TARGETS); do $(MAKE) -s $(FDIR)/fuzz_$$t; mkdir -p tests/fuzz/corpus/$$t $(FDIR)/work/$$t; \

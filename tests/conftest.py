@@ -10,10 +10,22 @@ that would skip because something is missing fails instead, naming what is missi
 ``pytest`` outside ``make test`` may still skip.
 
 The order is random (pytest-randomly); the seed is printed at the end of every run.
+
+Parallel runs (pytest-xdist, ``make test`` runs ``-n 2 --dist loadgroup``): each test module is one
+work unit (its module fixtures are computed once, on one worker), and the modules that drive ``make``
+in the checkout's build tree (``build/cross``: firmware images, the cross report, the wheel build)
+share one unit, :data:`BUILD_TREE`, so that no two processes rebuild or rewrite the same files at
+once.  Every worker writes the order it ran to ``build/test-order/<worker>.txt``:
+``pytest -p no:randomly $(cat build/test-order/gw0.txt)`` replays one worker's sequence.
+``IJC_RT_TEST_TIMES=DIR`` writes each test's wall and CPU seconds (its own process and the
+subprocesses it waited for) to ``DIR/<worker>.jsonl`` (``tools/test_times.py`` sums them).
 """
 from __future__ import annotations
 
+import json
 import os
+import time
+from pathlib import Path
 from typing import Any
 
 import pytest
@@ -27,6 +39,59 @@ settings.register_profile("thorough", max_examples=2000, **_COMMON)
 settings.load_profile(os.environ.get("HYPOTHESIS_PROFILE", "default"))
 
 REQUIRE_ALL = os.environ.get("IJC_RT_REQUIRE_ALL", "") not in ("", "0")
+ROOT = Path(__file__).resolve().parents[1]
+#: the test modules that run ``make`` (or build the wheel) in the checkout: one xdist work unit, so
+#: they run one after the other on one worker (``tests/test_xdist_groups.py`` checks the list)
+BUILD_TREE = frozenset({"test_pil.py", "test_pil_vsa.py", "test_pil_relay.py", "test_pil_thesis.py",
+                        "test_porting_doc.py", "test_export_c.py", "test_gain_schedule.py",
+                        "test_installed_wheel.py", "test_cli_ux.py", "test_toolchain_size.py"})
+TIMES = os.environ.get("IJC_RT_TEST_TIMES", "")
+
+
+def _worker(config: pytest.Config) -> str:
+    return str(getattr(config, "workerinput", {}).get("workerid", "main"))
+
+
+def xdist_group_of(path: Path) -> str:
+    """The xdist work unit of a test module: :data:`BUILD_TREE`'s shared one, else the module."""
+    return "build_tree" if path.name in BUILD_TREE else path.stem
+
+
+@pytest.hookimpl(trylast=True)
+def pytest_collection_modifyitems(config: pytest.Config, items: list[pytest.Item]) -> None:
+    """One xdist group per module (the build-tree modules share one); the order is left as
+    pytest-randomly drew it.  Without xdist a mark that nothing reads."""
+    for item in items:
+        item.add_marker(pytest.mark.xdist_group(xdist_group_of(item.path)))
+
+
+ORDER = ROOT / "build" / "test-order"
+
+
+def pytest_sessionstart(session: pytest.Session) -> None:
+    """The controller (or a plain run) clears the order files of the run before."""
+    if not hasattr(session.config, "workerinput"):
+        for f in ORDER.glob("*.txt"):
+            f.unlink()
+
+
+@pytest.hookimpl(hookwrapper=True)
+def pytest_runtest_protocol(item: pytest.Item, nextitem: pytest.Item | None) -> Any:
+    """Append the test to the order file; under ``IJC_RT_TEST_TIMES`` record its wall and CPU time."""
+    w = _worker(item.config)
+    ORDER.mkdir(parents=True, exist_ok=True)
+    with open(ORDER / f"{w}.txt", "a", encoding="utf-8") as fh:
+        fh.write(item.nodeid + "\n")
+    t0, c0 = time.perf_counter(), os.times()
+    yield
+    if TIMES:
+        c1 = os.times()
+        row = {"test": item.nodeid, "worker": w, "wall": time.perf_counter() - t0,
+               "cpu": (c1.user - c0.user) + (c1.system - c0.system),
+               "cpu_children": (c1.children_user - c0.children_user) + (c1.children_system - c0.children_system)}
+        Path(TIMES).mkdir(parents=True, exist_ok=True)
+        with open(Path(TIMES) / f"{w}.jsonl", "a", encoding="utf-8") as fh:
+            fh.write(json.dumps(row) + "\n")
 
 
 def _skip_reason(rep: Any) -> str:

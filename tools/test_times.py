@@ -1,0 +1,77 @@
+"""Where the time of a pytest run goes: sums the per-test rows that ``IJC_RT_TEST_TIMES=DIR`` makes
+``tests/conftest.py`` write (``DIR/<worker>.jsonl``: wall, CPU of the test process, CPU of the
+subprocesses it waited for), per module and per worker, as Markdown.
+
+    IJC_RT_TEST_TIMES=build/times .venv/bin/python -m pytest -n 2 --dist loadgroup
+    .venv/bin/python tools/test_times.py build/times [--top 15]
+
+CPU seconds are the load-independent figure (the wall of a loaded machine is CPU / share of a core);
+a worker's CPU sum is what its wall would be on an idle core of the same speed.
+"""
+from __future__ import annotations
+
+import argparse
+import json
+import sys
+from collections import defaultdict
+from pathlib import Path
+
+
+def load(d: Path) -> list[dict]:
+    rows = [json.loads(ln) for f in sorted(d.glob("*.jsonl")) for ln in f.read_text(encoding="utf-8").splitlines()
+            if ln.strip()]
+    if not rows:
+        raise SystemExit(f"test_times: no rows in {d}/*.jsonl (run pytest with IJC_RT_TEST_TIMES={d})")
+    return rows
+
+
+def cpu(r: dict) -> float:
+    return r["cpu"] + r["cpu_children"]
+
+
+def report(rows: list[dict], top: int) -> str:
+    mods: dict[str, list[float]] = defaultdict(lambda: [0.0, 0.0, 0.0, 0])
+    work: dict[str, list[float]] = defaultdict(lambda: [0.0, 0.0, 0])
+    for r in rows:
+        m = mods[r["test"].split("::")[0].removeprefix("tests/")]
+        m[0] += cpu(r)
+        m[1] += r["cpu_children"]
+        m[2] += r["wall"]
+        m[3] += 1
+        w = work[r["worker"]]
+        w[0] += cpu(r)
+        w[1] += r["wall"]
+        w[2] += 1
+    total = sum(cpu(r) for r in rows)
+    out = [f"{len(rows)} tests, {total:.0f} CPU-s in all (tests only: collection and start-up not included)", "",
+           "| module | tests | CPU-s | of which subprocesses | share | wall s |", "|---|---:|---:|---:|---:|---:|"]
+    for name, (c, ch, wl, n) in sorted(mods.items(), key=lambda kv: -kv[1][0])[:top]:
+        out.append(f"| `{name}` | {n} | {c:.1f} | {ch:.1f} | {100 * c / total:.1f} % | {wl:.1f} |")
+    rest = sorted(mods.items(), key=lambda kv: -kv[1][0])[top:]
+    if rest:
+        out.append(f"| {len(rest)} other modules | {sum(v[3] for _, v in rest)} | {sum(v[0] for _, v in rest):.1f} | "
+                   f"{sum(v[1] for _, v in rest):.1f} | {100 * sum(v[0] for _, v in rest) / total:.1f} % | "
+                   f"{sum(v[2] for _, v in rest):.1f} |")
+    out += ["", "| worker | tests | CPU-s | wall s |", "|---|---:|---:|---:|"]
+    for name, (c, wl, n) in sorted(work.items()):
+        out.append(f"| {name} | {n} | {c:.1f} | {wl:.1f} |")
+    out += ["", "| slowest tests | CPU-s | wall s |", "|---|---:|---:|"]
+    for r in sorted(rows, key=lambda r: -cpu(r))[:top]:
+        out.append(f"| `{r['test'].removeprefix('tests/')}` | {cpu(r):.1f} | {r['wall']:.1f} |")
+    return "\n".join(out)
+
+
+def main(argv: list[str] | None = None) -> int:
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("dir", type=Path, help="the IJC_RT_TEST_TIMES folder")
+    ap.add_argument("--top", type=int, default=15, help="modules and tests listed (default 15)")
+    a = ap.parse_args(argv)
+    if not a.dir.is_dir():
+        print(f"test_times: {a.dir} is not a folder", file=sys.stderr)
+        return 2
+    print(report(load(a.dir), a.top))
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())
