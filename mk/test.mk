@@ -17,11 +17,12 @@ TEST_MODULES := pytest pytest_randomly xdist hypothesis scipy matplotlib control
 TEST_TOOLS    = $(CC) make $(ARM_CC) $(QEMU_ARM) $(FUZZ_CC) llvm-profdata llvm-cov
 
 # pytest on TEST_WORKERS processes (pytest-xdist): one work unit per test module, the modules that
-# drive make in build/ share one (tests/conftest.py: BUILD_TREE); the order seed is every worker's,
+# drive make in build/ share one (tests/conftest.py: BUILD_TREE); the units are dealt in the order
+# pytest-randomly drew (--no-loadscope-reorder: not largest first); the order seed is every worker's,
 # each worker's sequence is written to build/test-order/<worker>.txt (replay one:
 # pytest -p no:randomly $$(cat build/test-order/gw0.txt)).  The measured split: tests/README.md.
 TEST_WORKERS ?= 2
-TEST_XDIST    = -n $(TEST_WORKERS) --dist loadgroup
+TEST_XDIST    = -n $(TEST_WORKERS) --dist loadgroup --no-loadscope-reorder
 test: PYTEST_ARGS += $(TEST_XDIST)
 
 .PHONY: test-deps test-seed test-thorough

@@ -11,14 +11,15 @@ that would skip because something is missing fails instead, naming what is missi
 
 The order is random (pytest-randomly); the seed is printed at the end of every run.
 
-Parallel runs (pytest-xdist, ``make test`` runs ``-n 2 --dist loadgroup``): each test module is one
-work unit (its module fixtures are computed once, on one worker), and the modules that drive ``make``
-in the checkout's build tree (``build/cross``: firmware images, the cross report, the wheel build)
-share one unit, :data:`BUILD_TREE`, so that no two processes rebuild or rewrite the same files at
-once.  Every worker writes the order it ran to ``build/test-order/<worker>.txt``:
-``pytest -p no:randomly $(cat build/test-order/gw0.txt)`` replays one worker's sequence.
-``IJC_RT_TEST_TIMES=DIR`` writes each test's wall and CPU seconds (its own process and the
-subprocesses it waited for) to ``DIR/<worker>.jsonl`` (``tools/test_times.py`` sums them).
+Parallel runs (pytest-xdist, ``make test`` runs ``-n 2 --dist loadgroup --no-loadscope-reorder``):
+each test module is one work unit (its module fixtures are computed once, on one worker), and the
+modules that drive ``make`` in the checkout's build tree (``build/cross``: firmware images, the
+cross report, the wheel build) share one unit, :data:`BUILD_TREE`, so that no two processes rebuild
+or rewrite the same files at once. Every worker writes the order it ran to
+``build/test-order/<worker>.txt``: ``pytest -p no:randomly $(cat build/test-order/gw0.txt)`` replays
+one worker's sequence. ``IJC_RT_TEST_TIMES=DIR`` writes each test's wall and CPU seconds (its own
+process and the subprocesses it waited for) to ``DIR/<worker>.jsonl`` (``tools/test_times.py`` sums
+them).
 """
 from __future__ import annotations
 
@@ -86,7 +87,7 @@ def pytest_runtest_protocol(item: pytest.Item, nextitem: pytest.Item | None) -> 
     yield
     if TIMES:
         c1 = os.times()
-        row = {"test": item.nodeid, "worker": w, "wall": time.perf_counter() - t0,
+        row = {"test": item.nodeid, "worker": w, "unit": xdist_group_of(item.path), "wall": time.perf_counter() - t0,
                "cpu": (c1.user - c0.user) + (c1.system - c0.system),
                "cpu_children": (c1.children_user - c0.children_user) + (c1.children_system - c0.children_system)}
         Path(TIMES).mkdir(parents=True, exist_ok=True)

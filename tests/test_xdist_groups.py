@@ -37,3 +37,4 @@ def test_groups_are_one_per_module_and_one_shared() -> None:
 def test_each_item_carries_its_group(request: pytest.FixtureRequest) -> None:
     (mark,) = list(request.node.iter_markers("xdist_group"))
     assert mark.args == ("test_xdist_groups",)
+

@@ -3,15 +3,20 @@
 subprocesses it waited for), per module and per worker, as Markdown.
 
     IJC_RT_TEST_TIMES=build/times .venv/bin/python -m pytest -n 2 --dist loadgroup
-    .venv/bin/python tools/test_times.py build/times [--top 15]
+    .venv/bin/python tools/test_times.py build/times [--top 15] [--workers 2]
 
 CPU seconds are the load-independent figure (the wall of a loaded machine is CPU / share of a core);
-a worker's CPU sum is what its wall would be on an idle core of the same speed.
+a worker's CPU sum is what its wall would be on an idle core of the same speed.  ``--workers N``
+estimates the pytest wall on N idle cores: the work units of ``make test`` (``conftest.xdist_group_of``)
+dealt in random orders (as pytest-randomly shuffles the modules) to whichever worker is free first,
+each unit costing its CPU seconds; printed as the best, median and worst of 200 orders.
 """
 from __future__ import annotations
 
 import argparse
 import json
+import random
+import statistics
 import sys
 from collections import defaultdict
 from pathlib import Path
@@ -61,15 +66,40 @@ def report(rows: list[dict], top: int) -> str:
     return "\n".join(out)
 
 
+def simulate(rows: list[dict], workers: int, orders: int = 200) -> tuple[float, float, float, float]:
+    """(largest unit, best, median, worst) of the summed unit CPU-s of the busiest worker."""
+    sys.path.insert(0, str(Path(__file__).resolve().parents[1] / "tests"))
+    from conftest import xdist_group_of     # the grouping make test uses
+
+    units: dict[str, float] = defaultdict(float)
+    for r in rows:
+        units[r.get("unit") or xdist_group_of(Path(r["test"].split("::")[0]))] += cpu(r)
+    spans = []
+    for seed in range(orders):
+        order = list(units.values())
+        random.Random(seed).shuffle(order)
+        load = [0.0] * workers
+        for c in order:
+            load[load.index(min(load))] += c
+        spans.append(max(load))
+    return max(units.values()), min(spans), statistics.median(spans), max(spans)
+
+
 def main(argv: list[str] | None = None) -> int:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("dir", type=Path, help="the IJC_RT_TEST_TIMES folder")
     ap.add_argument("--top", type=int, default=15, help="modules and tests listed (default 15)")
+    ap.add_argument("--workers", type=int, default=0, help="also estimate the wall on this many idle cores")
     a = ap.parse_args(argv)
     if not a.dir.is_dir():
         print(f"test_times: {a.dir} is not a folder", file=sys.stderr)
         return 2
-    print(report(load(a.dir), a.top))
+    rows = load(a.dir)
+    print(report(rows, a.top))
+    if a.workers > 0:
+        big, lo, med, hi = simulate(rows, a.workers)
+        print(f"\nestimate on {a.workers} idle cores (units dealt in 200 random orders; the largest unit "
+              f"{big:.0f} CPU-s): busiest worker {lo:.0f} / {med:.0f} / {hi:.0f} CPU-s (best / median / worst)")
     return 0
 
 
