@@ -9,7 +9,8 @@ CPU seconds are the load-independent figure (the wall of a loaded machine is CPU
 a worker's CPU sum is what its wall would be on an idle core of the same speed.  ``--workers N``
 estimates the pytest wall on N idle cores: the work units of ``make test`` (``conftest.xdist_group_of``)
 dealt in random orders (as pytest-randomly shuffles the modules) to whichever worker is free first,
-each unit costing its CPU seconds; printed as the best, median and worst of 200 orders.
+each unit costing its CPU seconds; printed as the best, median, 90th percentile and worst of 1000
+orders.
 """
 from __future__ import annotations
 
@@ -66,8 +67,8 @@ def report(rows: list[dict], top: int) -> str:
     return "\n".join(out)
 
 
-def simulate(rows: list[dict], workers: int, orders: int = 200) -> tuple[float, float, float, float]:
-    """(largest unit, best, median, worst) of the summed unit CPU-s of the busiest worker."""
+def simulate(rows: list[dict], workers: int, orders: int = 1000) -> tuple[float, ...]:
+    """(largest unit, best, median, 90th percentile, worst) of the summed unit CPU-s of the busiest worker."""
     sys.path.insert(0, str(Path(__file__).resolve().parents[1] / "tests"))
     from conftest import xdist_group_of     # the grouping make test uses
 
@@ -82,7 +83,8 @@ def simulate(rows: list[dict], workers: int, orders: int = 200) -> tuple[float, 
         for c in order:
             load[load.index(min(load))] += c
         spans.append(max(load))
-    return max(units.values()), min(spans), statistics.median(spans), max(spans)
+    spans.sort()
+    return max(units.values()), spans[0], statistics.median(spans), spans[int(0.9 * len(spans))], spans[-1]
 
 
 def main(argv: list[str] | None = None) -> int:
@@ -97,9 +99,10 @@ def main(argv: list[str] | None = None) -> int:
     rows = load(a.dir)
     print(report(rows, a.top))
     if a.workers > 0:
-        big, lo, med, hi = simulate(rows, a.workers)
-        print(f"\nestimate on {a.workers} idle cores (units dealt in 200 random orders; the largest unit "
-              f"{big:.0f} CPU-s): busiest worker {lo:.0f} / {med:.0f} / {hi:.0f} CPU-s (best / median / worst)")
+        big, lo, med, p90, hi = simulate(rows, a.workers)
+        print(f"\nestimate on {a.workers} idle cores (units dealt in 1000 random orders; the largest unit "
+              f"{big:.0f} CPU-s): busiest worker {lo:.0f} / {med:.0f} / {p90:.0f} / {hi:.0f} CPU-s "
+              "(best / median / 90th percentile / worst)")
     return 0
 
 
