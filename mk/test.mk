@@ -39,7 +39,7 @@ test-deps: $(STAMP) cross-toolchain fuzz-toolchain  ## install every tool and ex
 	@echo "test-deps: every tool ($(TEST_TOOLS)), python extra and the compiled kernel present"
 
 test-seed:
-	@echo "pytest: random order, seed $(TEST_SEED) (the same order again: make test TEST_SEED=$(TEST_SEED)); hypothesis profile $(TEST_PROFILE); $(TEST_WORKERS) workers (each one's order: build/test-order/)"
+	@echo "pytest: random order, seed $(TEST_SEED) (the same shuffle again: make test TEST_SEED=$(TEST_SEED)); hypothesis profile $(TEST_PROFILE); $(TEST_WORKERS) workers (the sequence each one ran: build/test-order/<worker>.txt)"
 
 test-thorough: export IJC_RT_REQUIRE_ALL := 1
 test-thorough: export HYPOTHESIS_PROFILE := thorough
