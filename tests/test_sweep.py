@@ -217,7 +217,11 @@ def test_ctrl_c_on_dask_is_one_line_and_exit_130(tmp_path):
     import time
 
     f = tmp_path / "long.toml"
-    f.write_text(SMALL.replace("CHUNK", "1").replace("[10.0, 15.0, 20.0]", "[10.0, 12.0, 14.0, 16.0, 18.0, 20.0]"))
+    # 6 x 40 one-point chunks: the run must still be going when the signal lands after the first
+    # chunk (24 points raced to the end on a loaded machine once the engine got faster)
+    zetas = ", ".join(f"{0.6 + 0.01 * k:.2f}" for k in range(40))
+    f.write_text(SMALL.replace("CHUNK", "1").replace("[10.0, 15.0, 20.0]", "[10.0, 12.0, 14.0, 16.0, 18.0, 20.0]")
+                 .replace("[0.7, 0.8, 0.9, 1.0]", f"[{zetas}]"))
     out = tmp_path / "out"
     p = subprocess.Popen([sys.executable, "-m", "ijc_rt", "sweep", str(f), "--out", str(out), "--workers", "2",
                           "--quiet"], stderr=subprocess.PIPE, text=True, start_new_session=True,
