@@ -3,12 +3,13 @@
 #
 #   make mutate-c    universalmutator over csrc/*.c; oracle: the C drivers (plain build, then
 #                    ASan+UBSan for what survives), then the block's fast pytest files
-#   make mutate-py   mutmut over the Python modules that hold the claims
+#   make mutate-py   mutmut over the Python modules that hold the claims, per group
+#                    ([tool.ijc_mutation.groups] of pyproject.toml: modules + their oracle tests)
 #   make mutate      both
 #
 #   MUTATE_FILES=csrc/ijc_pi.c    a subset (mutate-c: csrc files; mutate-py: module paths)
 #   make -j2 mutate-c             workers (or MUTATE_JOBS=2); default 1
-#   MUTATE_SAMPLE=300             at most this many mutants per C file, fixed seed (0: all)
+#   MUTATE_SAMPLE=300             at most this many mutants per file/module, fixed seed (0: all)
 #   MUTATE_FRESH=1                discard earlier results (default: resume; survivors re-run)
 #
 # Results: out/mutation/c/{summary.json,survivors.txt,results.jsonl}, out/mutation/py/...;
@@ -42,7 +43,8 @@ mutate-c: $(MUT_STAMP)  ## mutation score of csrc/*.c (universalmutator; long): 
 
 mutate-py: $(MUT_STAMP)  ## mutation score of the claim-holding Python modules (mutmut; long): out/mutation/py/, tests/README.md
 	PATH="$(abspath $(VENV))/bin:$$PATH" nice -n $(MUTATE_NICE) $(PY) tools/mutation/py_mutate.py \
-	  --files "$(MUTATE_FILES)" -j $(MUTATE_JOBS) --out $(MUT_OUT)/py $(if $(MUTATE_FRESH),--fresh)
+	  --files "$(MUTATE_FILES)" -j $(MUTATE_JOBS) --sample $(MUTATE_SAMPLE) --out $(MUT_OUT)/py \
+	  $(if $(MUTATE_FRESH),--fresh)
 	$(PY) tools/mutation/readme.py
 
 mutate: mutate-c mutate-py  ## both mutation runs

@@ -1,16 +1,21 @@
 #!/usr/bin/env python3
 """Mutation testing of the Python modules that hold the claims, with mutmut.
 
-Run by ``make mutate-py`` (mk/mutate.mk).  The modules and their oracle (targeted test files)
-are set in ``[tool.mutmut]`` of pyproject.toml; mutmut copies the package to
-``out/mutation/py/mutants/``, records which test reaches which function, and runs only those
-tests against each mutant (``-x``: the first failure kills).  mutmut keeps its results in the
-``.meta`` files beside the copies, so an interrupted run resumes (``--fresh`` starts over).
+Run by ``make mutate-py`` (mk/mutate.mk).  The modules are split into groups
+(``[tool.ijc_mutation.groups]`` of pyproject.toml), each with its own oracle: a small selection
+of known-answer tests that pin that module's numbers (``tests``), run by mutmut in its own
+mutants directory ``out/mutation/py/<group>/mutants/`` (tools/mutation/py_group.py).  mutmut
+records which test reaches which function and runs only those tests against each mutant
+(``-x``: the first failure kills).  Its results are kept in the ``.meta`` files beside the
+copies, so an interrupted run resumes (``--fresh`` starts over).
 
-``--files ijc_rt/design/gains.py ...`` runs a subset (the others keep their earlier results).
-Afterwards ``OUT/summary.json`` holds killed / survived / equivalent per file and
-``OUT/survivors.txt`` the diff of every survivor that ``tools/mutation/equivalent_py.txt``
-does not explain.  A mutant that no selected test reaches ("no tests") counts as a survivor.
+``--files ijc_rt/design/gains.py ...`` runs a subset (the others keep their earlier results);
+``--sample N`` tests at most N mutants per module, drawn with a fixed seed (the module path),
+so that a resumed run draws the same ones.  Afterwards ``OUT/summary.json`` holds killed /
+survived / equivalent per file and ``OUT/survivors.txt`` the diff of every survivor that
+``tools/mutation/equivalent_py.txt`` does not explain.  A mutant that no selected test reaches
+("no tests") counts as a survivor; one that exceeds mutmut's CPU-time limit (a timeout) counts
+as killed.
 Exit status: 0 done, 2 bad input, 1 mutmut failed (its clean run of the tests failed, say).
 """
 from __future__ import annotations
@@ -32,17 +37,14 @@ KILLED = {1, 3, 36, 37, -24, 24, 152, 255, -11, -9}  # killed, timeout, segfault
 SURVIVED = {0: "survived", 33: "no tests", 5: "no tests"}
 
 
-def mutmut_exe() -> str:
-    exe = shutil.which("mutmut", path=os.path.dirname(sys.executable) + os.pathsep + os.environ.get("PATH", ""))
-    if not exe:
+def mutmut_cmd(group: str) -> list[str]:
+    """The command that runs mutmut for ``group`` (its files, tests and mutants directory)."""
+    try:
+        import mutmut  # noqa: F401
+    except ImportError:
         print("mutate-py: mutmut not found (pip install '.[mutation]')", file=sys.stderr)
         sys.exit(2)
-    return exe
-
-
-def module_glob(path: str) -> str:
-    mod = path[:-3].replace("/", ".") if path.endswith(".py") else path.rstrip("/").replace("/", ".")
-    return mod + ".*"
+    return [sys.executable, os.path.join(HERE, "py_group.py"), group]
 
 
 def load_equivalents() -> dict[str, str]:
@@ -58,21 +60,36 @@ def load_equivalents() -> dict[str, str]:
     return eq
 
 
+def read_meta(path: str) -> dict:
+    """A mutmut .meta file (retried: a run of the same group may be rewriting it just now)."""
+    for _ in range(50):
+        try:
+            with open(path, encoding="utf-8") as fh:
+                return json.load(fh)
+        except json.JSONDecodeError:
+            time.sleep(0.1)
+    with open(path, encoding="utf-8") as fh:
+        return json.load(fh)
+
+
+def sample_keys(rel: str, keys: list[str], sample: int) -> list[str]:
+    """The mutants of module ``rel`` that a run with ``--sample`` tests (all when 0 or fewer)."""
+    keys = sorted(keys)
+    if sample and len(keys) > sample:
+        import random
+        keys = sorted(random.Random(rel).sample(keys, sample))
+    return keys
+
+
 def pending_names(mdir: str, files: list[str], sample: int) -> list[str] | None:
-    """Mutants of ``files`` without a result or that survived (None: not generated yet)."""
+    """Mutants of ``files`` (in the sample) without a result or that survived (None: not generated yet)."""
     out: list[str] = []
-    for f in files:
-        paths = [f] if f.endswith(".py") else sorted(
-            os.path.relpath(p, mdir)[:-5] for p in glob.glob(os.path.join(mdir, f, "**", "*.py.meta"), recursive=True))
-        for rel in paths:
-            meta = os.path.join(mdir, rel + ".meta")
-            if not os.path.exists(meta):
-                return None
-            keys = sorted(json.load(open(meta, encoding="utf-8"))["exit_code_by_key"].items())
-            if sample and len(keys) > sample:
-                import random
-                keys = sorted(random.Random(rel).sample(keys, sample))
-            out += [k for k, code in keys if code is None or code in SURVIVED]
+    for rel in files:
+        meta = os.path.join(mdir, rel + ".meta")
+        if not os.path.exists(meta):
+            return None
+        codes = read_meta(meta)["exit_code_by_key"]
+        out += [k for k in sample_keys(rel, list(codes), sample) if codes[k] is None or codes[k] in SURVIVED]
     return out
 
 
@@ -84,9 +101,79 @@ def git_commit() -> str:
     return head + ("+dirty-ijc_rt" if d.stdout.strip() else "")
 
 
+def group_files(groups: dict[str, dict]) -> dict[str, str]:
+    """module path -> its group (every module in exactly one group)."""
+    owner: dict[str, str] = {}
+    for g, spec in groups.items():
+        for pat in spec["files"]:
+            for p in sorted(glob.glob(os.path.join(ROOT, pat))):
+                rel = os.path.relpath(p, ROOT)
+                if not rel.endswith(".py"):
+                    continue
+                if rel in owner:
+                    sys.exit(f"mutate-py: {rel} is in two groups ({owner[rel]}, {g})")
+                owner[rel] = g
+    return owner
+
+
+def refresh_copies(mdir: str, cfg: dict, configured: set[str]) -> None:
+    """mutmut copies the package once and never refreshes a file it did not mutate: bring those
+    copies up to date (a merge since the last run), so the tests see the current code."""
+    import filecmp
+    for top in list(cfg["source_paths"]) + ["tests"]:
+        for dirpath, _, names in os.walk(os.path.join(ROOT, top)):
+            for n in names:
+                src = os.path.join(dirpath, n)
+                rel = os.path.relpath(src, ROOT)
+                dst = os.path.join(mdir, rel)
+                if rel in configured or "__pycache__" in rel:
+                    continue
+                if not os.path.exists(dst) or not filecmp.cmp(src, dst, shallow=False):
+                    os.makedirs(os.path.dirname(dst), exist_ok=True)
+                    shutil.copy2(src, dst)
+
+
+def run_group(group: str, files: list[str], args) -> int:
+    """Generate (first time) and run the mutants of ``files`` of ``group``; mutmut's exit status.
+    mutmut's output goes to ``out/mutation/py/<group>/run.log`` (groups may run at the same time)."""
+    mdir = os.path.join(ROOT, "out", "mutation", "py", group, "mutants")
+    os.makedirs(os.path.dirname(mdir), exist_ok=True)
+    with open(os.path.join(os.path.dirname(mdir), "run.log"), "w") as log:
+        return _run_group(group, files, args, mdir, log)
+
+
+def _run_group(group: str, files: list[str], args, mdir: str, log) -> int:
+    env = dict(os.environ)
+    env.pop("CI", None)
+    if args.fresh:
+        shutil.rmtree(mdir, ignore_errors=True)
+    names = pending_names(mdir, files, args.sample)
+    if names is None:
+        # generation pass: mutmut writes the mutants, their .meta files and the test stats, then
+        # stops at a filter that matches no mutant (its assertion); the sample is drawn from the
+        # .meta files afterwards, so only the sampled mutants are run
+        log.write(f"## {group}: generating mutants\n")
+        log.flush()
+        subprocess.run(mutmut_cmd(group) + ["run", "--max-children", str(args.jobs), "__generate_only__"],
+                       cwd=ROOT, stdout=log, stderr=subprocess.STDOUT, env=env)
+        names = pending_names(mdir, files, args.sample)
+        if names is None:
+            return 1
+    else:
+        refresh_copies(mdir, args.cfg, set(args.owner))
+    if not names:
+        print(f"mutate-py: {group}: every sampled mutant has a result and none survived; nothing to run")
+        return 0
+    print(f"mutate-py: {group}: running {len(names)} mutants of {' '.join(files)}", flush=True)
+    log.write(f"## {group}: running {len(names)} mutants\n")
+    log.flush()
+    return subprocess.run(mutmut_cmd(group) + ["run", "--max-children", str(args.jobs), *names],
+                          cwd=ROOT, stdout=log, stderr=subprocess.STDOUT, env=env).returncode
+
+
 def main(argv=None) -> int:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    ap.add_argument("--files", default="", help="space-separated module paths (default: all configured)")
+    ap.add_argument("--files", default="", help="space-separated module paths or folders (default: all configured)")
     ap.add_argument("--out", default=os.path.join(ROOT, "out", "mutation", "py"))
     ap.add_argument("-j", "--jobs", type=int, default=1)
     ap.add_argument("--sample", type=int, default=0,
@@ -94,68 +181,47 @@ def main(argv=None) -> int:
     ap.add_argument("--fresh", action="store_true")
     ap.add_argument("--report-only", action="store_true")
     args = ap.parse_args(argv)
-    cfg = tomllib.load(open(os.path.join(ROOT, "pyproject.toml"), "rb"))["tool"]["mutmut"]
-    mdir = os.path.join(ROOT, cfg["mutants_dir"])
+    if args.sample < 0:
+        print(f"mutate-py: --sample must be >= 0, got {args.sample}", file=sys.stderr)
+        return 2
+    data = tomllib.load(open(os.path.join(ROOT, "pyproject.toml"), "rb"))["tool"]
+    args.cfg = data["mutmut"]
+    sys.path.insert(0, HERE)
+    from py_group import groups as _groups
+    groups = _groups()
+    args.owner = owner = group_files(groups)
     files = args.files.split()
-    configured = set()
-    for pat in cfg["only_mutate"]:
-        configured |= set(os.path.relpath(p, ROOT) for p in glob.glob(os.path.join(ROOT, pat)) if p.endswith(".py"))
-    bad = [f for f in files if os.path.normpath(f) not in configured and
-           not any(c.startswith(f.rstrip("/") + "/") for c in configured)]
+    bad = [f for f in files if os.path.normpath(f) not in owner and
+           not any(c.startswith(f.rstrip("/") + "/") for c in owner)]
     if bad:
-        print(f"mutate-py: not among the configured modules ({', '.join(cfg['only_mutate'])}): "
+        print(f"mutate-py: not among the configured modules ({', '.join(sorted(owner))}): "
               f"{' '.join(bad)}", file=sys.stderr)
         return 2
+    selected = sorted(c for c in owner if not files or any(
+        c == os.path.normpath(f) or c.startswith(f.rstrip("/") + "/") for f in files))
     os.makedirs(args.out, exist_ok=True)
     t0 = time.monotonic()
-    if args.fresh:
-        shutil.rmtree(mdir, ignore_errors=True)
-    if not args.report_only and os.path.isdir(mdir):
-        # mutmut copies the package once and never refreshes a file it did not mutate: bring
-        # those copies up to date (a merge since the last run), so the tests see the current code
-        import filecmp
-        for top in cfg["source_paths"]:
-            for dirpath, _, names in os.walk(os.path.join(ROOT, top)):
-                for n in names:
-                    src = os.path.join(dirpath, n)
-                    rel = os.path.relpath(src, ROOT)
-                    dst = os.path.join(mdir, rel)
-                    if rel in configured or "__pycache__" in rel:
-                        continue
-                    if not os.path.exists(dst) or not filecmp.cmp(src, dst, shallow=False):
-                        os.makedirs(os.path.dirname(dst), exist_ok=True)
-                        shutil.copy2(src, dst)
     if not args.report_only:
-        # mutmut re-runs every mutant named on its command line and skips the others that have
-        # a result: name the ones without a result and the survivors (the tests may have
-        # changed), so that a run resumes; the first run (no .meta yet) names the module globs
-        names = pending_names(mdir, files or sorted(configured), args.sample)
-        if names is None:
-            names = [module_glob(f) for f in files] if files else []
-        elif not names:
-            print("mutate-py: every mutant has a result and none survived; nothing to run")
-        cmd = [mutmut_exe(), "run", "--max-children", str(args.jobs), *names]
-        env = dict(os.environ)
-        env.pop("CI", None)
-        rc = 0
-        if names != []:
-            with open(os.path.join(args.out, "run.log"), "w") as log:
-                rc = subprocess.run(cmd, cwd=ROOT, stdout=log, stderr=subprocess.STDOUT, env=env).returncode
-        if rc != 0:
-            tail = open(os.path.join(args.out, "run.log"), errors="replace").read()[-3000:]
-            print(f"mutate-py: mutmut run failed (exit {rc}):\n{tail}", file=sys.stderr)
-            return 1
+        for g in groups:
+            gf = [f for f in selected if owner[f] == g]
+            if not gf:
+                continue
+            rc = run_group(g, gf, args)
+            if rc != 0:
+                tail = open(os.path.join(ROOT, "out", "mutation", "py", g, "run.log"), errors="replace").read()[-3000:]
+                print(f"mutate-py: mutmut run of group {g} failed (exit {rc}):\n{tail}", file=sys.stderr)
+                return 1
     wall = time.monotonic() - t0
     eq = load_equivalents()
     per: dict[str, dict] = {}
-    survivors: list[str] = []
-    for meta in sorted(glob.glob(os.path.join(mdir, "ijc_rt", "**", "*.py.meta"), recursive=True)):
-        rel = os.path.relpath(meta, mdir)[: -len(".meta")]
-        if rel not in configured:
+    survivors: list[tuple[str, str]] = []
+    for rel in sorted(owner):
+        meta = os.path.join(ROOT, "out", "mutation", "py", owner[rel], "mutants", rel + ".meta")
+        if not os.path.exists(meta):
             continue
-        data = json.load(open(meta, encoding="utf-8"))
+        data = read_meta(meta)
         c = {"tested": 0, "killed": 0, "survived": 0, "no_tests": 0, "not_checked": 0,
-             "equivalent_listed": 0}
+             "equivalent_listed": 0, "generated_by_tool": len(data["exit_code_by_key"])}
         for name, code in sorted(data["exit_code_by_key"].items()):
             if code is None:
                 c["not_checked"] += 1
@@ -169,11 +235,12 @@ def main(argv=None) -> int:
                 c["survived"] += 1
                 if code in (33, 5):
                     c["no_tests"] += 1
-                survivors.append(name)
+                survivors.append((owner[rel], name))
         if not c["tested"]:
-            continue   # not run yet (a subset or a sample of other modules)
+            continue   # not run yet (a subset of other modules)
         c["non_equivalent"] = c["tested"] - c["equivalent_listed"]
         c["score"] = round(100.0 * c["killed"] / c["non_equivalent"], 1) if c["non_equivalent"] else None
+        c["group"] = owner[rel]
         per[rel] = c
     tot = {k: sum(c[k] for c in per.values()) for k in
            ("tested", "killed", "survived", "no_tests", "not_checked", "equivalent_listed", "non_equivalent")}
@@ -181,13 +248,13 @@ def main(argv=None) -> int:
     summ = {"tool": "mutmut", "commit": git_commit(),
             "date": _dt.datetime.now(_dt.timezone.utc).strftime("%Y-%m-%d %H:%M UTC"),
             "wall_seconds": round(wall, 1), "load": open("/proc/loadavg").read().split()[:3],
-            "files": per, "total": tot}
+            "sample": args.sample, "files": per, "total": tot}
     with open(os.path.join(args.out, "summary.json"), "w") as fh:
         json.dump(summ, fh, indent=1)
     with open(os.path.join(args.out, "survivors.txt"), "w") as fh:
         fh.write("# mutmut survivors not listed in tools/mutation/equivalent_py.txt\n")
-        for name in survivors:
-            p = subprocess.run([mutmut_exe(), "show", name], cwd=ROOT, capture_output=True, text=True)
+        for g, name in survivors:
+            p = subprocess.run(mutmut_cmd(g) + ["show", name], cwd=ROOT, capture_output=True, text=True)
             fh.write(f"## {name}\n{p.stdout}\n")
     for f, c in per.items():
         print(f"  {f:34s} killed {c['killed']:4d} / non-equivalent {c['non_equivalent']:4d}  "

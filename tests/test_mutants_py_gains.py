@@ -1,0 +1,118 @@
+"""Cases for ``ijc_rt.design.gains`` written because a mutant survived the other tests
+(`make mutate-py`, group ``gains``).  The expected values are closed forms worked out here
+(first-order and notch crossings of |H(jw)| = |H(0)|/sqrt(2)) or an independent root finder
+(scipy's brentq), never the module's own numbers."""
+from __future__ import annotations
+
+import math
+
+import numpy as np
+import pytest
+from scipy.optimize import brentq
+
+from ijc_rt.design.gains import Drive, Gains, bandwidth, design, predict
+
+LEVEL = 1.0 / math.sqrt(2.0)
+# bandwidth() bisects ln w until the bracket is below 1e-9 and returns its upper end, so its
+# result is within a relative 1e-9 of the crossing (above it); brentq's own error is ~1e-14
+BISECT = 2e-9
+
+
+def crossing(num, den, a, b):
+    """The crossing |H(jw)| = |H(0)|/sqrt(2) on [a, b], found by brentq (independent of bandwidth)."""
+    dc = abs(np.polyval(num, 0.0) / np.polyval(den, 0.0))
+
+    def f(w):
+        return abs(np.polyval(num, 1j * w) / np.polyval(den, 1j * w)) - dc * LEVEL
+    return brentq(f, a, b, xtol=1e-18, rtol=1e-14)
+
+
+def test_first_order_bandwidth_is_its_pole_also_below_1_rad_s():
+    """H = a/(s + a): |H(ja)| = 1/sqrt(2) exactly, so the bandwidth is a; a = 0.01 (a pole slower
+    than 1 rad/s) and a single pole (the scan range comes from it alone); poles not given."""
+    for a in (0.01, 3.0):
+        bw = bandwidth(np.array([a]), np.array([1.0, a]))
+        assert bw == pytest.approx(a, rel=BISECT) and bw >= a
+
+
+def test_flat_response_has_no_bandwidth():
+    """H = (s + 1)/(s + 1) never falls below the level: inf (a float)."""
+    bw = bandwidth(np.array([1.0, 1.0]), np.array([1.0, 1.0]))
+    assert bw == math.inf and isinstance(bw, float)
+
+
+def test_no_pole_with_a_magnitude_gives_inf():
+    """A constant (no poles at all) has no scan range: inf, returned at once."""
+    bw = bandwidth(np.array([2.0]), np.array([1.0]))
+    assert bw == math.inf and isinstance(bw, float)
+
+
+def test_a_pole_at_the_origin_is_left_out_of_the_scan_range():
+    """An open loop of type 1, 1/(s (s + 1)): the pole at 0 has no magnitude to scale the range by
+    (log 0); the range comes from the pole at 1, so it starts at 1e-3, where |H| is already below
+    the (infinite) DC level."""
+    with np.errstate(divide="ignore"):
+        bw = bandwidth(np.array([1.0]), np.array([1.0, 1.0, 0.0]))
+    assert bw == 1e-3
+
+
+def test_a_narrow_notch_is_found_on_the_4000_point_grid():
+    """H = (s^2 + 1)/(s^2 + 2 z s + 1), z = 0.05: |H| < 1/sqrt(2) only where |1 - w^2| < 2 z w,
+    i.e. w in (sqrt(1 + z^2) - z, sqrt(1 + z^2) + z) -- 0.04 decades wide, narrower than the
+    step of a coarse grid (50 points over 6 decades: 0.12); the first crossing is the lower end."""
+    z = 0.05
+    bw = bandwidth(np.array([1.0, 0.0, 1.0]), np.array([1.0, 2 * z, 1.0]))
+    assert bw == pytest.approx(math.sqrt(1 + z * z) - z, rel=BISECT)
+
+
+def test_a_crossing_between_the_first_two_grid_points_is_bisected():
+    """Zeros at +-j wz, a pole at -1: |H(jw)| = |1 - (w/wz)^2| / |1 + jw|.  wz is placed so that
+    the crossing lies between the first grid point (1e-3) and the second (10**(-3 + 6/3999)):
+    the result is the crossing (brentq), not a grid point."""
+    wz = 1.0017e-3 / math.sqrt(1 - LEVEL)
+    num, den = np.array([1.0, 0.0, wz * wz]) / (wz * wz), np.array([1.0, 1.0])
+    w1 = 10 ** (-3 + 6 / 3999)
+    ref = crossing(num, den, 1e-3, w1)
+    assert 1e-3 < ref < w1
+    assert bandwidth(num, den) == pytest.approx(ref, rel=BISECT)
+
+
+def test_already_below_the_level_at_the_scan_start_returns_the_scan_start():
+    """The same notch with wz = 1.5e-3: |H(j 1e-3)| = 1 - (1/1.5)^2 = 0.556 < 0.707, so the first
+    w of the scan (1e-3 x the slowest pole) is returned, as a float."""
+    wz = 1.5e-3
+    bw = bandwidth(np.array([1.0, 0.0, wz * wz]) / (wz * wz), np.array([1.0, 1.0]))
+    assert bw == 1e-3 and isinstance(bw, float)
+
+
+def test_the_scan_stops_three_decades_above_the_fastest_pole():
+    """Documented range: up to 1e3 x the fastest pole magnitude.  H = (k s + 1)/(s + 1) has
+    |H|^2 = k^2 + (1 - k^2)/(1 + w^2); k is chosen so that it crosses 1/2 at w = 3000, beyond the
+    range (pole at 1): not seen, inf.  (The lower end, 1e-3 x the slowest pole, is pinned by the
+    scan-start case above: a scan from lower would find that notch's crossing at 8.1e-4.)"""
+    wc = 3000.0
+    k = math.sqrt((LEVEL ** 2 * (1 + wc * wc) - 1) / (wc * wc))
+    num, den = np.array([k, 1.0]), np.array([1.0, 1.0])
+    assert crossing(num, den, 1e3, 1e4) == pytest.approx(wc, rel=1e-9)   # the crossing exists
+    assert bandwidth(num, den) == math.inf
+
+
+def test_servo_config_keeps_time_constants_and_gains_between_0_and_1():
+    """T_P, K_V, K_A of 0 mean 'no such gain' (ServoConfig gets 1.0); any positive value, also one
+    below 1, is passed through unchanged."""
+    g = Gains("scheme3", 10.0, 0.7, 5.0, 0.1, K_P=2.0, T_P=0.5, K_V=0.25, K_A=0.75, T_A=0.02)
+    c = g.servo_config()
+    assert (c.T_P, c.K_V, c.K_A, c.T_A) == (0.5, 0.25, 0.75, 0.02)
+    z = Gains("scheme1", 10.0, 0.7, 5.0, 0.1, K_P=2.0).servo_config()
+    assert (z.T_P, z.K_V, z.K_A) == (1.0, 1.0, 1.0)
+
+
+def test_to_control_names_both_transfer_functions():
+    """The python-control form keeps the two names of Prediction (ref_to_pos, dist_to_pos) and
+    the same coefficients."""
+    p = predict(design("scheme2", Drive(2.0, 0.05), 20.0, 0.7))
+    tf = p.to_control()
+    assert sorted(tf) == ["dist_to_pos", "ref_to_pos"]
+    for k in tf:
+        num, den = getattr(p, k)
+        assert np.allclose(np.ravel(tf[k].num[0][0]), num) and np.allclose(np.ravel(tf[k].den[0][0]), den)

@@ -1,0 +1,108 @@
+"""Cases for ``ijc_rt.studies`` written for `make mutate-py` (group ``studies``): the verdict
+machinery on synthetic error traces and rows whose answers are worked out by hand here, so that a
+mutant of the claim logic fails in milliseconds instead of needing the thesis runs.  Expected
+values are exact literals (sample indices, sentences, verdict codes)."""
+from __future__ import annotations
+
+import math
+
+import numpy as np
+import pytest
+
+from ijc_rt.studies import claim_map as CM
+from ijc_rt.studies import thesis_claims as TC
+from ijc_rt.studies.tables import md_table
+from ijc_rt.studies.thesis_runs import Errors
+
+
+def test_md_table_formats_floats_only():
+    t = md_table([[1.23456, 2, "x"], [0.5, None, 1e-7]], ["a", "b", "c"])
+    assert t == "| a | b | c |\n|---|---|---|\n| 1.235 | 2 | x |\n| 0.5 | None | 1e-07 |"
+    assert md_table([[1.23456]], ["v"], fmt=".2f") == "| v |\n|---|\n| 1.23 |"
+
+
+def _errors(n=101, T=0.01):
+    """e[k] = (k, -2k, 3k) * 1e-3: |e| grows with k, so a window's max is its last sample."""
+    k = np.arange(n, dtype=float)
+    return Errors(k * T, np.c_[k, -2 * k, 3 * k] * 1e-3, T)
+
+
+def test_errors_windows_are_inclusive_sample_ranges():
+    E = _errors()
+    assert E.k(0.0) == 0 and E.k(0.25) == 25 and E.k(5.0) == 100 and E.k(math.inf) == 100
+    assert E.max(1, 0.0, 0.25) == pytest.approx(0.025, abs=0)       # samples 0..25: |e1| = 25e-3
+    assert E.max(2, 0.1, 0.2) == pytest.approx(0.040, abs=0)        # joint 2: 2 x 20e-3
+    assert E.max(3, 0.5) == pytest.approx(0.300, abs=0)             # to the end (t1 = inf)
+    assert E.at(2, 0.3) == pytest.approx(0.060, abs=0)              # |-2 x 30e-3|
+
+
+def test_sweep_runs_take_the_point_and_the_fixed_runs_only():
+    """Rows of other (λ, σ) points and failed rows are left out; rows without λ (the fixed-gain
+    runs) belong to every point; the error trace of joint j is column j."""
+    def row(run, lam, sigma, status="ok", scale=1.0):
+        return {"run": run, "controller.adaptive.lam": lam, "sigma": sigma, "status": status,
+                "err_trace_j1": [scale * 1, scale * 2], "err_trace_j2": [scale * 3, scale * 4],
+                "err_trace_j3": [scale * 5, scale * 6]}
+    rows = [row("5.3 fixed", None, None, scale=7.0), row("5.3 control1", 0.98, "100"),
+            row("5.3 control2", 0.98, "1e-4"), row("5.3 control3", 0.9, "100"),
+            row("5.2 control1", 0.98, "100", status="error")]
+    src = CM.SweepRuns(rows, 0.98, "100", T=0.02)
+    e = src.errors("5.3", "control1")
+    assert e.e.tolist() == [[1, 3, 5], [2, 4, 6]] and e.T == 0.02 and e.t.tolist() == [0.0, 0.02]
+    assert src.errors("5.3", "fixed").e.tolist() == [[7, 21, 35], [14, 28, 42]]
+    for exp, v in (("5.3", "control2"), ("5.3", "control3"), ("5.2", "control1")):
+        with pytest.raises(KeyError):
+            src.errors(exp, v)
+    assert CM.SweepRuns(rows, 0.98, "100").T == 0.01
+
+
+def _disc_rows(lam, sigma, c1, c2, c3):
+    """5.4.1 rows of one point: joint-3 error constant c1 / c2 / c3 over 61 samples (0-0.6 s)."""
+    return [{"run": f"5.4.1 {c}", "controller.adaptive.lam": lam, "sigma": sigma, "status": "ok",
+             "err_trace_j1": [0.0] * 61, "err_trace_j2": [0.0] * 61, "err_trace_j3": [v] * 61}
+            for c, v in zip(TC.C123, (c1, c2, c3))]
+
+
+def test_claim_map_codes_per_point_and_unjudged_points():
+    """5.4.1-disc on a 2 x 2 grid: confirmed (1 < 2 > 1), not (3 > 2), a tie (no verdict, -1), and
+    a point without runs (-2, never judged); claims whose runs are missing are left out."""
+    rows = (_disc_rows(0.9, "a", 1, 2, 1) + _disc_rows(0.9, "b", 3, 2, 1) + _disc_rows(1.0, "a", 2, 2, 1))
+    cm = CM.claim_map(rows, [0.9, 1.0], ["a", "b"], claims=(TC.c_5_4_1_disc, TC.c_5_2_best))
+    assert list(cm) == ["5.4.1-disc"]
+    d = cm["5.4.1-disc"]
+    assert d["codes"].tolist() == [[1, 0], [-1, -2]]
+    assert d["fn"] == "c_5_4_1_disc" and d["source"] == "thesis 5.4.1, Fig. 5.11; 5.5"
+    assert d["claim"].startswith("control 2 deviates sharply at t = 0.4 s")
+
+
+def test_claim_map_skips_the_claims_it_cannot_judge():
+    """5.4.1-runsAB-crude runs from the point's own rows but is listed as not mapped."""
+    rows = _disc_rows(0.9, "a", 1, 2, 1) + [
+        {"run": f"5.4.1 {v}", "controller.adaptive.lam": 0.9, "sigma": "a", "status": "ok",
+         "err_trace_j1": [0.0] * 61, "err_trace_j2": [0.0] * 61, "err_trace_j3": [1.0] * 61}
+        for v in ("control1_runA", "control1_runB")]
+    assert list(CM.claim_map(rows, [0.9], ["a"], claims=(TC.c_5_4_1_runs_crude,))) == []
+    assert set(CM.NOT_MAPPED) == {"5.4.1-runsAB", "5.4.1-runsAB-crude"}
+    assert CM.CODE == {True: 1, False: 0, None: -1}
+
+
+def test_region_sentences():
+    lams, sg = [0.5, 1.0], ["a", "b", "c"]
+    assert CM.region(np.zeros((2, 3), int), lams, sg) == "confirmed nowhere on the grid (6 points; no verdict at 0)"
+    c = np.full((2, 3), -1)
+    c[0, 0] = 0
+    assert CM.region(c, lams, sg) == "confirmed nowhere on the grid (6 points; no verdict at 5)"
+    assert CM.region(np.ones((2, 3), int), lams, sg) == "confirmed at every point of the grid (6)"
+    c = np.array([[1, 1, 1], [0, 1, 1]])
+    assert CM.region(c, lams, sg) == "confirmed at 5 of 6 points: λ 0.5: every σ; λ 1: σ b, c"
+    c = np.array([[0, 0, 0], [1, 0, 1]])
+    assert CM.region(c, lams, sg) == "confirmed at 2 of 6 points: λ 1: σ a, c"
+    c = np.array([[-1, 1, 0], [0, -1, 0]])
+    assert CM.region(c, lams, sg) == "confirmed at 1 of 6 points: λ 0.5: σ b (no verdict at 2)"
+
+
+def test_three_valued_logic():
+    assert TC.all_of() is True and TC.all_of(False, None) is False and TC.all_of(None, None) is None
+    assert TC.less(-math.inf, 0.0) is True and TC.less(1.0, math.nan) is None
+    assert [TC.Claim("k", "s", "c", "cr", "m", ok).verdict for ok in (True, False, None)] == \
+        ["confirmed", "NOT confirmed", "no verdict"]

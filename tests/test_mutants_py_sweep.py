@@ -1,0 +1,151 @@
+"""Cases for ``ijc_rt.sweep`` written for `make mutate-py` (group ``sweep``): the sweep-file
+refusals of ``spec.parse`` pinned message by message (each names the field, the value and why:
+the one line a user sees), the defaults a minimal file gets, and the unit of every metric column.
+The expected strings are literals read against the sweep documentation (docs/sweeps.md)."""
+from __future__ import annotations
+
+import math
+
+import pytest
+
+from ijc_rt.sweep import spec as S
+
+AX = {'controller.omega_n': [10.0, 20.0]}     # a valid grid axis
+# sweep documents (one fault each) and the exact one-line refusal
+SPEC_REFUSALS = [
+    pytest.param({'bogus': 1, 'sweep': {'base': 'thesis_5_3'}, 'axes': AX},
+                 '<dict>: [bogus] = 1: unknown table (allowed: axes, report, set, sweep)', id='unknown table'),
+    pytest.param({'axes': AX},
+                 '<dict>: [sweep] = None: a [sweep] table is required', id='no sweep table'),
+    pytest.param({'sweep': {'base': 'thesis_5_3', 'chunks': 3}, 'axes': AX},
+                 '<dict>: [sweep.chunks] = 3: unknown key (allowed: base, chunk, description, metrics, metrics_from, name, samples, seed)', id='unknown sweep key'),
+    pytest.param({'sweep': {}, 'axes': AX},
+                 '<dict>: [sweep.base] = None: required: a shipped scenario name or a file path', id='no base'),
+    pytest.param({'sweep': {'base': 'thesis_5_3', 'chunk': 0}, 'axes': AX},
+                 '<dict>: [sweep.chunk] = 0: must be an integer >= 1', id='chunk 0'),
+    pytest.param({'sweep': {'base': 'thesis_5_3', 'chunk': True}, 'axes': AX},
+                 '<dict>: [sweep.chunk] = True: must be an integer >= 1', id='chunk bool'),
+    pytest.param({'sweep': {'base': 'thesis_5_3', 'seed': -1}, 'axes': AX},
+                 '<dict>: [sweep.seed] = -1: must be an integer >= 0', id='seed negative'),
+    pytest.param({'sweep': {'base': 'thesis_5_3', 'metrics': ['max_err_j4']}, 'axes': AX},
+                 "<dict>: [sweep.metrics] = ['max_err_j4']: metrics are names from ['cart_max_err', 'err_trace', 'faults', 'final_err', 'max_err', 'peak_voltage', 'rms_err', 'sat_time', 'x_r_meas'] (per-joint ones also as <name>_j1..3)", id='joint 4 metric'),
+    pytest.param({'sweep': {'base': 'thesis_5_3', 'metrics': ['cart_max_err_j1']}, 'axes': AX},
+                 "<dict>: [sweep.metrics] = ['cart_max_err_j1']: metrics are names from ['cart_max_err', 'err_trace', 'faults', 'final_err', 'max_err', 'peak_voltage', 'rms_err', 'sat_time', 'x_r_meas'] (per-joint ones also as <name>_j1..3)", id='cart metric per joint'),
+    pytest.param({'sweep': {'base': 'thesis_5_3', 'metrics': []}, 'axes': AX},
+                 "<dict>: [sweep.metrics] = []: metrics are names from ['cart_max_err', 'err_trace', 'faults', 'final_err', 'max_err', 'peak_voltage', 'rms_err', 'sat_time', 'x_r_meas'] (per-joint ones also as <name>_j1..3)", id='empty metrics'),
+    pytest.param({'sweep': {'base': 'thesis_5_3', 'metrics': 'max_err'}, 'axes': AX},
+                 "<dict>: [sweep.metrics] = 'max_err': metrics are names from ['cart_max_err', 'err_trace', 'faults', 'final_err', 'max_err', 'peak_voltage', 'rms_err', 'sat_time', 'x_r_meas'] (per-joint ones also as <name>_j1..3)", id='metrics not a list'),
+    pytest.param({'sweep': {'base': 'thesis_5_3', 'metrics_from': -1.0}, 'axes': AX},
+                 '<dict>: [sweep.metrics_from] = -1.0: must be a time >= 0 [s] or "learn_time"', id='negative metrics_from'),
+    pytest.param({'sweep': {'base': 'thesis_5_3', 'metrics_from': True}, 'axes': AX},
+                 '<dict>: [sweep.metrics_from] = True: must be a time >= 0 [s] or "learn_time"', id='bool metrics_from'),
+    pytest.param({'sweep': {'base': 'thesis_5_3', 'metrics_from': math.inf}, 'axes': AX},
+                 '<dict>: [sweep.metrics_from] = inf: must be a time >= 0 [s] or "learn_time"', id='inf metrics_from'),
+    pytest.param({'sweep': {'base': 'thesis_5_3'}, 'set': [1], 'axes': AX},
+                 '<dict>: [set] = [1]: must be a table of scenario overrides', id='set not a table'),
+    pytest.param({'sweep': {'base': 'thesis_5_3'}, 'axes': {}},
+                 '<dict>: [axes] = {}: an [axes] table with at least one axis is required', id='no axes'),
+    pytest.param({'sweep': {'base': 'thesis_5_3'}, 'axes': {'x': [1, 2]}},
+                 '<dict>: [axes.x] = [1, 2]: not a scenario key (table.key such as controller.omega_n) and not a list of variants', id='plain axis not a key'),
+    pytest.param({'sweep': {'base': 'thesis_5_3'}, 'axes': {'a.b': [1, 1]}},
+                 '<dict>: [axes.a.b] = [1, 1]: repeated values', id='repeated values'),
+    pytest.param({'sweep': {'base': 'thesis_5_3'}, 'axes': {'a.b': []}},
+                 '<dict>: [axes.a.b] = []: an axis is a non-empty list of values, a list of variants or a distribution {dist = ..., lo, hi}', id='empty axis'),
+    pytest.param({'sweep': {'base': 'thesis_5_3'}, 'axes': {'a.b': [{'name': 'x'}, 2]}},
+                 "<dict>: [axes.a.b] = [{'name': 'x'}, 2]: mixes variants (tables) and plain values", id='mixed axis'),
+    pytest.param({'sweep': {'base': 'thesis_5_3'}, 'axes': {'v': [{'name': 'x', 'foo': 1}]}},
+                 '<dict>: [axes.v[0].foo] = 1: unknown field (allowed: base, ignore, name, set)', id='unknown variant field'),
+    pytest.param({'sweep': {'base': 'thesis_5_3'}, 'axes': {'v': [{'name': ''}]}},
+                 "<dict>: [axes.v[0].name] = '': every variant needs a name", id='empty variant name'),
+    pytest.param({'sweep': {'base': 'thesis_5_3'}, 'axes': {'v': [{'name': 'x', 'set': 3}]}},
+                 '<dict>: [axes.v[0].set] = 3: must be a table of overrides', id='variant set not a table'),
+    pytest.param({'sweep': {'base': 'thesis_5_3'}, 'axes': {'v': [{'name': 'x', 'ignore': 'a'}]}},
+                 "<dict>: [axes.v[0].ignore] = 'a': must be a list of axis names", id='ignore not a list'),
+    pytest.param({'sweep': {'base': 'thesis_5_3'}, 'axes': {'v': [{'name': 'x', 'ignore': [1]}]}},
+                 '<dict>: [axes.v[0].ignore] = [1]: must be a list of axis names', id='ignore not strings'),
+    pytest.param({'sweep': {'base': 'thesis_5_3'}, 'axes': {'v': [{'name': 'x'}, {'name': 'x'}]}},
+                 "<dict>: [axes.v] = ['x', 'x']: variant names must be unique", id='duplicate variants'),
+    pytest.param({'sweep': {'base': 'thesis_5_3'}, 'axes': {'v': [{'name': 'x', 'ignore': ['v']}]}},
+                 "<dict>: [axes.v[0].ignore] = 'v': not another axis (['v'])", id='ignore itself'),
+    pytest.param({'sweep': {'base': 'thesis_5_3'}, 'axes': {'v': [{'name': 'x', 'ignore': ['w']}], 'a.b': [1]}},
+                 "<dict>: [axes.v[0].ignore] = 'w': not another axis (['a.b', 'v'])", id='ignore unknown axis'),
+    pytest.param({'sweep': {'base': 'thesis_5_3', 'samples': 2}, 'axes': {'a.b': {'dist': 'gauss'}}},
+                 "<dict>: [axes.a.b] = {'dist': 'gauss'}: a distribution needs dist = one of ['loguniform', 'normal', 'uniform']", id='unknown dist'),
+    pytest.param({'sweep': {'base': 'thesis_5_3', 'samples': 2}, 'axes': {'a.b': {'dist': 'uniform', 'lo': 0, 'hi': 1, 'mean': 3}}},
+                 '<dict>: [axes.a.b.mean] = 3: unknown field (allowed: dist, hi, integer, lo)', id='unknown dist field'),
+    pytest.param({'sweep': {'base': 'thesis_5_3', 'samples': 2}, 'axes': {'a.b': {'dist': 'uniform', 'lo': 0, 'hi': math.nan}}},
+                 '<dict>: [axes.a.b.hi] = nan: must be a finite number', id='nan bound'),
+    pytest.param({'sweep': {'base': 'thesis_5_3', 'samples': 2}, 'axes': {'a.b': {'dist': 'uniform', 'lo': True, 'hi': 2}}},
+                 '<dict>: [axes.a.b.lo] = True: must be a finite number', id='bool bound'),
+    pytest.param({'sweep': {'base': 'thesis_5_3', 'samples': 2}, 'axes': {'a.b': {'dist': 'uniform', 'lo': 0}}},
+                 '<dict>: [axes.a.b.hi] = None: must be a finite number', id='missing bound'),
+    pytest.param({'sweep': {'base': 'thesis_5_3', 'samples': 2}, 'axes': {'a.b': {'dist': 'uniform', 'lo': 1, 'hi': 1}}},
+                 '<dict>: [axes.a.b.hi] = 1: must be > lo = 1', id='empty range'),
+    pytest.param({'sweep': {'base': 'thesis_5_3', 'samples': 2}, 'axes': {'a.b': {'dist': 'loguniform', 'lo': 0, 'hi': 1}}},
+                 '<dict>: [axes.a.b.lo] = 0: loguniform needs lo > 0', id='loguniform from 0'),
+    pytest.param({'sweep': {'base': 'thesis_5_3', 'samples': 2}, 'axes': {'a.b': {'dist': 'normal', 'mean': 0, 'std': 0}}},
+                 '<dict>: [axes.a.b.std] = 0: must be > 0', id='normal std 0'),
+    pytest.param({'sweep': {'base': 'thesis_5_3', 'samples': 2}, 'axes': {'ab': {'dist': 'normal', 'mean': 0, 'std': 1}}},
+                 "<dict>: [axes.ab] = {'dist': 'normal', 'mean': 0, 'std': 1}: a distribution axis must be a scenario key (table.key)", id='dist axis not a key'),
+    pytest.param({'sweep': {'base': 'thesis_5_3'}, 'axes': {'a.b': {'dist': 'normal', 'mean': 0, 'std': 1}}},
+                 '<dict>: [sweep.samples] = 0: a distribution axis needs samples >= 1', id='dist without samples'),
+    pytest.param({'sweep': {'base': 'thesis_5_3', 'samples': 3}, 'axes': AX},
+                 '<dict>: [sweep.samples] = 3: samples without a distribution axis', id='samples without dist'),
+    pytest.param({'sweep': {'base': 'thesis_5_3'}, 'axes': AX, 'report': [1]},
+                 '<dict>: [report] = [1]: must be a table', id='report not a table'),
+    pytest.param({'sweep': {'base': 'thesis_5_3'}, 'axes': AX, 'report': {'color': 1}},
+                 '<dict>: [report.color] = 1: unknown key (allowed: by, largest, metric)', id='unknown report key'),
+    pytest.param({'sweep': {'base': 'thesis_5_3'}, 'axes': AX, 'report': {'by': 'zz'}},
+                 "<dict>: [report.by] = 'zz': not an axis (['controller.omega_n'])", id='report by unknown'),
+    pytest.param({'sweep': {'base': 'thesis_5_3'}, 'axes': AX, 'report': {'metric': 'rms_err'}},
+                 "<dict>: [report.metric] = 'rms_err': not a metric column (['max_err_j1', 'max_err_j2', 'max_err_j3', 'cart_max_err'])", id='report metric unknown'),
+    pytest.param({'sweep': {'base': 'thesis_5_3'}, 'axes': AX, 'report': {'largest': {'axis': 'zz'}}},
+                 "<dict>: [report.largest] = {'axis': 'zz'}: must be {axis = <axis>, max = {<metric column> = bound}}", id='largest unknown axis'),
+    pytest.param({'sweep': {'base': 'thesis_5_3'}, 'axes': AX, 'report': {'largest': {'axis': 'controller.omega_n', 'min': {}}}},
+                 "<dict>: [report.largest] = {'axis': 'controller.omega_n', 'min': {}}: must be {axis = <axis>, max = {<metric column> = bound}}", id='largest extra key'),
+    pytest.param({'sweep': {'base': 'thesis_5_3'}, 'axes': AX, 'report': {'largest': {'axis': 'controller.omega_n', 'max': 3}}},
+                 "<dict>: [report.largest] = {'axis': 'controller.omega_n', 'max': 3}: must be {axis = <axis>, max = {<metric column> = bound}}", id='largest max not a table'),
+    pytest.param({'sweep': {'base': 'thesis_5_3'}, 'axes': AX, 'report': {'largest': {'axis': 'controller.omega_n', 'max': {'rms_err_j1': 1}}}},
+                 "<dict>: [report.largest] = {'axis': 'controller.omega_n', 'max': {'rms_err_j1': 1}}: must be {axis = <axis>, max = {<metric column> = bound}}", id='largest max unknown column'),
+    pytest.param({'sweep': {'base': 'thesis_5_3'}, 'axes': {'v': [{'name': 'x', 'base': 3}]}},
+                 '<dict>: [axes.v.base] = 3: must be a scenario name or path', id='variant base not a string'),
+]
+
+
+@pytest.mark.parametrize("raw,message", SPEC_REFUSALS)
+def test_every_refusal_names_field_value_and_why(raw, message):
+    with pytest.raises(S.SweepError) as ei:
+        S.parse(raw)
+    assert str(ei.value) == message
+
+
+def test_refusal_carries_its_parts_and_the_source():
+    e = S.SweepError("axes.a.b", [1, 1], "repeated values", "f.toml")
+    assert (e.field, e.value, e.why) == ("axes.a.b", [1, 1], "repeated values")
+    assert str(e) == "f.toml: [axes.a.b] = [1, 1]: repeated values" and isinstance(e, ValueError)
+    assert str(S.SweepError("x", 1, "why")) == "[x] = 1: why"
+
+
+def test_a_minimal_file_gets_the_documented_defaults():
+    """[sweep] base + one axis: name = the file stem, chunk 50, no samples, seed 0, metrics
+    max_err + cart_max_err from t = 0 (SWEEP_FIELDS' defaults)."""
+    s = S.parse({"sweep": {"base": "thesis_5_3"}, "axes": {"controller.omega_n": [10.0, 20.0]}},
+                source="dir/my_sweep.toml")
+    assert (s.name, s.description, s.chunk, s.samples, s.seed) == ("my_sweep", "", 50, 0, 0)
+    assert s.metrics == ["max_err", "cart_max_err"] and s.metrics_from == 0.0
+    assert type(s.metrics_from) is float
+    assert s.columns == ["max_err_j1", "max_err_j2", "max_err_j3", "cart_max_err"]
+    assert [(a.name, a.kind, a.values) for a in s.axes] == [("controller.omega_n", "grid", [10.0, 20.0])]
+    s = S.parse({"sweep": {"base": "thesis_5_3", "name": "n", "description": "d", "chunk": 7, "seed": 3,
+                           "metrics": ["rms_err_j2"], "metrics_from": "learn_time"},
+                 "axes": {"controller.omega_n": [10.0]}})
+    assert (s.name, s.description, s.chunk, s.seed, s.metrics, s.metrics_from) == \
+        ("n", "d", 7, 3, ["rms_err_j2"], "learn_time")
+
+
+@pytest.mark.parametrize("column,unit", [
+    ("max_err_j1", "rad"), ("max_err_j2", "rad"), ("max_err_j3", "m"), ("rms_err_j3", "m"), ("max_err", "rad, rad, m"),
+    ("cart_max_err", "m"), ("peak_voltage_j2", "V"), ("sat_time_j1", "s"), ("faults", "samples"),
+    ("x_r_meas_j1", "- (V s/rad, motor side)"), ("x_r_meas", "- (V s/rad, motor side)"), ("err_trace_j2", "rad")])
+def test_metric_units(column, unit):
+    assert S.metric_unit(column) == unit
