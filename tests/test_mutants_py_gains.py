@@ -116,3 +116,32 @@ def test_to_control_names_both_transfer_functions():
     for k in tf:
         num, den = getattr(p, k)
         assert np.allclose(np.ravel(tf[k].num[0][0]), num) and np.allclose(np.ravel(tf[k].den[0][0]), den)
+
+
+def test_gains_that_overflow_or_vanish_are_refused_naming_them():
+    """Scheme 2 with k_TV = 1e-320 (positive, subnormal): K_V = 2 zeta omega_n/(k_m k_TV) = inf and
+    K_P = omega_n^2/(k_m k_TP K_V) = 0 -- both named, K_P first (the order of the design)."""
+    from ijc_rt.design.gains import DesignError
+    with pytest.raises(DesignError) as ei:
+        design("scheme2", Drive(1.0, 0.1), 10.0, 1.0, k_tv=1e-320)
+    assert ei.value.condition == "finite, positive gains (representable in floating point)"
+    assert ei.value.detail == "scheme2 at omega_n = 10 rad/s, zeta = 1 gives K_P = 0, K_V = inf"
+
+
+def test_design_transducer_constants_default_to_1():
+    """Without k_TP, k_TV, k_TA the design assumes 1: scheme 3 closed forms (docs/theory.md §2,
+    P24-26) K_P = omega_n k_TV/(2 zeta k_TP), K_A = (k_m X_R/omega_n^2 - 1)/(k_m k_TA),
+    K_V = X_R/(K_P k_TP K_A) with every k = 1."""
+    km, wn, z, X = 9.9, 20.0, 0.7, 60.0
+    g = design("scheme3", Drive(km, 0.1), wn, z, X_R=X)
+    assert (g.k_tp, g.k_tv, g.k_ta) == (1.0, 1.0, 1.0)
+    K_P, K_A = wn / (2 * z), (km * X / wn ** 2 - 1) / km
+    assert g.K_P == pytest.approx(K_P, rel=1e-15) and g.K_A == pytest.approx(K_A, rel=1e-15)
+    assert g.K_V == pytest.approx(X / (K_P * K_A), rel=1e-14)
+
+
+def test_prediction_carries_the_design_figures():
+    """X_R and T_R of the prediction are the design's (scheme 1: T_R = max(T_P, 1/(zeta omega_n)))."""
+    g = design("scheme1", Drive(9.9, 0.1), 2.0, 0.7)
+    p = predict(g)
+    assert (p.X_R, p.T_R) == (g.X_R, g.T_R) and g.T_R == max(g.T_P, 1 / (0.7 * 2.0))

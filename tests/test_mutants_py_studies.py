@@ -106,3 +106,50 @@ def test_three_valued_logic():
     assert TC.less(-math.inf, 0.0) is True and TC.less(1.0, math.nan) is None
     assert [TC.Claim("k", "s", "c", "cr", "m", ok).verdict for ok in (True, False, None)] == \
         ["confirmed", "NOT confirmed", "no verdict"]
+
+
+def test_thesis_scenario_refuses_an_unknown_variant_naming_the_file_and_the_variants():
+    from ijc_rt import scenario as S
+    from ijc_rt.studies import thesis_runs as R
+    with pytest.raises(S.ScenarioError) as ei:
+        R.scenario("5.2", "bogus")
+    path = str(S.SCENARIO_DIR / "thesis_5_2.toml")
+    assert str(ei.value) == (f"{path}: [scenario.variant] = 'bogus': no such variant "
+                             "(variants: fixed, control1, control2, control3)")
+
+
+def test_adaptive_overrides_reach_the_adaptive_variants_only():
+    """An override of controller.adaptive is dropped for the fixed-gain variant (it has no adaptive
+    table) while the rest of [controller] still applies; the adaptive variants take it."""
+    from ijc_rt import scenario as S
+    from ijc_rt.studies import thesis_runs as R
+    over = {"controller": {"adaptive": {"lam": 0.5}, "omega_n": 7.0}}
+    f = R.scenario("5.2", "fixed", over)
+    assert f.controller.adaptive is None and list(f.controller.omega_n) == [7.0, 7.0, 7.0]
+    assert R.scenario("5.2", "fixed", {"controller": {"adaptive": {"lam": 0.5}}}).controller.adaptive is None
+    c = R.scenario("5.2", "control1", {"controller": {"adaptive": {"lam": 0.5}}})
+    assert c.controller.adaptive.lam == 0.5 and c.variant == "control1"
+    assert c.source == str(S.SCENARIO_DIR / "thesis_5_2.toml")
+
+
+def test_claim_map_section_text_on_a_synthetic_grid(monkeypatch, tmp_path):
+    """The report section from the rows of a 1 x 2 grid (the sweep replaced by those rows): one
+    table line per mapped claim with its region sentence, the not-mapped claims, no pictures
+    without plots.  5.4.1-learn is judged too (its runs are the same 5.4.1 rows): constant traces
+    never settle, so no verdict at both points."""
+    rows = _disc_rows(0.9, "a", 1, 2, 1) + _disc_rows(0.9, "b", 3, 2, 1)
+    monkeypatch.setattr(CM, "load", lambda out, run=True: (rows, [0.9], ["a", "b"]))
+    assert CM.section(tmp_path, plots=False) == (
+        "| claim | the source says | where it holds (λ; σ) |\n|---|---|---|\n"
+        "| 5.4.1-disc | control 2 deviates sharply at t = 0.4 s; controls 1 and 3 give superior disturbance "
+        "rejection | confirmed at 1 of 2 points: λ 0.9: σ a |\n"
+        "| 5.4.1-learn | longer learning times of controls 1 and 3 than control 2 | confirmed nowhere on the "
+        "grid (2 points; no verdict at 2) |\n\n"
+        "Not mapped: 5.4.1-runsAB (starts from the vector an earlier run learned (two runs in sequence)).\n"
+        "Not mapped: 5.4.1-runsAB-crude (Fig. 5.10's runs are not part of the grid).\n\n")
+
+
+def test_claim_map_section_without_the_sweep_engine_says_what_to_install(monkeypatch, tmp_path):
+    import sys
+    monkeypatch.setitem(sys.modules, "pyarrow", None)          # import pyarrow -> ImportError
+    assert CM.section(tmp_path) == "(the claim map needs the sweep engine: pip install 'ijc_rt[sweep]')"

@@ -11,7 +11,11 @@ command line, with the ``[tool.mutmut]`` table of pyproject.toml overlaid by the
   pin the module's numbers; the thesis runs and the whole suite are too slow to be an oracle run
   once per mutant);
 - ``mutants_dir``: ``out/mutation/py/<group>/mutants`` (each group has its own stats run, so a
-  test of another group never runs against this group's mutants).
+  test of another group never runs against this group's mutants);
+- ``timeout_constant`` when the group sets it: the seconds added to a mutant's test time before
+  mutmut's CPU-time limit (a group whose tests build module fixtures -- runs of a whole study --
+  that mutmut's per-test durations do not include needs more than the default 1 s, or an
+  unchanged run is taken for a timeout and counted killed).
 
 mutmut 3 reads its configuration only from the working directory's pyproject.toml, with no
 command-line or environment override, so the overlay replaces its reader function
@@ -55,6 +59,8 @@ def main(argv: list[str]) -> int:
     overlay = {"only_mutate": list(spec["files"]),
                "pytest_add_cli_args_test_selection": list(spec["tests"]),
                "mutants_dir": mutants_dir(name)}
+    if "timeout_constant" in spec:
+        overlay["timeout_constant"] = float(spec["timeout_constant"])
     import mutmut.configuration as mc
     base_reader = mc._config_reader
 

@@ -215,11 +215,15 @@ def main(argv=None) -> int:
     eq = load_equivalents()
     per: dict[str, dict] = {}
     survivors: list[tuple[str, str]] = []
+    stale: list[str] = []
     for rel in sorted(owner):
         meta = os.path.join(ROOT, "out", "mutation", "py", owner[rel], "mutants", rel + ".meta")
         if not os.path.exists(meta):
             continue
         data = read_meta(meta)
+        mod = rel[:-3].replace("/", ".") + "."
+        stale += [n for n in eq if n.startswith(mod) and (n not in data["exit_code_by_key"]
+                                                          or data["exit_code_by_key"][n] in KILLED)]
         c = {"tested": 0, "killed": 0, "survived": 0, "no_tests": 0, "not_checked": 0,
              "equivalent_listed": 0, "generated_by_tool": len(data["exit_code_by_key"])}
         for name, code in sorted(data["exit_code_by_key"].items()):
@@ -248,7 +252,7 @@ def main(argv=None) -> int:
     summ = {"tool": "mutmut", "commit": git_commit(),
             "date": _dt.datetime.now(_dt.timezone.utc).strftime("%Y-%m-%d %H:%M UTC"),
             "wall_seconds": round(wall, 1), "load": open("/proc/loadavg").read().split()[:3],
-            "sample": args.sample, "files": per, "total": tot}
+            "sample": args.sample, "files": per, "total": tot, "stale_equivalents": stale}
     with open(os.path.join(args.out, "summary.json"), "w") as fh:
         json.dump(summ, fh, indent=1)
     with open(os.path.join(args.out, "survivors.txt"), "w") as fh:
@@ -260,6 +264,9 @@ def main(argv=None) -> int:
         print(f"  {f:34s} killed {c['killed']:4d} / non-equivalent {c['non_equivalent']:4d}  "
               f"(equivalent listed {c['equivalent_listed']}, survived {c['survived']}, of which "
               f"no tests {c['no_tests']}; not checked {c['not_checked']})  score {c['score']} %")
+    for n in stale:
+        print(f"mutate-py: warning: {n} is listed in equivalent_py.txt but is killed or no longer exists "
+              "(the code changed): remove or re-check it")
     print(f"mutate-py: {tot['killed']} / {tot['non_equivalent']} killed = {tot['score']} %, "
           f"{tot['survived']} survivors in {os.path.relpath(args.out, ROOT)}/survivors.txt ({wall:.0f} s)")
     return 0
