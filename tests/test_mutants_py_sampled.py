@@ -1,0 +1,118 @@
+"""Cases for ``ijc_rt.design.sampled`` written because a mutant survived the other tests
+(`make mutate-py`, group ``sampled``).  The verdict cache of :func:`check` is process-wide, so a
+test that an earlier one warmed would never reach the code under test: these tests start from an
+empty cache (``monkeypatch``) and compare with the loop built directly (:func:`sampled_loop`,
+whose numbers tests/test_sampled.py checks against the C servo)."""
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+from ijc_rt import SVFConfig
+from ijc_rt.design import sampled as SD
+from ijc_rt.design.gains import Drive, design
+
+DRV = Drive(9.9, 0.1)
+
+
+@pytest.fixture
+def cold(monkeypatch):
+    """check() with an empty verdict cache (restored afterwards)."""
+    cache: dict = {}
+    monkeypatch.setattr(SD, "_CHECKED", cache)
+    return cache
+
+
+def _cfg(wn=20.0):
+    return design("scheme2", DRV, wn, 0.7).servo_config(T=0.01, vel_source="svf", svf=SVFConfig(wn=150.0))
+
+
+def test_check_judges_the_loop_it_builds_and_caches_the_verdict(cold):
+    cfg = _cfg()
+    loop = SD.sampled_loop(cfg, DRV.k_m, DRV.T_m)
+    v = SD.check(cfg, DRV.k_m, DRV.T_m, on_fail="ignore")
+    assert (v.stable, v.spectral_radius, v.min_damping) == (loop.stable, loop.spectral_radius, loop.min_damping)
+    np.testing.assert_array_equal(v.poles, loop.poles)
+    assert not v.poles.flags.writeable                     # the cached poles cannot be altered
+    assert list(cold) == [(repr(cfg), DRV.k_m, DRV.T_m, False)]
+    again = SD.check(cfg, DRV.k_m, DRV.T_m, on_fail="ignore")
+    assert again.poles is v.poles and again.message == v.message
+
+
+def test_check_keys_the_delay_and_the_drive(cold):
+    """The one-sample delay and the drive constants change the loop, and so the verdict."""
+    cfg = _cfg()
+    plain = SD.check(cfg, DRV.k_m, DRV.T_m, on_fail="ignore")
+    late = SD.check(cfg, DRV.k_m, DRV.T_m, delay=True, on_fail="ignore")
+    ref = SD.sampled_loop(cfg, DRV.k_m, DRV.T_m, delay=True)
+    assert late.spectral_radius == ref.spectral_radius != plain.spectral_radius
+    assert len(late.poles) == len(plain.poles) + 1         # the held command is a state
+    other = SD.check(cfg, 2 * DRV.k_m, 0.5 * DRV.T_m, on_fail="ignore")
+    assert other.spectral_radius == SD.sampled_loop(cfg, 2 * DRV.k_m, 0.5 * DRV.T_m).spectral_radius
+    assert len(cold) == 3
+
+
+def test_check_cache_keeps_the_latest_256_verdicts(cold):
+    for i in range(256):
+        cold[("filler", i)] = (True, 0.5, 1.0, np.zeros(1))
+    SD.check(_cfg(), DRV.k_m, DRV.T_m, on_fail="ignore")
+    assert len(cold) == 256 and ("filler", 0) not in cold and ("filler", 1) in cold
+
+
+def test_check_passes_a_loop_damped_exactly_as_required(cold):
+    """ok = stable and least damping >= the requirement (a loop damped exactly as required passes)."""
+    cfg = _cfg()
+    z = SD.check(cfg, DRV.k_m, DRV.T_m, min_damping=0.0, on_fail="ignore").min_damping
+    assert 0.0 < z < 1.0
+    assert SD.check(cfg, DRV.k_m, DRV.T_m, min_damping=z, on_fail="raise").ok
+    assert not SD.check(cfg, DRV.k_m, DRV.T_m, min_damping=z + 1e-12, on_fail="ignore").ok
+
+
+def _mk(W):
+    """Scheme 2 with the tachometer at 10 ms; stable up to omega_n = 141.7 (49.5 with a delay)."""
+    return design("scheme2", DRV, W, 0.7).servo_config(T=0.01, vel_source="tach")
+
+
+def _boundary(passes, a, b):
+    """Largest W with passes(W) on [a, b] (passes(a), not passes(b)): plain bisection to 1e-12."""
+    assert passes(a) and not passes(b)
+    while b - a > 1e-12 * a:
+        m = 0.5 * (a + b)
+        a, b = (m, b) if passes(m) else (a, m)
+    return a
+
+
+def test_loop_passes_requirement_and_delay():
+    k, T = DRV.k_m, DRV.T_m
+    z = SD.sampled_loop(_mk(20.0), k, T).min_damping
+    assert 0.5 < z < 0.9
+    assert SD.loop_passes(lambda: _mk(20.0), k, T)                      # default: stability only
+    assert SD.loop_passes(lambda: _mk(20.0), k, T, min_damping=z)       # damped exactly as required
+    assert not SD.loop_passes(lambda: _mk(20.0), k, T, min_damping=0.9)
+    assert SD.loop_passes(lambda: _mk(100.0), k, T) and not SD.loop_passes(lambda: _mk(100.0), k, T, delay=True)
+
+
+@pytest.mark.parametrize("delay,zmin", [(False, 0.0), (True, 0.0), (True, 0.3)])
+def test_max_omega_n_is_the_boundary_of_an_independent_bisection(delay, zmin):
+    """max_omega_n returns the lower end of its final bracket: within tol = 1e-3 below the boundary
+    that a bisection on sampled_loop's own verdict (written here) finds."""
+    k, T = DRV.k_m, DRV.T_m
+
+    def passes(W):
+        lp = SD.sampled_loop(_mk(W), k, T, delay)
+        return lp.stable and lp.min_damping >= zmin
+    ref = _boundary(passes, 10.0, 1000.0)
+    w = SD.max_omega_n(_mk, k, T, delay=delay, min_damping=zmin)
+    assert ref * (1 - 1e-3) <= w <= ref
+
+
+def test_max_omega_n_search_range_and_its_ends():
+    k, T = DRV.k_m, DRV.T_m
+    # a boundary at 0.1417 (omega_n scaled by 1000) lies inside the default range from lo = 0.1;
+    # the bracket stops at a relative width of tol = 1e-3 there too
+    ref = _boundary(lambda W: SD.sampled_loop(_mk(1000 * W), k, T).stable, 0.1, 1.0)
+    w = SD.max_omega_n(lambda W: _mk(1000 * W), k, T)
+    assert ref * (1 - 1e-3) <= w <= ref
+    assert SD.max_omega_n(lambda W: _mk(20.0), k, T) == 2000.0          # nothing fails: hi
+    assert SD.max_omega_n(lambda W: _mk(20.0), k, T, lo=1.0, hi=1.25 ** 3) == 1.25 ** 3   # hi reached exactly
+    assert SD.max_omega_n(lambda W: _mk(1e4), k, T) == 0.0              # lo already fails
