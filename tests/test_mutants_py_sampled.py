@@ -116,3 +116,43 @@ def test_max_omega_n_search_range_and_its_ends():
     assert SD.max_omega_n(lambda W: _mk(20.0), k, T) == 2000.0          # nothing fails: hi
     assert SD.max_omega_n(lambda W: _mk(20.0), k, T, lo=1.0, hi=1.25 ** 3) == 1.25 ** 3   # hi reached exactly
     assert SD.max_omega_n(lambda W: _mk(1e4), k, T) == 0.0              # lo already fails
+
+
+def _diag_loop():
+    """A hand-made loop with known modes: A = diag(0.5, -0.6, 0, 0.7, 0.8), eigenvectors = I, so
+    the residue of mode i is max(|C_i|, |Cu_i|) x max_j |B_ij|: 1e-3, 1e-10, 1e-3 (the pole at 0),
+    0 (not reached from the inputs: B row 0) and 0 (not seen in theta or u: C_i = 0)."""
+    A = np.diag([0.5, -0.6, 0.0, 0.7, 0.8])
+    B = np.zeros((5, 5))
+    B[0, 0], B[1, 1], B[2, 0], B[4, 2] = 1e-3, 1e-3, 1e-3, 1.0
+    C = np.array([1.0, 1e-7, 1.0, 1.0, 0.0])
+    return SD.SampledLoop(A=A, B=B, C=C, Cu=np.zeros(5), Du=np.zeros(5), T=0.01,
+                          states=("a", "b", "c", "d", "e"))
+
+
+def test_relevant_poles_keep_the_modes_reached_and_seen():
+    """Relative threshold 1e-8 of the largest residue (1e-3): 1e-10 is kept, the unreached and
+    the unseen modes drop out."""
+    lp = _diag_loop()
+    assert lp.relevant_poles().tolist() == [0.5, -0.6, 0.0]
+    assert lp.relevant_poles(rel=1e-6).tolist() == [0.5, 0.0]
+
+
+def test_s_poles_are_ln_z_over_T_without_the_pole_at_0():
+    """s = ln(z)/T for the relevant non-zero poles, complex for a negative real z (ln 0.6 + i pi)."""
+    lp = _diag_loop()
+    s = lp.s_poles()
+    np.testing.assert_allclose(s, [np.log(0.5) / 0.01, (np.log(0.6) + 1j * np.pi) / 0.01], rtol=1e-15)
+    # least damping: the oscillatory pole's -Re(s)/|s| = -ln 0.6 / sqrt(ln^2 0.6 + pi^2)
+    assert lp.min_damping == pytest.approx(-np.log(0.6) / np.hypot(np.log(0.6), np.pi), rel=1e-14)
+
+
+def test_loop_state_names_and_the_adaptive_refusal():
+    cfg = _cfg()
+    assert SD.sampled_loop(cfg, DRV.k_m, DRV.T_m).states == ("theta", "omega", "svf1", "svf2", "I", "e_prev")
+    assert SD.sampled_loop(cfg, DRV.k_m, DRV.T_m, delay=True).states[-1] == "u_held"
+    import ijc_rt as ij
+    ad = ij.ServoConfig(scheme="adaptive")
+    with pytest.raises(ValueError) as ei:
+        SD.sampled_loop(ad, DRV.k_m, DRV.T_m)
+    assert str(ei.value) == "sampled_loop covers schemes 1-3 and their regulators, not 'adaptive'"
