@@ -153,3 +153,58 @@ def test_claim_map_section_without_the_sweep_engine_says_what_to_install(monkeyp
     import sys
     monkeypatch.setitem(sys.modules, "pyarrow", None)          # import pyarrow -> ImportError
     assert CM.section(tmp_path) == "(the claim map needs the sweep engine: pip install 'ijc_rt[sweep]')"
+
+
+class _Src:
+    """A claim source of given (n, 3) error traces, T = 10 ms."""
+
+    def __init__(self, traces):
+        self.traces = traces
+
+    def errors(self, exp, variant):
+        e = np.asarray(self.traces[(exp, variant)], float)
+        return Errors(np.arange(e.shape[0]) * 0.01, e, 0.01)
+
+
+def _ab_trace(early, late, disc, n=101):
+    """Joint-3 |e|: `early` on 0-0.3 s, `disc` on 0.4-0.6 s, `late` elsewhere (larger than both)."""
+    e = np.zeros((n, 3))
+    e[:31, 2], e[31:40, 2], e[40:61, 2], e[61:, 2] = early, late, disc, late
+    return e
+
+
+def test_runs_A_B_claims_read_their_windows_and_say_so():
+    """Fig. 5.10: run B worse than A on 0-0.3 s and below control 2 on 0.4-0.6 s; the larger error
+    between the windows (0.31-0.39 s, after 0.6 s) must not count."""
+    tr = {"A": _ab_trace(1e-3, 5e-3, 2e-3), "B": _ab_trace(2e-3, 5e-3, 1e-3), "c2": _ab_trace(0.0, 0.0, 3e-3)}
+    src = _Src({("5.4.1", "learned_A"): tr["A"], ("5.4.1", "learned_B"): tr["B"], ("5.4.1", "control2"): tr["c2"],
+                ("5.4.1", "control1_runA"): tr["A"], ("5.4.1", "control1_runB"): tr["B"]})
+    c = TC.c_5_4_1_runs(src)
+    assert (c.key, c.source, c.ok) == ("5.4.1-runsAB", "thesis 5.4.1, Fig. 5.10", True)
+    assert c.values == {"early": (0.001, 0.002), "disc": (0.002, 0.001, 0.003)}
+    assert c.claim == ("run B (skewed θ̂3(0)): overall poor from slow convergence on 0-0.3 s, rejection at "
+                       "0.4 s acceptable")
+    assert c.criterion == ("θ̂3(0) = the vector control 1 learned, b̂0 / 1.2 (A) and / 4 (B): joint-3 max abs(e) "
+                           "on 0-0.3 s strictly larger in run B than in run A, and on 0.4-0.6 s run B strictly "
+                           "below control 2")
+    assert c.measured == "learned θ̂: 0-0.3 s: A 0.001, B 0.002 m; 0.4-0.6 s: A 0.002, B 0.001, control 2 0.003 m"
+    k = TC.c_5_4_1_runs_crude(src)
+    assert (k.key, k.source, k.ok) == ("5.4.1-runsAB-crude", "variant of Fig. 5.10 (not the thesis's wording)", True)
+    assert k.criterion.startswith("a different experiment, not the thesis's: the crude drive model's inertia "
+                                  "x 1.2 (A) and x 4 (B), couplings starting at 0: joint-3 max abs(e)")
+    assert k.measured.startswith("crude: 0-0.3 s: A 0.001, B 0.002 m")
+
+
+def test_the_source_of_every_claim():
+    """Where each claim is in the thesis (the report's first column), on one synthetic source."""
+    flat = np.ones((181, 3))
+    src = _Src({(x, v): flat for x in ("5.2", "5.3", "5.4.1", "5.4.2")
+                for v in ("fixed", "control1", "control2", "control3", "learned_A", "learned_B",
+                          "control1_runA", "control1_runB")})
+    assert {c.key: c.source for c in TC.all_claims(src)} == {
+        "5.2-best": "thesis 5.2, Figs. 5.4-5.6", "5.2-general": "thesis 5.2 (last paragraph), tested on 5.3",
+        "5.3-recovery": "thesis 5.3, Fig. 5.8", "5.4.1-disc": "thesis 5.4.1, Fig. 5.11; 5.5",
+        "5.4.1-runsAB": "thesis 5.4.1, Fig. 5.10", "5.4.1-runsAB-crude": "variant of Fig. 5.10 (not the thesis's wording)",
+        "5.4.1-learn": "thesis 5.4.1, Fig. 5.11", "5.4.2-best": "thesis 5.4.2, Fig. 5.13",
+        "5.4.2-learn": "thesis 5.4.2, Fig. 5.13", "5.5-order": "thesis 5.5, Figs. 5.11, 5.13",
+        "5.5-model3": "thesis 5.5 (last paragraph)"}
