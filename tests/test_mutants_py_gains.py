@@ -145,3 +145,54 @@ def test_prediction_carries_the_design_figures():
     g = design("scheme1", Drive(9.9, 0.1), 2.0, 0.7)
     p = predict(g)
     assert (p.X_R, p.T_R) == (g.X_R, g.T_R) and g.T_R == max(g.T_P, 1 / (0.7 * 2.0))
+
+
+# design() refusals: (scheme, drive (k_m, T_m), omega_n, zeta, keywords, condition, detail).  The
+# numbers in the details were checked by hand: 1/(2 x 0.7 x 0.1) = 7.143; on the boundary
+# 1/T_m = 8 = 2 zeta omega_n exactly (p = 0 is refused); omega_n^2/k_m = 400/9.9 = 40.404;
+# k_m K_A k_TA = k_m X_R/omega_n^2 - 1 = 0.485 and 11 omega_n^2/k_m = 444.4; in the underflow
+# case T_m omega_n^2 = 9e-334 rounds to 0, so K_P = X/k_TP = 0 and T_P = inf are both named.
+DESIGN_REFUSALS = [
+    pytest.param('scheme2', (1e+200, 0.1), 1e-200, 0.7, {},
+                 'omega_n^2 / k_m representable in floating point (neither 0 nor inf)',
+                 'omega_n = 1e-200 rad/s, k_m = 1e+200', id='omega_n^2/k_m underflows'),
+    pytest.param('scheme2', (1.0, 0.1), 1e+200, 0.7, {},
+                 'omega_n^2 / k_m representable in floating point (neither 0 nor inf)',
+                 'omega_n = 1e+200 rad/s, k_m = 1', id='omega_n^2/k_m overflows'),
+    pytest.param('scheme1', (9.9, 0.1), 10.0, 0.7, {},
+                 '2 zeta omega_n T_m < 1 (dominant poles no faster than -1/(2 T_m))',
+                 '2*0.7*10*0.1 = 1.4 >= 1; largest omega_n for this zeta is 7.143 rad/s (exclusive)', id='scheme 1 too fast'),
+    pytest.param('scheme1', (9.9, 0.125), 8.0, 0.5, {},
+                 '2 zeta omega_n T_m < 1 (dominant poles no faster than -1/(2 T_m))',
+                 '2*0.5*8*0.125 = 1 >= 1; largest omega_n for this zeta is 8 rad/s (exclusive)', id='scheme 1 on the boundary p = 0'),
+    pytest.param('scheme1', (1.0, 1e-10), 3e-162, 1.0, {},
+                 'finite, positive gains (representable in floating point)',
+                 'scheme1 at omega_n = 3e-162 rad/s, zeta = 1 gives K_P = 0, T_P = inf', id='scheme 1 gain underflows'),
+    pytest.param('scheme3', (9.9, 0.1), 20.0, 0.7, {},
+                 'X_R given for scheme 3',
+                 'scheme 3 sets X_R independently: pass X_R', id='scheme 3 without X_R'),
+    pytest.param('scheme3', (9.9, 0.1), 20.0, 0.7, {'X_R': 40.0},
+                 'X_R > omega_n^2 / k_m (else K_A k_TA <= 0, P25)',
+                 'X_R = 40 <= 40.404; short by 0.40404', id='scheme 3 X_R too small'),
+    pytest.param('scheme3', (9.9, 0.1), 20.0, 0.7, {'X_R': 60.0, 'cancel': 'high_gain'},
+                 'k_m K_A k_TA >> 1 for the high-gain alternative (here >= 10)',
+                 'k_m K_A k_TA = 0.485; raise X_R above 444.4', id='scheme 3 high gain too low'),
+    pytest.param('scheme3', (9.9, 0.1), 20.0, 0.7, {'X_R': 60.0, 'cancel': 'zero'},
+                 "cancel in {'pole', 'high_gain'}",
+                 "got 'zero'", id='scheme 3 unknown cancel'),
+]
+
+
+@pytest.mark.parametrize("scheme,drive,wn,z,kw,condition,detail", DESIGN_REFUSALS)
+def test_design_refusals_name_the_condition_and_the_numbers(scheme, drive, wn, z, kw, condition, detail):
+    from ijc_rt.design.gains import DesignError
+    with pytest.raises(DesignError) as ei:
+        design(scheme, Drive(*drive), wn, z, **kw)
+    assert (ei.value.condition, ei.value.detail) == (condition, detail)
+
+
+def test_high_gain_alternative_places_T_A_from_the_loop_gain():
+    """cancel='high_gain': T_A = 10 T_m/(k_m K_A k_TA) with k_m K_A k_TA = k_m X_R/omega_n^2 - 1
+    (= 9.9 x 600/400 - 1 = 13.85 >= 10)."""
+    g = design("scheme3", Drive(9.9, 0.1), 20.0, 0.7, X_R=600.0, cancel="high_gain")
+    assert g.T_A == pytest.approx(10 * 0.1 / (9.9 * 600 / 400 - 1), rel=1e-14)
