@@ -153,6 +153,9 @@ def test_prediction_carries_the_design_figures():
 # k_m K_A k_TA = k_m X_R/omega_n^2 - 1 = 0.485 and 11 omega_n^2/k_m = 444.4; in the underflow
 # case T_m omega_n^2 = 9e-334 rounds to 0, so K_P = X/k_TP = 0 and T_P = inf are both named.
 DESIGN_REFUSALS = [
+    pytest.param('scheme2', (1e30, 0.1), 1e-150, 0.7, {},
+                 'omega_n^2 / k_m representable in floating point (neither 0 nor inf)',
+                 'omega_n = 1e-150 rad/s, k_m = 1e+30', id='omega_n^2/k_m underflows, omega_n^2 k_m does not'),
     pytest.param('scheme2', (1e+200, 0.1), 1e-200, 0.7, {},
                  'omega_n^2 / k_m representable in floating point (neither 0 nor inf)',
                  'omega_n = 1e-200 rad/s, k_m = 1e+200', id='omega_n^2/k_m underflows'),
@@ -196,3 +199,10 @@ def test_high_gain_alternative_places_T_A_from_the_loop_gain():
     (= 9.9 x 600/400 - 1 = 13.85 >= 10)."""
     g = design("scheme3", Drive(9.9, 0.1), 20.0, 0.7, X_R=600.0, cancel="high_gain")
     assert g.T_A == pytest.approx(10 * 0.1 / (9.9 * 600 / 400 - 1), rel=1e-14)
+
+
+def test_extreme_but_representable_design_is_not_refused():
+    """omega_n = 1e100, k_m = 1e200: omega_n^2/k_m = 1 (omega_n^2 k_m would overflow, it is not what
+    is checked); scheme 2 closed forms K_V = 2 zeta omega_n/k_m, K_P = omega_n^2/(k_m K_V)."""
+    g = design("scheme2", Drive(1e200, 0.1), 1e100, 0.7)
+    assert g.K_V == pytest.approx(1.4e-100, rel=1e-15) and g.K_P == pytest.approx(1 / 1.4e-100, rel=1e-15)
