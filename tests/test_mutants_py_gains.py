@@ -206,3 +206,17 @@ def test_extreme_but_representable_design_is_not_refused():
     is checked); scheme 2 closed forms K_V = 2 zeta omega_n/k_m, K_P = omega_n^2/(k_m K_V)."""
     g = design("scheme2", Drive(1e200, 0.1), 1e100, 0.7)
     assert g.K_V == pytest.approx(1.4e-100, rel=1e-15) and g.K_P == pytest.approx(1 / 1.4e-100, rel=1e-15)
+
+
+def test_scheme1_design_keeps_what_it_was_given():
+    """Scheme 1 (docs/theory.md §2): p = 1/T_m - 2 zeta omega_n, X_R = T_m omega_n^2 p/k_m,
+    K_P = X_R/k_TP; omega_n, zeta and the unused transducer constants are stored as given."""
+    km, Tm, wn, z = 9.9, 0.1, 2.0, 0.7
+    g = design("scheme1", Drive(km, Tm), wn, z, k_tp=2.0, k_tv=3.0, k_ta=5.0)
+    p = 1 / Tm - 2 * z * wn
+    assert (g.omega_n, g.zeta, g.k_tp, g.k_tv, g.k_ta) == (wn, z, 2.0, 3.0, 5.0)
+    assert g.X_R == pytest.approx(Tm * wn * wn * p / km, rel=1e-15)
+    assert g.K_P == pytest.approx(g.X_R / 2.0, rel=1e-15) and g.real_pole == pytest.approx(-p, rel=1e-15)
+    # K_P = X_R/k_TP is checked, not X_R k_TP: k_TP = 1e300 with X_R = 8.6e10 designs (K_P = 8.6e-290)
+    h = design("scheme1", Drive(0.1, 1e-6), 1e5, 0.7, k_tp=1e300)
+    assert h.K_P == pytest.approx(h.X_R / 1e300, rel=1e-15) and h.K_P > 0
