@@ -220,3 +220,16 @@ def test_scheme1_design_keeps_what_it_was_given():
     # K_P = X_R/k_TP is checked, not X_R k_TP: k_TP = 1e300 with X_R = 8.6e10 designs (K_P = 8.6e-290)
     h = design("scheme1", Drive(0.1, 1e-6), 1e5, 0.7, k_tp=1e300)
     assert h.K_P == pytest.approx(h.X_R / 1e300, rel=1e-15) and h.K_P > 0
+
+
+@pytest.mark.parametrize("scheme,wn,X_R", [("scheme2", 2.0, None), ("scheme2", 100.0, None),
+                                            ("scheme3", 2.0, 1.0), ("scheme3", 100.0, 2000.0)])
+def test_schemes_2_3_store_inputs_and_the_recovery_time(scheme, wn, X_R):
+    """T_R = max(T_V or T_A (= T_m, pole cancellation), 1/(zeta omega_n)) (docs/theory.md §2):
+    omega_n = 2 gives 1/(0.7 x 2) = 0.714 s > T_m = 0.1 s, omega_n = 100 gives T_m; the given
+    omega_n, zeta and transducer constants are stored."""
+    z, Tm = 0.7, 0.1
+    g = design(scheme, Drive(9.9, Tm), wn, z, X_R=X_R, k_tp=2.0, k_tv=3.0, k_ta=5.0)
+    assert (g.scheme, g.omega_n, g.zeta, g.k_tp, g.k_tv, g.k_ta) == (scheme, wn, z, 2.0, 3.0, 5.0)
+    assert g.T_R == max(Tm, 1 / (z * wn))
+    assert (g.T_V, g.T_A) == ((Tm, 0.0) if scheme == "scheme2" else (0.0, Tm))
