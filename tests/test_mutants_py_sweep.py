@@ -149,3 +149,55 @@ def test_a_minimal_file_gets_the_documented_defaults():
     ("x_r_meas_j1", "- (V s/rad, motor side)"), ("x_r_meas", "- (V s/rad, motor side)"), ("err_trace_j2", "rad")])
 def test_metric_units(column, unit):
     assert S.metric_unit(column) == unit
+
+
+def test_monte_carlo_report_text():
+    """A grid axis x a distribution axis, 3 samples: per grid value the mean / 95th percentile of
+    the ok rows (numpy's linear percentile: [0.1, 0.2, 0.3] -> 0.29, [0.4, 0.9] -> 0.875), the
+    failed count, the largest omega_n within the bound, and the row that is not ok."""
+    import pyarrow as pa
+    from ijc_rt.sweep import report as R
+    mc = S.parse({"sweep": {"base": "thesis_5_3", "name": "mc", "description": "d", "samples": 3,
+                            "metrics": ["max_err_j1"]},
+                  "axes": {"controller.omega_n": [10.0, 20.0], "payload.mass": {"dist": "uniform", "lo": 0.0, "hi": 1.0}},
+                  "report": {"largest": {"axis": "controller.omega_n", "max": {"max_err_j1": 0.5}}}})
+    rows, p = [], 0
+    for w, errs in ((10.0, [0.1, 0.2, 0.3]), (20.0, [0.4, 0.9, None])):
+        for e in errs:
+            rows.append({"point": p, "controller.omega_n": w, "payload.mass": 0.5,
+                         "status": "ok" if e is not None else "error", "reason": "" if e is not None else "boom",
+                         "max_err_j1": e if e is not None else math.nan})
+            p += 1
+    assert R.text(mc, pa.Table.from_pylist(rows)) == (
+        "# Sweep `mc`\n\nd\n\nBase scenario `thesis_5_3`; 6 scenarios; status: error 1, ok 5.\n\n"
+        "## Monte Carlo: mean / 95th percentile of the ok runs\n\n"
+        "| controller.omega_n | runs | failed | max_err_j1 |\n|---|---|---|---|\n"
+        "| 10 | 3 | 0 | 0.2 / 0.29 |\n| 20 | 3 | 1 | 0.65 / 0.875 |\n\n"
+        "## Largest `controller.omega_n` that runs ok with max_err_j1 <= 0.5\n\n"
+        "| controller.omega_n | max_err_j1 |\n|---|---|\n| 20 | 0.4 |\n\n"
+        "## Not ok\n\n- point 5 (controller.omega_n=20, payload.mass=0.5): error: boom\n")
+
+
+def test_largest_per_combination_of_the_other_grid_axes():
+    """zeta 0.7: omega_n 30 refused, 20 within the bound -> 20; zeta 1: 20 above the bound (0.6),
+    30 within -> 30; zeta 1.3: nothing within -> '-'."""
+    from ijc_rt.sweep import report as R
+    g = S.parse({"sweep": {"base": "thesis_5_3", "name": "g", "metrics": ["max_err_j1"]},
+                 "axes": {"controller.omega_n": [10.0, 20.0, 30.0], "controller.zeta": [0.7, 1.0, 1.3]},
+                 "report": {"largest": {"axis": "controller.omega_n", "max": {"max_err_j1": 0.5}}}})
+    errs = {0.7: (0.1, 0.4, 0.2), 1.0: (0.1, 0.6, 0.3), 1.3: (0.7, 0.8, 0.9)}
+    rows = [{"point": 0, "controller.omega_n": w, "controller.zeta": z, "max_err_j1": e,
+             "status": "refused" if (z, w) == (0.7, 30.0) else "ok", "reason": ""}
+            for z, es in errs.items() for w, e in zip((10.0, 20.0, 30.0), es)]
+    assert R.largest(g, rows) == (
+        "## Largest `controller.omega_n` that runs ok with max_err_j1 <= 0.5\n\n"
+        "| controller.zeta | controller.omega_n | max_err_j1 |\n|---|---|---|\n"
+        "| 0.7 | 20 | 0.4 |\n| 1 | 30 | 0.3 |\n| 1.3 | - | - |\n")
+
+
+def test_an_unknown_sweep_name_lists_the_shipped_ones():
+    with pytest.raises(S.SweepError) as ei:
+        S.load_spec("no_such_sweep")
+    shipped = sorted(p.stem for p in S.SWEEP_DIR.glob("*.toml"))
+    assert len(shipped) >= 3
+    assert str(ei.value) == f"[file] = 'no_such_sweep': no such sweep file (shipped: {', '.join(shipped)})"
