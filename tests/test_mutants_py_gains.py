@@ -153,6 +153,20 @@ def test_prediction_carries_the_design_figures():
 # k_m K_A k_TA = k_m X_R/omega_n^2 - 1 = 0.485 and 11 omega_n^2/k_m = 444.4; in the underflow
 # case T_m omega_n^2 = 9e-334 rounds to 0, so K_P = X/k_TP = 0 and T_P = inf are both named.
 DESIGN_REFUSALS = [
+    pytest.param('scheme3', (9.9, 0.1), 20.0, 0.7, {'X_R': 20.0 * 20.0 / 9.9},
+                 'X_R > omega_n^2 / k_m (else K_A k_TA <= 0, P25)',
+                 'X_R = 40.404 <= 40.404; short by 0', id='scheme 3 X_R exactly omega_n^2/k_m'),
+    # K_P k_TP K_A = (omega_n k_TV/(2 zeta)) K_A = 1.4e-19 x 4.9e-309 underflows: K_V = inf, named
+    pytest.param('scheme3', (9.9, 0.1), 20.0, 0.7, {'X_R': 60.0, 'k_tv': 1e-20, 'k_ta': 1e307},
+                 'finite, positive gains (representable in floating point)',
+                 'scheme3 at omega_n = 20 rad/s, zeta = 0.7 gives K_V = inf', id='scheme 3 K_V overflows'),
+    pytest.param('scheme3', (9.9, 0.1), 20.0, 0.7, {'X_R': 60.0, 'k_tp': 1e-320},
+                 'finite, positive gains (representable in floating point)',
+                 'scheme3 at omega_n = 20 rad/s, zeta = 0.7 gives K_P = inf, K_V = 0', id='scheme 3 K_P overflows'),
+    # X_R one ulp above omega_n^2/k_m: k_m X_R/omega_n^2 - 1 ~ 1e-16, / (k_m k_TA = 9.9e308) -> K_A = 0
+    pytest.param('scheme3', (9.9, 0.1), 20.0, 0.7, {'X_R': math.nextafter(400 / 9.9, 1e9), 'k_ta': 1e308},
+                 'finite, positive gains (representable in floating point)',
+                 'scheme3 at omega_n = 20 rad/s, zeta = 0.7 gives K_V = inf, K_A = 0', id='scheme 3 K_A underflows'),
     pytest.param('scheme2', (1e30, 0.1), 1e-150, 0.7, {},
                  'omega_n^2 / k_m representable in floating point (neither 0 nor inf)',
                  'omega_n = 1e-150 rad/s, k_m = 1e+30', id='omega_n^2/k_m underflows, omega_n^2 k_m does not'),
@@ -196,9 +210,12 @@ def test_design_refusals_name_the_condition_and_the_numbers(scheme, drive, wn, z
 
 def test_high_gain_alternative_places_T_A_from_the_loop_gain():
     """cancel='high_gain': T_A = 10 T_m/(k_m K_A k_TA) with k_m K_A k_TA = k_m X_R/omega_n^2 - 1
-    (= 9.9 x 600/400 - 1 = 13.85 >= 10)."""
-    g = design("scheme3", Drive(9.9, 0.1), 20.0, 0.7, X_R=600.0, cancel="high_gain")
-    assert g.T_A == pytest.approx(10 * 0.1 / (9.9 * 600 / 400 - 1), rel=1e-14)
+    (= 9.9 x 600/400 - 1 = 13.85 >= 10, whatever k_TA); the loop gain exactly 10 (k_m = omega_n = 1,
+    X_R = 11) is accepted, T_A = T_m."""
+    for k_ta in (1.0, 5.0):
+        g = design("scheme3", Drive(9.9, 0.1), 20.0, 0.7, X_R=600.0, k_ta=k_ta, cancel="high_gain")
+        assert g.T_A == pytest.approx(10 * 0.1 / (9.9 * 600 / 400 - 1), rel=1e-14)
+    assert design("scheme3", Drive(1.0, 0.1), 1.0, 0.7, X_R=11.0, cancel="high_gain").T_A == 0.1
 
 
 def test_extreme_but_representable_design_is_not_refused():
