@@ -208,3 +208,37 @@ def test_the_source_of_every_claim():
         "5.4.1-learn": "thesis 5.4.1, Fig. 5.11", "5.4.2-best": "thesis 5.4.2, Fig. 5.13",
         "5.4.2-learn": "thesis 5.4.2, Fig. 5.13", "5.5-order": "thesis 5.5, Figs. 5.11, 5.13",
         "5.5-model3": "thesis 5.5 (last paragraph)"}
+
+
+def test_claim_map_heatmap_content(monkeypatch, tmp_path):
+    """The heatmap of one claim, read from the figure before it is closed: codes drawn with the
+    three verdict colours (no verdict grey, not confirmed red, confirmed green) on -1..1, the
+    axes labelled, the thesis files' point (λ 0.98, σ 100) starred, the legend, 558 x 378 px."""
+    import matplotlib
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+    from matplotlib.colors import to_hex
+    figs, close = [], plt.close
+    monkeypatch.setattr(plt, "close", lambda fig=None: figs.append(fig))
+    codes = np.array([[1, 0], [-1, 1]])
+    cm = {"5.4.1-disc": {"claim": "c", "codes": codes}}
+    files = CM.heatmaps(cm, [0.9, 0.98], ["1e-4", "100"], tmp_path)
+    assert [f.name for f in files] == ["claim_map_5.4.1-disc.png"]
+    assert plt.imread(files[0]).shape[:2] == (378, 558)                # 4.2 x 6.2 in at 90 dpi
+    (fig,) = figs
+    ax = fig.axes[0]
+    im = ax.images[0]
+    assert im.get_array().tolist() == codes.tolist() and im.get_clim() == (-1, 1)
+    assert [to_hex(im.cmap(i)) for i in (0.0, 0.5, 1.0)] == ["#9a9a9a", "#c8423b", "#3a9a4a"]
+    assert ax.get_xlabel() == "σ (F(0) = σ I)" and ax.get_ylabel() == "λ (forgetting factor)"
+    assert ax.get_title() == "5.4.1-disc: c\n(★ the thesis files' λ 0.98, σ 100)"
+    assert ax.title.get_fontsize() == 9
+    (star,) = ax.lines
+    assert (star.get_xdata().tolist(), star.get_ydata().tolist(), star.get_marker()) == ([1], [1], "*")
+    assert star.get_color() == "white" and star.get_markersize() == 14
+    leg = ax.get_legend()
+    assert [t.get_text() for t in leg.get_texts()] == ["confirmed", "NOT confirmed", "no verdict"]
+    assert [to_hex(h.get_facecolor()) for h in leg.legend_handles] == ["#3a9a4a", "#c8423b", "#9a9a9a"]
+    assert [t.get_text() for t in ax.get_xticklabels()] == ["1e-4", "100"]
+    assert [t.get_text() for t in ax.get_yticklabels()] == ["0.9", "0.98"]
+    close(fig)
