@@ -242,3 +242,69 @@ def test_claim_map_heatmap_content(monkeypatch, tmp_path):
     assert [t.get_text() for t in ax.get_xticklabels()] == ["1e-4", "100"]
     assert [t.get_text() for t in ax.get_yticklabels()] == ["0.9", "0.98"]
     close(fig)
+
+
+# Every thesis claim's text on two synthetic sources: "ranked" (constant |e| per variant: fixed 4,
+# control 1 3, control 2 1, control 3 2; run A 1, run B 2) and "tie" (every trace 1).  Per claim:
+# (claim, criterion, measured ranked, verdict ranked, measured tie, verdict tie, reason tie) --
+# the lines of the report, pinned so that a change of wording or of a window shows as a diff.
+CLAIM_TEXTS = {
+    '5.2-best': ('control 2 gives the best performance',
+        'control 2 has the strictly smallest max abs(e) on >= 2 of the 3 joints on 0.2-1.5 s (after an initial learning period; max errors of controls 1 / 2 / 3)',
+        'joint 1: 3 / 1 / 2 rad; joint 2: 3 / 1 / 2 rad; joint 3: 3 / 1 / 2 m', 'confirmed',
+        'joint 1: 1 / 1 / 1 rad; joint 2: 1 / 1 / 1 rad; joint 3: 1 / 1 / 1 m', 'no verdict', 'control 2 ties for the smallest error on a deciding joint'),
+    '5.2-general': ('control 2 best also for other straight lines and loading conditions',
+        'control 2 best (as 5.2-best) on the 5.3 out line 0.2-0.65 s and on its loaded return 0.85-1.5 s',
+        '5.3 out (unloaded): control 2 strictly best on 3 joints; return (5.4 kg): on 3 joints', 'confirmed',
+        '5.3 out (unloaded): control 2 strictly best on 0 joints; return (5.4 kg): on 0 joints', 'no verdict', 'control 2 ties for the smallest error on a deciding joint'),
+    '5.3-recovery': ('link 2 droops after the grasp (0.75 s) but recovers very quickly (control 2)',
+        "joint-2 recovery time (from the droop peak on 0.75-0.95 s back within 0.5 of the droop, judged to 1.5 s) of control 2 strictly below the fixed-gain scheme 3's",
+        'recovery fixed / controls 1 / 2 / 3: nan / nan / nan / nan s; droop 0 / 0 / 0 / 0 rad', 'no verdict',
+        'recovery fixed / controls 1 / 2 / 3: nan / nan / nan / nan s; droop 0 / 0 / 0 / 0 rad', 'no verdict', 'control 2 and the fixed gains recover equally (or neither recovers by 1.5 s)'),
+    '5.4.1-disc': ('control 2 deviates sharply at t = 0.4 s; controls 1 and 3 give superior disturbance rejection',
+        'joint-3 max abs(e) on 0.4-0.6 s: controls 1 and 3 strictly below control 2',
+        '3 / 1 / 2 m', 'NOT confirmed',
+        '1 / 1 / 1 m', 'no verdict', 'equal errors'),
+    '5.4.1-runsAB': ('run B (skewed θ̂3(0)): overall poor from slow convergence on 0-0.3 s, rejection at 0.4 s acceptable',
+        'θ̂3(0) = the vector control 1 learned, b̂0 / 1.2 (A) and / 4 (B): joint-3 max abs(e) on 0-0.3 s strictly larger in run B than in run A, and on 0.4-0.6 s run B strictly below control 2',
+        'learned θ̂: 0-0.3 s: A 1, B 2 m; 0.4-0.6 s: A 1, B 2, control 2 1 m', 'NOT confirmed',
+        'learned θ̂: 0-0.3 s: A 1, B 1 m; 0.4-0.6 s: A 1, B 1, control 2 1 m', 'no verdict', 'equal errors'),
+    '5.4.1-runsAB-crude': ('run B (skewed θ̂3(0)): overall poor from slow convergence on 0-0.3 s, rejection at 0.4 s acceptable',
+        "a different experiment, not the thesis's: the crude drive model's inertia x 1.2 (A) and x 4 (B), couplings starting at 0: joint-3 max abs(e) on 0-0.3 s strictly larger in run B than in run A, and on 0.4-0.6 s run B strictly below control 2",
+        'crude: 0-0.3 s: A 1, B 2 m; 0.4-0.6 s: A 1, B 2, control 2 1 m', 'NOT confirmed',
+        'crude: 0-0.3 s: A 1, B 1 m; 0.4-0.6 s: A 1, B 1, control 2 1 m', 'no verdict', 'equal errors'),
+    '5.4.1-learn': ('longer learning times of controls 1 and 3 than control 2',
+        'joint 3 on 0.2-0.4 s (learning time = time from the window start after which abs(e) stays below 0.5 of its peak on the window): controls 1 and 3 strictly longer than control 2',
+        '> 0.2 / > 0.2 / > 0.2 s', 'no verdict',
+        '> 0.2 / > 0.2 / > 0.2 s', 'no verdict', 'equal learning times (or none settles in the window)'),
+    '5.4.2-best': ('controls 2 and 3 superior to control 1',
+        'joint-1 max abs(e) on 0.2-1.2 s of controls 2 and 3 strictly below control 1',
+        '3 / 1 / 2 rad', 'confirmed',
+        '1 / 1 / 1 rad', 'no verdict', 'equal errors'),
+    '5.4.2-learn': ('learning time of control 1 longer than control 2',
+        'joint 1 on 0.2-1.2 s (learning time = time from the window start after which abs(e) stays below 0.5 of its peak on the window): control 1 strictly longer than control 2',
+        '> 1 / > 1 / > 1 s', 'no verdict',
+        '> 1 / > 1 / > 1 s', 'no verdict', 'equal learning times (or neither settles in the window)'),
+    '5.5-order': ('convergence slower with more parameters (learning time control 2 < 3 < 1)',
+        'learning times (as 5.4.1-learn / 5.4.2-learn) strictly ordered 2 < 3 < 1 in 5.4.1 (joint 3) and 5.4.2 (joint 1)',
+        '5.4.1: > 0.2 / > 0.2 / > 0.2 s; 5.4.2: > 1 / > 1 / > 1 s', 'no verdict',
+        '5.4.1: > 0.2 / > 0.2 / > 0.2 s; 5.4.2: > 1 / > 1 / > 1 s', 'no verdict', 'two learning times are equal (or both never settle) and no pair is reversed'),
+    '5.5-model3': ('model 3 in between: good performance for a wide variety of trajectories',
+        'control 3 is strictly not the worst of the three in any experiment (5.2/5.3: max joint errors normalised per joint and summed; 5.4.1 joint 3; 5.4.2 joint 1)',
+        'worst: 5.2 control1, 5.3 control1, 5.4.1 control1, 5.4.2 control1', 'confirmed',
+        'worst: 5.2 control1, 5.3 control1, 5.4.1 control1, 5.4.2 control1', 'no verdict', 'control 3 ties for the worst score'),
+}
+
+
+def test_every_thesis_claim_text_and_verdict_on_ranked_and_tied_errors():
+    n = 181
+    ranked = {"fixed": 4, "control1": 3, "control2": 1, "control3": 2, "learned_A": 1, "learned_B": 2,
+              "control1_runA": 1, "control1_runB": 2}
+    exps = ("5.2", "5.3", "5.4.1", "5.4.2")
+    src = _Src({(x, v): np.full((n, 3), float(e)) for x in exps for v, e in ranked.items()})
+    tie = _Src({(x, v): np.ones((n, 3)) for x in exps for v in ranked})
+    got = {}
+    for c, t in zip(TC.all_claims(src), TC.all_claims(tie)):
+        assert c.reason == ("" if c.ok is not None else t.reason)
+        got[c.key] = (c.claim, c.criterion, c.measured, c.verdict, t.measured, t.verdict, t.reason)
+    assert got == CLAIM_TEXTS
