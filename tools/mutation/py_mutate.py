@@ -81,15 +81,17 @@ def sample_keys(rel: str, keys: list[str], sample: int) -> list[str]:
     return keys
 
 
-def pending_names(mdir: str, files: list[str], sample: int) -> list[str] | None:
-    """Mutants of ``files`` (in the sample) without a result or that survived (None: not generated yet)."""
+def pending_names(mdir: str, files: list[str], sample: int, unchecked_only: bool = False) -> list[str] | None:
+    """Mutants of ``files`` (in the sample) without a result or that survived (None: not generated
+    yet); with ``unchecked_only`` only those without a result."""
     out: list[str] = []
     for rel in files:
         meta = os.path.join(mdir, rel + ".meta")
         if not os.path.exists(meta):
             return None
         codes = read_meta(meta)["exit_code_by_key"]
-        out += [k for k in sample_keys(rel, list(codes), sample) if codes[k] is None or codes[k] in SURVIVED]
+        out += [k for k in sample_keys(rel, list(codes), sample)
+                if codes[k] is None or (not unchecked_only and codes[k] in SURVIVED)]
     return out
 
 
@@ -164,11 +166,20 @@ def _run_group(group: str, files: list[str], args, mdir: str, log) -> int:
     if not names:
         print(f"mutate-py: {group}: every sampled mutant has a result and none survived; nothing to run")
         return 0
-    print(f"mutate-py: {group}: running {len(names)} mutants of {' '.join(files)}", flush=True)
-    log.write(f"## {group}: running {len(names)} mutants\n")
-    log.flush()
-    return subprocess.run(mutmut_cmd(group) + ["run", "--max-children", str(args.jobs), *names],
-                          cwd=ROOT, stdout=log, stderr=subprocess.STDOUT, env=env).returncode
+    for attempt in range(2):
+        print(f"mutate-py: {group}: running {len(names)} mutants of {' '.join(files)}", flush=True)
+        log.write(f"## {group}: running {len(names)} mutants\n")
+        log.flush()
+        rc = subprocess.run(mutmut_cmd(group) + ["run", "--max-children", str(args.jobs), *names],
+                            cwd=ROOT, stdout=log, stderr=subprocess.STDOUT, env=env).returncode
+        if rc != 0:
+            return rc
+        # mutmut discards the verdicts that edited tests may change (of the functions they reach)
+        # when it starts; those it was not asked for are left without a result: run them now
+        names = [n for n in pending_names(mdir, files, args.sample, unchecked_only=True)]
+        if not names:
+            break
+    return 0
 
 
 def main(argv=None) -> int:
