@@ -201,3 +201,47 @@ def test_an_unknown_sweep_name_lists_the_shipped_ones():
     shipped = sorted(p.stem for p in S.SWEEP_DIR.glob("*.toml"))
     assert len(shipped) >= 3
     assert str(ei.value) == f"[file] = 'no_such_sweep': no such sweep file (shipped: {', '.join(shipped)})"
+
+
+def test_monte_carlo_draws_follow_the_documented_seeding_and_stay_floats():
+    """Sample i is drawn from numpy.random.default_rng([seed, i]) (docs: SWEEP_FIELDS["seed"]);
+    a draw stays a float unless the axis says integer = true (then it is rounded)."""
+    import numpy as np
+    from ijc_rt.sweep import plan as P
+    s = S.parse({"sweep": {"base": "thesis_5_3", "samples": 3, "seed": 7},
+                 "axes": {"payload.mass": {"dist": "uniform", "lo": 0.0, "hi": 2.0}}})
+    pts = P.points(s)
+    want = [np.random.default_rng([7, i]).uniform(0.0, 2.0) for i in range(3)]
+    assert [p.axes["payload.mass"] for p in pts] == want and [p.sample for p in pts] == [0, 1, 2]
+    assert all(type(p.overrides["payload.mass"]) is float for p in pts)
+    si = S.parse({"sweep": {"base": "thesis_5_3", "samples": 3, "seed": 7},
+                  "axes": {"sensors.encoder_cpr": {"dist": "uniform", "lo": 1000, "hi": 2000, "integer": True}}})
+    got = [p.axes["sensors.encoder_cpr"] for p in P.points(si)]
+    assert got == [int(round(np.random.default_rng([7, i]).uniform(1000, 2000))) for i in range(3)]
+    assert all(type(v) is int for v in got)
+
+
+def test_the_lock_records_this_process_and_a_reused_pid_is_stale(tmp_path):
+    """The lock file names the pid, host, plan, sweep, the process start time (/proc, field 22) and
+    since when; a lock left with this pid but another start time is a reused pid: taken over."""
+    import json
+    import os
+    import socket
+    from pathlib import Path
+    from ijc_rt.sweep import store as ST
+    start = Path(f"/proc/{os.getpid()}/stat").read_text().rsplit(")", 1)[1].split()[19]
+    with ST.lock(tmp_path, "plan1", "sw") as lk:
+        held = json.loads((tmp_path / ".lock").read_text())
+        assert {k: held[k] for k in ("pid", "host", "plan", "name", "start")} == \
+            {"pid": os.getpid(), "host": socket.gethostname(), "plan": "plan1", "name": "sw", "start": start}
+        assert lk.stale == ""
+    assert not (tmp_path / ".lock").exists()
+    (tmp_path / ".lock").write_text(json.dumps({"pid": os.getpid(), "host": socket.gethostname(), "plan": "p0",
+                                                "name": "old", "start": "1", "since": "then"}))
+    with ST.lock(tmp_path, "plan1", "sw") as lk:
+        assert lk.stale == f"pid {os.getpid()} (sweep 'old', since then)"
+    (tmp_path / ".lock").write_text(json.dumps({"pid": os.getpid(), "host": socket.gethostname(), "plan": "p0",
+                                                "name": "live", "start": start, "since": "now"}))
+    with pytest.raises(S.SweepError):
+        with ST.lock(tmp_path, "plan1", "sw"):
+            pass
