@@ -308,3 +308,52 @@ def test_every_thesis_claim_text_and_verdict_on_ranked_and_tied_errors():
         assert c.reason == ("" if c.ok is not None else t.reason)
         got[c.key] = (c.claim, c.criterion, c.measured, c.verdict, t.measured, t.verdict, t.reason)
     assert got == CLAIM_TEXTS
+
+
+def _lin_rows(peaks=(0.3, 0.2, 0.1)):
+    """Rows of the paper's linear study: controllers 1-3 (X_R, peaks), 4-6 vs 7-9 (the nested
+    schemes with ff and their regulators: commands 0 / 1e-7 / 2e-7 apart, tracking 0 / 1 / 2 %)."""
+    from ijc_rt.studies import compare_claims as CC
+    L = CC.L
+    rows = {lab: {} for lab in L}
+    for i, (x, p) in enumerate(zip((10.0, 20.0, 40.0), peaks)):
+        rows[L[i]].update(X_R_meas=x, peak_dist_err=p)
+    for i in range(3):
+        rows[L[i + 3]].update(u_dist=np.array([0.0, 1.0, -2.0]), max_track_err=0.01)
+        rows[L[i + 6]].update(u_dist=np.array([0.0, 1.0, -2.0 + 1e-7 * i]), max_track_err=0.01 * (1 + 0.01 * i))
+    return {"rows": rows}
+
+
+def test_paper_claims_on_synthetic_study_results():
+    from ijc_rt.studies import compare_claims as CC
+    c = CC.c_rejects_best(_lin_rows())
+    assert (c.key, c.source, c.ok) == ("P-reject", "paper [P] §3.3, §5", True)
+    assert c.measured == "X_R 10 / 20 / 40; peak 0.3 / 0.2 / 0.1 rad"
+    assert c.criterion == ("measured X_R ordered 1 < 2 < 3 and peak disturbance error 1 > 2 > 3 (main table, "
+                           "equal ω_n for 2 and 3)")
+    assert CC.c_rejects_best(_lin_rows((0.3, 0.2, 0.2))).ok is False           # strict: a tie does not confirm
+    e = CC.c_equivalent(_lin_rows())
+    assert (e.key, e.source, e.ok) == ("P-equiv", "paper [P] §4, Figs. 11-13", True)
+    assert e.claim == ("the equivalent position-only regulators are equivalent in disturbance rejection and "
+                       "trajectory tracking")
+    assert e.measured == ("command difference 1e-07 of the peak; max tracking errors with ff differ by 0 %, 1 %, "
+                          "2 % (the regulator's voltage ff (θ̇_d + T θ̈_d)/k_m against the nested form's discrete "
+                          "integral of θ̈_d)")
+    L = CC.L
+    arm = {L[2]: {"gripper_err": 0.004}, L[5]: {"gripper_err": 0.002}, L[9]: {"gripper_err": 0.001},
+           L[7]: {"gripper_err": 0.003}}
+    ff, pid, ct = CC.c_arm(arm)
+    assert [(x.key, x.measured, x.ok) for x in (ff, pid, ct)] == [
+        ("P-arm-ff", "0.004 -> 0.002 m", True), ("P-arm-pid", "0.003 (PID) vs 0.002 m (scheme 3)", True),
+        ("P-arm-ct", "0.002 vs 0.001 m (ratio 2)", True)]                         # a factor 2 exactly is within
+    assert pid.claim == ("improved performance of the scheme with acceleration feedback over the conventional "
+                         "PID scheme")
+    rec = {"data": {0.01: {"scheme 1": {"t_recovery": 0.5}, "scheme 2": {"t_recovery": 0.2}},
+                    0.001: {"scheme 1": {"t_recovery": 0.3}, "scheme 2": {"t_recovery": 0.3}}}}
+    r = CC.c_recovery_2_vs_1(rec)
+    assert (r.measured, r.ok) == ("T = 10 ms: 0.5 -> 0.2 s; T = 1 ms: 0.3 -> 0.3 s", False)
+    assert CC.claims_table([r]) == (
+        "| claim | source | criterion | measured | verdict |\n|---|---|---|---|---|\n"
+        "| T_R = max(T_m, 1/(ζω_n)): an improvement over scheme 1 since T_m < T_P | paper [P] §3.2, eq. 19 | "
+        "measured recovery of scheme 2 below scheme 1's at every period | T = 10 ms: 0.5 -> 0.2 s; T = 1 ms: "
+        "0.3 -> 0.3 s | **NOT confirmed** |")
