@@ -3,7 +3,7 @@
 mutants directory.
 
 ``python tools/mutation/py_group.py GROUP run ...`` / ``... GROUP show NAME``: the mutmut
-command line, with the ``[tool.mutmut]`` table of pyproject.toml overlaid by the group of
+command line (``... GROUP show-many NAME...``: the diffs of several mutants in one process), with the ``[tool.mutmut]`` table of pyproject.toml overlaid by the group of
 ``[tool.ijc_mutation.groups]``:
 
 - ``only_mutate``: the group's ``files``;
@@ -70,8 +70,22 @@ def main(argv: list[str]) -> int:
 
     mc._config_reader = reader
     mc.reset_config()
-    from mutmut.__main__ import cli
     os.chdir(ROOT)
+    if rest[:1] == ["show-many"]:
+        # the diffs of many mutants in one process (``mutmut show`` per name costs a start-up each)
+        import time
+        from mutmut.__main__ import find_mutant, get_diff_for_mutant
+        for n in rest[1:]:
+            for attempt in range(5):     # a run of the group may be rewriting its .meta files
+                try:
+                    diff = get_diff_for_mutant(n, path=find_mutant(n).path)
+                    break
+                except (OSError, ValueError) as exc:
+                    diff = f"(diff not available: {exc})"
+                    time.sleep(0.2)
+            print(f"## {n}\n{diff}")
+        return 0
+    from mutmut.__main__ import cli
     return cli.main(args=rest, prog_name=f"mutmut[{name}]", standalone_mode=True) or 0
 
 

@@ -263,14 +263,16 @@ def main(argv=None) -> int:
     summ = {"tool": "mutmut", "commit": git_commit(),
             "date": _dt.datetime.now(_dt.timezone.utc).strftime("%Y-%m-%d %H:%M UTC"),
             "wall_seconds": round(wall, 1), "load": open("/proc/loadavg").read().split()[:3],
-            "sample": args.sample, "files": per, "total": tot, "stale_equivalents": stale}
+            "files": per, "total": tot, "stale_equivalents": stale}
     with open(os.path.join(args.out, "summary.json"), "w") as fh:
         json.dump(summ, fh, indent=1)
     with open(os.path.join(args.out, "survivors.txt"), "w") as fh:
         fh.write("# mutmut survivors not listed in tools/mutation/equivalent_py.txt\n")
-        for g, name in survivors:
-            p = subprocess.run(mutmut_cmd(g) + ["show", name], cwd=ROOT, capture_output=True, text=True)
-            fh.write(f"## {name}\n{p.stdout}\n")
+        for g in groups:
+            names = [n for gg, n in survivors if gg == g]
+            if names:
+                p = subprocess.run(mutmut_cmd(g) + ["show-many", *names], cwd=ROOT, capture_output=True, text=True)
+                fh.write(p.stdout + "\n")
     for f, c in per.items():
         print(f"  {f:34s} killed {c['killed']:4d} / non-equivalent {c['non_equivalent']:4d}  "
               f"(equivalent listed {c['equivalent_listed']}, survived {c['survived']}, of which "
