@@ -357,3 +357,17 @@ def test_paper_claims_on_synthetic_study_results():
         "| T_R = max(T_m, 1/(ζω_n)): an improvement over scheme 1 since T_m < T_P | paper [P] §3.2, eq. 19 | "
         "measured recovery of scheme 2 below scheme 1's at every period | T = 10 ms: 0.5 -> 0.2 s; T = 1 ms: "
         "0.3 -> 0.3 s | **NOT confirmed** |")
+
+
+def test_gripper_error_is_the_distance_between_actual_and_desired_gripper_points():
+    """gripper_max = max over samples from k(t0) of |fkine(q) - fkine(q_d)|, q = motor position /
+    gear (written out here per sample); a few mm on the 5.2 path with control 1 (thesis scale)."""
+    from ijc_rt.studies import thesis_runs as R
+    r = R.run("5.2", "control1")
+    g = np.asarray(r.scenario.drives.gear, float)
+    arm = r.scenario.arm
+    d = [np.linalg.norm(arm.fkine(r.log.pos[k, 0, :] / g) - arm.fkine(r.built.q_d[k])) for k in range(len(r.log.t))]
+    assert R.gripper_max(r) == pytest.approx(max(d), rel=1e-12) and 1e-4 < max(d) < 1e-2
+    k0 = 100                                                   # t0 = 1.0 s at T = 10 ms
+    assert R.gripper_max(r, 1.0) == pytest.approx(max(d[k0:]), rel=1e-12)
+    assert R.faults(r) == 0
