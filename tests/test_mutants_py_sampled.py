@@ -163,12 +163,13 @@ REGULATOR = {"scheme1": "pi", "scheme2": "pid", "scheme3": "pidd2"}
 
 @pytest.mark.parametrize("scheme,X_R", [("scheme2", None), ("scheme3", 60.0), ("pi", None), ("pid", None),
                                          ("pidd2", 60.0)])
-@pytest.mark.parametrize("ff", [False, True])
-def test_every_scheme_and_regulator_with_references_reproduces_the_c_servo(scheme, X_R, ff):
+@pytest.mark.parametrize("ff,disc", [(False, "tustin"), (True, "tustin"), (True, "backward_euler")])
+def test_every_scheme_and_regulator_with_references_reproduces_the_c_servo(scheme, X_R, ff, disc):
     """The sampled model against the C servo on the linear plant (independent implementations) for
     the nested schemes and the equivalent regulators (pi/pid/pidd2: the same gains, the regulator
     form of docs/theory.md §5), with velocity and acceleration references, with and without the
-    decentralized feedforward on a mismatched model (ff_k_m 8, ff_T_m 0.125).  Tolerances are
+    decentralized feedforward on a mismatched model (ff_k_m 8, ff_T_m 0.125), Tustin and backward-Euler
+    integrators.  Tolerances are
     those of tests/test_sampled.py (observed agreement ~1e-14)."""
     from firmware_sim.linear_joint import LinearDrive
     from firmware_sim.rig import SensorSuite
@@ -176,7 +177,8 @@ def test_every_scheme_and_regulator_with_references_reproduces_the_c_servo(schem
     nested = {v: k for k, v in REGULATOR.items()}.get(scheme, scheme)
     g = design(nested, DRV, 20.0 if nested != "scheme1" else 4.0, 0.7, X_R=X_R, k_tp=2.0, k_tv=3.0, k_ta=5.0)
     kw = dict(ff_mode="decentralized", ff_k_m=8.0, ff_T_m=0.125) if ff else {}
-    cfg = g.servo_config(T=0.01, sat_u=None, svf=SVFConfig(wn=150.0), vel_source="svf", scheme=scheme, **kw)
+    cfg = g.servo_config(T=0.01, sat_u=None, svf=SVFConfig(wn=150.0), vel_source="svf", scheme=scheme, disc=disc,
+                         **kw)
     loop = SD.sampled_loop(cfg, DRV.k_m, DRV.T_m)
     n = 300
     t = np.arange(n) * 0.01
@@ -191,18 +193,21 @@ def test_every_scheme_and_regulator_with_references_reproduces_the_c_servo(schem
 
 def test_loop_shapes_and_a_plant_given_in_place_of_the_drive():
     """B is (nX, 5) (five inputs), Du (5,); a plant given as (Ap, Bp, names) -- here the ZOH drive
-    plus one extra state that nothing drives -- adds its named state and leaves theta and u as
-    they are with the built-in drive."""
+    plus two extra states that nothing drives -- adds its named states in order and leaves theta
+    and u as they are with the built-in drive."""
     import math
     cfg = _cfg()
     base = SD.sampled_loop(cfg, DRV.k_m, DRV.T_m)
     assert base.B.shape == (6, 5) and base.Du.shape == (5,) and base.A.shape == (6, 6)
     T, k, Tm = 0.01, DRV.k_m, DRV.T_m
     e = math.exp(-T / Tm)
-    Ap = np.array([[1.0, Tm * (1 - e), 0.0], [0.0, e, 0.0], [0.0, 0.0, 0.5]])
-    Bp = np.array([k * (T - Tm * (1 - e)), k * (1 - e), 0.0])
-    lp = SD.sampled_loop(cfg, k, Tm, plant=(Ap, Bp, ("extra",)))
-    assert lp.states == base.states + ("extra",) and lp.A.shape == (7, 7) and lp.A[6, 6] == 0.5
+    Ap = np.array([[1.0, Tm * (1 - e), 0.0, 0.0], [0.0, e, 0.0, 0.0], [0.0, 0.0, 0.5, 0.2], [0.0, 0.0, 0.0, 0.3]])
+    Bp = np.array([k * (T - Tm * (1 - e)), k * (1 - e), 0.0, 0.0])
+    lp = SD.sampled_loop(cfg, k, Tm, plant=(Ap, Bp, ("x1", "x2")))
+    assert lp.states == base.states + ("x1", "x2") and lp.A.shape == (8, 8)
+    np.testing.assert_array_equal(lp.A[6:, 6:], [[0.5, 0.2], [0.0, 0.3]])    # the extra states in order
+    np.testing.assert_array_equal(lp.A[6:, :6], 0.0)
     w = np.c_[np.ones(50), np.zeros(50)]
     for x, y in zip(lp.simulate(w), base.simulate(w)):
-        np.testing.assert_allclose(x, y, rtol=1e-13, atol=1e-15)
+        # rounding only: the 8-state products sum in another order (observed 1.3e-14 of a peak of 4.3)
+        np.testing.assert_allclose(x, y, rtol=0, atol=1e-12 * np.max(np.abs(y)))
