@@ -245,3 +245,20 @@ def test_the_lock_records_this_process_and_a_reused_pid_is_stale(tmp_path):
     with pytest.raises(S.SweepError):
         with ST.lock(tmp_path, "plan1", "sw"):
             pass
+
+
+def test_report_table_rows_and_the_files_written(tmp_path):
+    """A grid sweep's report: the results table (list metrics such as err_trace are left out of
+    it), written to report.md in the output directory."""
+    import pyarrow as pa
+    from ijc_rt.sweep import report as R
+    g = S.parse({"sweep": {"base": "thesis_5_3", "name": "g", "metrics": ["max_err_j1", "err_trace_j1"]},
+                 "axes": {"controller.omega_n": [10.0, 20.0]}})
+    assert R.md_table([[1.0, None, "x"]], ["a", "b", "c"]) == "| a | b | c |\n|---|---|---|\n| 1 | - | x |"
+    rows = [{"point": i, "controller.omega_n": w, "status": "ok", "reason": "", "max_err_j1": e,
+             "err_trace_j1": [e, e]} for i, (w, e) in enumerate(((10.0, 0.25), (20.0, 0.125)))]
+    R.write(g, pa.Table.from_pylist(rows), tmp_path)
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["report.md"]
+    assert (tmp_path / "report.md").read_text(encoding="utf-8") == (
+        "# Sweep `g`\n\n\n\nBase scenario `thesis_5_3`; 2 scenarios; status: ok 2.\n\n## Results\n\n"
+        "| controller.omega_n | status | max_err_j1 |\n|---|---|---|\n| 10 | ok | 0.25 |\n| 20 | ok | 0.125 |\n")
