@@ -262,3 +262,27 @@ def test_report_table_rows_and_the_files_written(tmp_path):
     assert (tmp_path / "report.md").read_text(encoding="utf-8") == (
         "# Sweep `g`\n\n\n\nBase scenario `thesis_5_3`; 2 scenarios; status: ok 2.\n\n## Results\n\n"
         "| controller.omega_n | status | max_err_j1 |\n|---|---|---|\n| 10 | ok | 0.25 |\n| 20 | ok | 0.125 |\n")
+
+
+@pytest.mark.parametrize("raw,message", [
+    pytest.param({"sweep": {"base": "thesis_5_3"}, "set": {"controller.target": "pil"},
+                  "axes": {"controller.omega_n": [10.0]}},
+                 "<dict>: [set] = {'controller.target': 'pil'}: controller.target = 'pil': sweeps run on the host "
+                 "only (the PIL target runs one scenario at a time with `ijc-rt run`)", id="pil target"),
+    pytest.param({"sweep": {"base": "thesis_5_3"}, "axes": {"controller.omega_n": [-1.0]}},
+                 "<dict>: [axes.controller.omega_n] = -1.0: every entry must be > 0 (finite, (0, 10000])",
+                 id="axis value out of its domain"),
+    pytest.param({"sweep": {"base": "thesis_5_3"}, "axes": {"controller.omegan": [10.0]}},
+                 "<dict>: [axes.controller.omegan] = 10.0: not a scenario key (see docs/scenarios.md)",
+                 id="unknown key"),
+    pytest.param({"sweep": {"base": "thesis_5_3"}, "axes": {"v": [{"name": "a", "set": {"controller.zeta": -1.0}}]}},
+                 "<dict>: [axes.v] = 'a': set.controller.zeta: [controller.zeta] = -1.0: every entry must be > 0 "
+                 "(finite, (0, 100])", id="variant override out of its domain"),
+])
+def test_plan_check_refuses_points_the_scenarios_refuse(raw, message):
+    """Values are checked against the scenario schema before anything runs (plan.check)."""
+    from ijc_rt.sweep import plan as P
+    s = S.parse(raw)
+    with pytest.raises(S.SweepError) as ei:
+        P.check(s, P.points(s))
+    assert str(ei.value) == message
