@@ -371,3 +371,39 @@ def test_gripper_error_is_the_distance_between_actual_and_desired_gripper_points
     k0 = 100                                                   # t0 = 1.0 s at T = 10 ms
     assert R.gripper_max(r, 1.0) == pytest.approx(max(d[k0:]), rel=1e-12)
     assert R.faults(r) == 0
+
+
+def test_paper_perfect_tracking_and_scheme_3_recovery_texts():
+    """§4 perfect tracking: ff orders 1.02 / 0.97 (within 0.1 of 1), no-ff errors 2 % apart (< 5 %):
+    confirmed, one order 1.2 is not; §3.3 recovery: scheme 3 tied with scheme 2 (T_A = T_m) is not
+    below both, with T_A = 0.5 T_m it is."""
+    from ijc_rt.studies import compare_claims as CC
+
+    def ideal(order=(1.02, 0.97)):
+        return {"periods": [0.01, 0.001],
+                "data": {k: {"order": list(order), "ff": [1e-3, 1e-4], "no_ff": [0.05, 0.051]} for k in (1, 2, 3)}}
+    c = CC.c_perfect_tracking(ideal())
+    assert (c.key, c.source, c.ok) == ("P-perfect", "paper [P] §4, eqs. 27-29", True)
+    assert c.claim == "perfect tracking of the desired trajectory within the linear model"
+    assert c.criterion == ("ideal linear drive, T = 10 / 1 ms: the feedforward error vanishes with T at first order "
+                           "(the ZOH/sampling residual; order within 0.1 of 1) while the error without feedforward "
+                           "does not change with T (< 5 %)")
+    assert c.measured == "; ".join(f"S{k}: ff 0.001 / 0.0001 rad (order 1.02 / 0.97), no ff 0.05 / 0.051 rad"
+                                   for k in (1, 2, 3))
+    assert CC.c_perfect_tracking(ideal((1.2, 1.0))).ok is False
+    lt = "scheme 3, T_A = 0.5 T_m"
+    rec = {"lt": lt, "ta_fraction": 0.5, "data": {0.01: {
+        "scheme 1": {"t_recovery": 0.5}, "scheme 2": {"t_recovery": 0.3},
+        "scheme 3, T_A = T_m": {"t_recovery": 0.3, "T_R_pole": 0.1},
+        lt: {"t_recovery": 0.2, "T_R_pole": 0.05, "g": 4.0, "gTA_over_Tm": 2.0}}}}
+    eq, below = CC.c_recovery_3(rec, 0.01, True), CC.c_recovery_3(rec, 0.01, False)
+    assert [(x.key, x.source, x.ok) for x in (eq, below)] == [
+        ("P-rec3-eq-10ms", "paper [P] §3.3, eq. 23", False), ("P-rec3-lt-10ms", "paper [P] §3.3, eq. 23", True)]
+    assert eq.claim == ("T_R = max(T_A, 1/(ζω_n)) where T_A can be made less than T_m: scheme 3 recovers fastest")
+    assert eq.criterion == ("T = 10 ms, T_A = T_m (the main table's design): eq. 23 then predicts the same T_R as "
+                            "eq. 19 for scheme 2, so this is not the paper's argument: measured recovery of scheme 3 "
+                            "below schemes 1 and 2")
+    assert below.criterion == ("T = 10 ms, T_A = 0.5 T_m < T_m with g = k_m K_A k_TA = 4, g T_A = 2 T_m > T_m (the "
+                               "paper's condition), same ω_n, ζ: measured recovery of scheme 3 below schemes 1 and 2")
+    assert below.measured == ("recovery 0.5 / 0.3 / 0.2 s (schemes 1/2/3); T_R of scheme 3 from its disturbance "
+                              "pole 0.05 s")
