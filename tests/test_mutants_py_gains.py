@@ -250,3 +250,20 @@ def test_schemes_2_3_store_inputs_and_the_recovery_time(scheme, wn, X_R):
     assert (g.scheme, g.omega_n, g.zeta, g.k_tp, g.k_tv, g.k_ta) == (scheme, wn, z, 2.0, 3.0, 5.0)
     assert g.T_R == max(Tm, 1 / (z * wn))
     assert (g.T_V, g.T_A) == ((Tm, 0.0) if scheme == "scheme2" else (0.0, Tm))
+
+
+DRV_G = Drive(9.9, 0.1)
+
+
+def test_design_refuses_a_regulator_name_and_takes_a_huge_k_tp():
+    """design() places the nested schemes only: 'pid' is refused naming the three; k_TP = 1e200
+    (K_P = omega_n k_TV/(2 zeta k_TP) = 1.4e-199) still designs, K_V = X_R/(K_P k_TP K_A) with
+    K_P k_TP = omega_n/(2 zeta) = 14.29."""
+    from ijc_rt.design.gains import DesignError
+    with pytest.raises(DesignError) as ei:
+        design("pid", DRV_G, 20.0, 0.7)
+    assert (ei.value.condition, ei.value.detail) == ("scheme in {scheme1, scheme2, scheme3}", "got 'pid'")
+    g = design("scheme3", DRV_G, 20.0, 0.7, X_R=60.0, k_tp=1e200)
+    K_A = (9.9 * 60.0 / 400.0 - 1) / 9.9
+    assert g.K_V == pytest.approx(60.0 / (20.0 / 1.4 * K_A), rel=1e-13)
+
