@@ -10,6 +10,8 @@
 #   make -j2 mutate-c             workers (or MUTATE_JOBS=2); default 1
 #   MUTATE_SAMPLE=300             at most this many mutants per C file, fixed seed (0: all)
 #   MUTATE_FRESH=1                discard earlier results (default: resume; survivors re-run)
+#   MUTATE_PYTEST=0               C drivers only (a first quick pass; the score counts only with
+#                                 the pytest stage, the default, which re-runs the survivors)
 #
 # Results: out/mutation/c/{summary.json,survivors.txt,results.jsonl}, out/mutation/py/...;
 # the scores and the date are written into the generated section of tests/README.md.
@@ -19,6 +21,7 @@
 MUTATE_FILES  ?=
 MUTATE_SAMPLE ?= 0
 MUTATE_FRESH  ?=
+MUTATE_PYTEST ?= 1
 MUTATE_NICE   ?= 15
 MUTATE_JOBS   ?= $(or $(patsubst -j%,%,$(filter -j%,$(MAKEFLAGS))),1)
 MUT_STAMP     := $(VENV)/.mutation-tools
@@ -37,7 +40,7 @@ mutation-tools: $(MUT_STAMP)  ## (internal) install the [mutation] extra (univer
 mutate-c: $(MUT_STAMP)  ## mutation score of csrc/*.c (universalmutator; long): out/mutation/c/, tests/README.md
 	PATH="$(abspath $(VENV))/bin:$$PATH" nice -n $(MUTATE_NICE) $(PY) tools/mutation/c_mutate.py \
 	  --files "$(MUTATE_FILES)" -j $(MUTATE_JOBS) --sample $(MUTATE_SAMPLE) --out $(MUT_OUT)/c \
-	  $(if $(MUTATE_FRESH),--fresh)
+	  $(if $(MUTATE_FRESH),--fresh) $(if $(filter 0,$(MUTATE_PYTEST)),--no-pytest)
 	$(PY) tools/mutation/readme.py
 
 mutate-py: $(MUT_STAMP)  ## mutation score of the claim-holding Python modules (mutmut; long): out/mutation/py/, tests/README.md
@@ -47,14 +50,17 @@ mutate-py: $(MUT_STAMP)  ## mutation score of the claim-holding Python modules (
 
 mutate: mutate-c mutate-py  ## both mutation runs
 
-# the driver of the tests written for surviving mutants runs with the other C drivers
+# the drivers of the tests written for surviving mutants (tests/c/test_mutants.c and every
+# tests/c/test_mutants_<block>.c) run with the other C drivers
+MUT_DRIVERS := $(wildcard tests/c/test_mutants*.c)
 sanitize: sanitize-mutants
 sanitize-mutants:
 	@mkdir -p build
 	@for p in double float; do \
 	  d=""; [ $$p = float ] && d="-DIJC_REAL_FLOAT"; \
+	  for t in $(MUT_DRIVERS); do n=$$(basename $$t .c); \
 	  $(CC) -std=c99 -Wall -Wextra -Werror -ffp-contract=off -g -O1 $$d \
 	    -fsanitize=address,undefined -fno-sanitize-recover=all -fno-omit-frame-pointer \
-	    -Icsrc tests/c/test_mutants.c $(CSRC) -lm -o build/test_mutants_$$p || exit 1; \
+	    -Icsrc $$t $(CSRC) -lm -o build/$${n}_$$p || exit 1; \
 	  ASAN_OPTIONS=detect_leaks=1:abort_on_error=1 UBSAN_OPTIONS=print_stacktrace=1 \
-	    ./build/test_mutants_$$p || exit 1; done
+	    ./build/$${n}_$$p || exit 1; done; done

@@ -8,7 +8,8 @@ Run by ``make mutate-c`` (mk/mutate.mk).  For every source file:
    (``-Werror -pedantic``): a mutant that does not compile is *invalid* (stillborn) and is not
    counted; a mutant whose object code is byte-identical to the original's in both precisions
    is *equivalent (TCE)* -- trivial compiler equivalence: no test can tell it apart;
-3. the C drivers (tests/c/test_core.c, test_vsa.c and test_mutants.c), linked against the
+3. the C drivers (every tests/c/test_*.c: test_core, test_vsa, test_relay, test_mutants and the
+   test_mutants_<block>.c files), linked against the
    mutant without sanitizers, double then float, each under a timeout: a failing, crashing or
    hanging driver kills the mutant (seconds per mutant);
 4. only a mutant the drivers did not kill reaches the Python oracle: the two cffi modules are
@@ -49,7 +50,9 @@ OPT = ["-O1"]  # the objects that are linked are also the ones compared for TCE
 SAN = ["-g", "-fsanitize=address,undefined", "-fno-sanitize-recover=all", "-fno-omit-frame-pointer"]
 SAN_ENV = dict(os.environ, ASAN_OPTIONS="detect_leaks=1:abort_on_error=1", UBSAN_OPTIONS="print_stacktrace=1")
 PRECISIONS = {"double": [], "float": ["-DIJC_REAL_FLOAT"]}
-DRIVERS = ("test_core", "test_vsa", "test_mutants")
+# every C driver: test_core, test_vsa, test_relay, test_mutants and the test_mutants_<block>.c
+# written for survivors (sorted: the fast mutant drivers first is not needed, each runs in ms)
+DRIVERS = tuple(sorted(os.path.basename(p)[:-2] for p in glob.glob(os.path.join(ROOT, "tests", "c", "test_*.c"))))
 # the fast pytest files that exercise each block through the cffi binding (second oracle)
 PYTESTS = {
     "ijc_sat.c": ["tests/test_saturation.py"],
@@ -59,8 +62,27 @@ PYTESTS = {
     "ijc_rls.c": ["tests/test_rls.py"],
     "ijc_adaptive.c": ["tests/test_adaptive.py"],
     "ijc_vsa.c": ["tests/test_vsa.py"],
+    "ijc_relay.c": ["tests/test_ident.py"],
+    "ijc_math.c": ["tests/test_vsa.py", "tests/test_adaptive.py"],
 }
-MUTANTS_PY = "tests/test_mutants_c.py"  # exact-value pytest cases written for survivors
+MUTANTS_PY = "tests/test_mutants_c.py"
+# the C drivers that exercise each block most directly run first (a mutant is usually killed by
+# them at once); then the mutant drivers, then the rest; test_core (the slowest) last
+C_FIRST = {
+    "ijc_relay.c": ["test_relay", "test_mutants_relay"],
+    "ijc_math.c": ["test_mutants_math", "test_vsa"],
+    "ijc_vsa.c": ["test_vsa", "test_mutants_vsa"],
+    "ijc_svf.c": ["test_mutants_svf"],
+    "ijc_rls.c": ["test_mutants_rls"],
+    "ijc_adaptive.c": ["test_mutants_adaptive"],
+    "ijc_servo.c": ["test_mutants_servo"],
+}
+
+
+def driver_order(drivers, src_name: str) -> list[str]:
+    first = [d for d in C_FIRST.get(src_name, []) if d in drivers]
+    rest = sorted((d for d in drivers if d not in first), key=lambda d: (d == "test_core", d))
+    return first + rest  # exact-value pytest cases written for survivors
 
 
 def sha(data: bytes) -> str:
@@ -173,8 +195,9 @@ class Baseline:
                    env=SAN_ENV if san else None, cpu_limit=timeout)
 
     def timeout(self, prec: str, driver: str, scale: float, san: bool = False) -> float:
-        """CPU seconds: scale x the unmutated driver's CPU time, at least 2 s."""
-        return max(2.0, scale * self.run_time[(prec, driver, san)])
+        """CPU seconds: scale x the unmutated driver's CPU time, at least 1 s (CPU time, so the
+        machine's load does not stretch it; the slowest driver takes 0.15 s unmutated)."""
+        return max(1.0, scale * self.run_time[(prec, driver, san)])
 
 
 # ----------------------------------------------------------------------------------------------
@@ -297,7 +320,7 @@ def test_mutant(job: dict) -> dict:
         with open(o, "rb") as fh:
             same[prec] = sha(fh.read()) == base.obj_hash[(prec, src_name)]
         if not same[prec]:
-            for d in base.drivers:
+            for d in driver_order(base.drivers, src_name):
                 exe = os.path.join(wdir, f"{d}_{prec}")
                 rc, _, out = base.link_run(prec, d, {src_name: o}, exe,
                                            timeout=base.timeout(prec, d, args.timeout_scale))
@@ -314,7 +337,7 @@ def test_mutant(job: dict) -> dict:
             res.update(status="invalid", killer=f"does not compile with sanitizers ({prec})")
             res["seconds"] = round(time.monotonic() - t0, 3)
             return res
-        for d in base.drivers:
+        for d in driver_order(base.drivers, src_name):
             exe = os.path.join(wdir, f"{d}_{prec}.san")
             rc, _, out = base.link_run(prec, d, {src_name: o}, exe, san=True,
                                        timeout=base.timeout(prec, d, args.timeout_scale, True))

@@ -1,0 +1,81 @@
+/*
+ * tests/c/test_mutants_math.c -- exact-value cases for csrc/ijc_math.c (ijc_exp, the libm-free
+ * e^x of the VSA growth factors and the adaptive loop's crude model), written because mutants of
+ * it survived the other drivers (`make mutate-c`, tools/mutation/).
+ *
+ * ijc_exp is internal (csrc/ijc_internal.h), so this driver includes the private header.
+ * Built and run by `make sanitize` (ASan + UBSan, double and float; mk/mutate.mk) and linked
+ * without sanitizers by tools/mutation/c_mutate.py as one of the oracles.
+ */
+#include <stdio.h>
+#include <math.h>
+#include <float.h>
+#include <stdlib.h>
+#include "ijc_internal.h"
+
+#include "check.h"
+
+#if IJC_REAL_IS_FLOAT
+#define PREC_NAME "float"
+/* Cody-Waite with a 9-term Taylor series: truncation < FLT_EPSILON/1000 (ijc_math.c), rounding
+ * of ~12 float operations: measured max 1 ulp against libm's double exp rounded to float over
+ * the arguments below; 2 ulp allowed */
+#define ULP_TOL 2.0
+#else
+#define PREC_NAME "double"
+#define ULP_TOL 2.0   /* 15 terms, truncation < DBL_EPSILON/1000; measured max 1 ulp */
+#endif
+
+/* |got - want| in units of the last place of want (want a normal real_t) */
+static double ulps(real_t got, double want)
+{
+    real_t w = (real_t)want;
+#if IJC_REAL_IS_FLOAT
+    real_t up = nextafterf(w, INFINITY);
+#else
+    real_t up = nextafter(w, INFINITY);
+#endif
+    return fabs((double)got - (double)w) / ((double)up - (double)w);
+}
+
+static void test_exp_accuracy(void)
+{
+    /* k = round(x / ln2) from -15 to 29: the low part of ln2 (IJC_LN2LO) enters k times, so a
+     * wrong low part shows up at |k| >> 1; x = 0.3 (k = 0) checks the series alone */
+    static const double xs[] = {0.3, -0.3, 1.0, -1.0, 2.5, 7.0, -7.5, 10.0, -10.0, 20.0, 0.693, 0.35};
+    size_t i;
+    for (i = 0; i < sizeof xs / sizeof xs[0]; ++i) {
+        real_t got = ijc_exp((real_t)xs[i]);
+        double u = ulps(got, exp(xs[i]));
+        if (getenv("IJC_SHOW_ULP")) printf("x %g: %.2f ulp\n", xs[i], u);
+        CHECK(u <= ULP_TOL, "ijc_exp(%g) = %.17g, libm %.17g: %.1f ulp", xs[i], (double)got, exp(xs[i]), u);
+    }
+    CHECK(ijc_exp(R(0.0)) == R(1.0), "e^0 = 1 exactly");
+}
+
+static void test_exp_non_finite(void)
+{
+    /* documented: a non-finite x is returned as is (-inf stays -inf, not e^-inf = 0) */
+    CHECK(ijc_exp((real_t)INFINITY) == (real_t)INFINITY, "e^inf");
+    CHECK(ijc_exp((real_t)-INFINITY) == (real_t)-INFINITY, "-inf returned as is");
+    CHECK(isnan(ijc_exp((real_t)NAN)), "NaN returned as is");
+}
+
+static void test_exp_clamp(void)
+{
+    /* |x| beyond IJC_EXP_XMAX is clamped before k = (int)(x / ln2): unclamped, 1e30 / ln2 does
+     * not fit an int.  Clamped, e^XMAX overflows to inf and e^-XMAX underflows to 0. */
+    CHECK(ijc_exp((real_t)1e30) == (real_t)INFINITY, "e^1e30 = inf: %g", (double)ijc_exp((real_t)1e30));
+    CHECK(ijc_exp((real_t)-1e30) == R(0.0), "e^-1e30 = 0: %g", (double)ijc_exp((real_t)-1e30));
+    CHECK(ijc_exp(IJC_REAL_MAX) == (real_t)INFINITY, "e^REAL_MAX = inf");
+    CHECK(ijc_exp(-IJC_REAL_MAX) == R(0.0), "e^-REAL_MAX = 0");
+}
+
+int main(void)
+{
+    test_exp_accuracy();
+    test_exp_non_finite();
+    test_exp_clamp();
+    printf("test_mutants_math (%s): %ld checks passed, %ld failed\n", PREC_NAME, n_pass, n_fail);
+    return n_fail ? 1 : 0;
+}
