@@ -51,6 +51,19 @@ static void test_exp_accuracy(void)
         CHECK(u <= ULP_TOL, "ijc_exp(%g) = %.17g, libm %.17g: %.1f ulp", xs[i], (double)got, exp(xs[i]), u);
     }
     CHECK(ijc_exp(R(0.0)) == R(1.0), "e^0 = 1 exactly");
+    {
+        /* just below overflow: e^x in (REAL_MAX/2, REAL_MAX), so one doubling too many (a loop
+         * bound off by one, undone by a halving elsewhere) overflows to inf */
+#if IJC_REAL_IS_FLOAT
+        const double xb = 88.5;   /* e^88.5 = 2.7e38, FLT_MAX = 3.4e38 */
+#else
+        const double xb = 709.5;  /* e^709.5 = 1.36e308, DBL_MAX = 1.8e308 */
+#endif
+        real_t got = ijc_exp((real_t)xb);
+        double u = ulps(got, exp(xb));
+        if (getenv("IJC_SHOW_ULP")) printf("x %g: %.2f ulp\n", xb, u);
+        CHECK(u <= ULP_TOL, "ijc_exp(%g) = %.17g, libm %.17g: %.1f ulp", xb, (double)got, exp(xb), u);
+    }
 }
 
 static void test_exp_non_finite(void)
