@@ -42,8 +42,8 @@ ijc_err_t ijc_relay_validate(const ijc_relay_cfg_t *cfg, real_t T)
 ijc_err_t ijc_relay_init(ijc_relay_t *r, const ijc_relay_cfg_t *cfg, real_t T)
 {
     ijc_err_t e;
-    if (!r || !cfg) return IJC_E_NULL;
-    e = ijc_relay_validate(cfg, T);
+    if (!r) return IJC_E_NULL;
+    e = ijc_relay_validate(cfg, T);   /* a NULL cfg too: IJC_E_NULL, r marked uninitialised */
     if (e != IJC_OK) {
         r->initialised = false;
         return e;

@@ -11,7 +11,7 @@
 #include <stdio.h>
 #include <math.h>
 #include <float.h>
-#include "ijc_rt.h"
+#include "ijc_internal.h"   /* IJC_SIG_MAX, the validation bound */
 
 #include "check.h"
 
@@ -54,7 +54,13 @@ static void test_relay_defaults_and_null(void)
     ijc_relay_cfg_default(NULL);   /* no crash */
     ijc_relay_reset(NULL);         /* no crash */
     CHECK(ijc_relay_init(NULL, &c, (real_t)0.01) == IJC_E_NULL, "init NULL block");
+    /* ijc_rt.h: "on an error r is marked uninitialised" -- a NULL cfg included (it was returned
+     * before marking: a surviving mutant showed the difference) */
+    c = base_cfg();
+    CHECK(ijc_relay_init(&r, &c, (real_t)0.125) == IJC_OK, "init");
     CHECK(ijc_relay_init(&r, NULL, (real_t)0.01) == IJC_E_NULL, "init NULL cfg");
+    CHECK(!r.initialised, "NULL cfg marks the block uninitialised");
+    CHECK(ijc_relay_step(&r, (real_t)0.5, NULL) == IJC_RELAY_FAULT, "and it faults");
 }
 
 /* every validation bound accepted at the limit and refused just past it */
@@ -72,6 +78,11 @@ static void test_relay_validation_bounds(void)
     CHECK(ijc_relay_validate(&c, T) == IJC_E_RELAY_LIMIT, "u_max = REAL_MAX (not < SIG_MAX)");
     c = base_cfg(); c.d = REAL_MAX_T; c.u_max = REAL_MAX_T;
     CHECK(ijc_relay_validate(&c, T) == IJC_E_RELAY_D, "d = REAL_MAX");
+    /* the signal bound IJC_SIG_MAX (REAL_MAX / 2^24) is exclusive for d and u_max */
+    c = base_cfg(); c.d = IJC_SIG_MAX; c.u_max = REAL_MAX_T;
+    CHECK(ijc_relay_validate(&c, T) == IJC_E_RELAY_D, "d = SIG_MAX refused as d");
+    c = base_cfg(); c.u_max = IJC_SIG_MAX;
+    CHECK(ijc_relay_validate(&c, T) == IJC_E_RELAY_LIMIT, "u_max = SIG_MAX refused");
     c = base_cfg(); c.d = (real_t)-1.0; CHECK(ijc_relay_validate(&c, T) == IJC_E_RELAY_D, "d < 0");
     c = base_cfg(); c.hyst = (real_t)0.0; CHECK(ijc_relay_validate(&c, T) == IJC_OK, "hyst 0 accepted");
     c = base_cfg(); c.hyst = (real_t)NAN; CHECK(ijc_relay_validate(&c, T) == IJC_E_RELAY_HYST, "hyst NaN");
@@ -188,32 +199,71 @@ static void test_relay_amplitude_tolerance_boundary(void)
 }
 
 /* skip_cycles: a cycle is judged only once cycles > skip + 1 (the first judged cycle needs a
- * predecessor that was not skipped).  Identical cycles, skip 1, n 3: cycles 1, 2 not judged,
- * 3, 4, 5 steady -> DONE exactly when cycle 5 closes, with cycles = 5; the n_cycles mean of
- * 3 cycles of 8 samples at T = 0.25 s is 2 s; amplitude 0.75. */
+ * predecessor that was not skipped).  Identical cycles (8 samples, amplitude 0.75), T 0.25 s:
+ * cycles 1 .. skip + 1 not judged, the next n steady -> DONE exactly when cycle skip + 1 + n
+ * closes; the mean of n periods of 8 samples is 2 s.  skip 3, n 2 also catches a test that
+ * judges the early cycles (cycle 2 and 3 would be steady and DONE come at cycle 3). */
 static void test_relay_skip_and_count(void)
 {
     static const double pre[] = {0.0, -0.5, 0.0};
     static const double cyc[] = {0.5, 0.75, 0.5, 0.0, -0.5, -0.75, -0.5, 0.0};
+    static const uint32_t cases[][2] = {{1u, 3u}, {3u, 2u}, {0u, 2u}};
+    size_t j;
+    for (j = 0; j < sizeof cases / sizeof cases[0]; ++j) {
+        const uint32_t skip = cases[j][0], n = cases[j][1], last = skip + 1u + n;
+        ijc_relay_cfg_t c = base_cfg();
+        ijc_relay_t r;
+        ijc_relay_out_t o;
+        uint32_t f, i;
+        c.skip_cycles = skip; c.n_cycles = n;
+        CHECK(ijc_relay_init(&r, &c, (real_t)0.25) == IJC_OK, "init");
+        feed(&r, pre, 3, &o);
+        feed(&r, cyc, 8, &o);
+        for (i = 1u; i < last; ++i) {
+            f = feed(&r, cyc, 8, &o);
+            CHECK(f == IJC_RELAY_RUNNING && o.cycles == i, "skip %u n %u: cycle %u closed, running (flags %u)",
+                  (unsigned)skip, (unsigned)n, (unsigned)i, (unsigned)f);
+            CHECK(r.steady == (i <= skip + 1u ? 0u : i - skip - 1u), "skip %u n %u: cycle %u steady %u",
+                  (unsigned)skip, (unsigned)n, (unsigned)i, (unsigned)r.steady);
+        }
+        f = feed(&r, cyc, 1, &o);
+        CHECK(f == IJC_RELAY_DONE && o.cycles == last, "skip %u n %u: DONE when cycle %u closes: flags %u cycles %u",
+              (unsigned)skip, (unsigned)n, (unsigned)last, (unsigned)f, (unsigned)o.cycles);
+        CHECK_EQ(o.period, 2.0, "n x 8 samples / n x 0.25 s");
+        CHECK_EQ(o.amplitude, 0.75, "amplitude");
+    }
+}
+
+/* a cycle that is not steady restarts the run of steady cycles and its sums.  skip 0, n 3,
+ * T 0.125: periods 8, 8 (steady: sums 8, 1), 7.5 (|0.5| > 7.5/16: restart), 8 (0.5 = 8/16:
+ * steady), 8, 8 -> DONE at cycle 6 with the mean of the last three: 24/3 x 0.125 = 1 s,
+ * amplitude 3/3 = 1 (sums not restarted would give 32/3 and 4/3). */
+static void test_relay_restart_sums(void)
+{
+    static const double pre[] = {0.0, -0.5, 0.0};
+    static const double c1[] = {1.0, 1.0, 0.5, 0.0, -0.5, -1.0, -0.5, 0.0};
+    static const double c2[] = {1.0, 0.5, 0.0, -0.5, -1.0, -0.5, -0.5};
+    static const double c3[] = {0.5, 1.0, 0.5, 0.0, -0.5, -1.0, -0.5, -0.5};
     ijc_relay_cfg_t c = base_cfg();
     ijc_relay_t r;
     ijc_relay_out_t o;
     uint32_t f;
-    int i;
-    c.skip_cycles = 1u; c.n_cycles = 3u;
-    CHECK(ijc_relay_init(&r, &c, (real_t)0.25) == IJC_OK, "init");
+    c.n_cycles = 3u;
+    CHECK(ijc_relay_init(&r, &c, (real_t)0.125) == IJC_OK, "init");
     feed(&r, pre, 3, &o);
-    feed(&r, cyc, 8, &o);
-    for (i = 1; i <= 4; ++i) {
-        f = feed(&r, cyc, 8, &o);
-        CHECK(f == IJC_RELAY_RUNNING && o.cycles == (uint32_t)i, "cycle %d closed, running", i);
-        CHECK(r.steady == (uint32_t)(i <= 2 ? 0 : i - 2), "cycle %d: steady %u", i, (unsigned)r.steady);
-    }
-    f = feed(&r, cyc, 1, &o);
-    CHECK(f == IJC_RELAY_DONE && o.cycles == 5u, "DONE when cycle 5 closes: flags %u cycles %u",
-          (unsigned)f, (unsigned)o.cycles);
-    CHECK_EQ(o.period, 2.0, "3 x 8 samples / 3 x 0.25 s");
-    CHECK_EQ(o.amplitude, 0.75, "amplitude");
+    feed(&r, c1, 8, &o);
+    feed(&r, c1, 8, &o);   /* closes cycle 1 (8) */
+    feed(&r, c2, 7, &o);   /* closes cycle 2 (8, steady) */
+    CHECK(r.steady == 1u && r.p_sum == (real_t)8.0 && r.a_sum == (real_t)1.0, "cycle 2 steady: steady %u",
+          (unsigned)r.steady);
+    feed(&r, c3, 8, &o);   /* closes cycle 3 (7.5) */
+    CHECK(r.steady == 0u && r.p_sum == (real_t)0.0 && r.a_sum == (real_t)0.0, "cycle 3 restarts the sums");
+    feed(&r, c3, 8, &o);   /* cycle 4 */
+    feed(&r, c3, 8, &o);   /* cycle 5 */
+    f = feed(&r, c3, 1, &o);  /* cycle 6 */
+    CHECK(f == IJC_RELAY_DONE && o.cycles == 6u, "DONE at cycle 6: flags %u cycles %u", (unsigned)f, (unsigned)o.cycles);
+    CHECK_EQ(o.period, 1.0, "mean of the last three periods x T");
+    CHECK_EQ(o.amplitude, 1.0, "mean of the last three amplitudes");
 }
 
 /* reset before init leaves the output at 0 (not at a stale bias); a reset after a run restores
@@ -232,6 +282,9 @@ static void test_relay_reset_and_null_out(void)
     r.cfg.bias = (real_t)3.0;
     ijc_relay_reset(&r);
     CHECK_EQ(r.out.u, 0.0, "uninitialised reset: u = 0");
+    o.u = (real_t)9.0; o.cycles = 7u;
+    CHECK(ijc_relay_step(&r, (real_t)0.5, &o) == IJC_RELAY_FAULT, "uninitialised step faults");
+    CHECK(o.u == (real_t)0.0 && o.cycles == 0u, "and writes u = 0 to out: u %g", (double)o.u);
     CHECK(ijc_relay_init(&r, &c, (real_t)0.125) == IJC_OK, "init");
     CHECK_EQ(r.out.u, 0.25, "init: u = bias");
     CHECK(ijc_relay_step(&r, (real_t)0.5, NULL) == 0u, "step with out NULL");
@@ -280,6 +333,7 @@ int main(void)
     test_relay_period_tolerance_boundary();
     test_relay_amplitude_tolerance_boundary();
     test_relay_skip_and_count();
+    test_relay_restart_sums();
     test_relay_reset_and_null_out();
     printf("test_mutants_relay (%s): %ld checks passed, %ld failed\n", PREC_NAME, n_pass, n_fail);
     return n_fail ? 1 : 0;
