@@ -10,6 +10,8 @@
 #   make -j2 mutate-c             workers (or MUTATE_JOBS=2); default 1
 #   MUTATE_SAMPLE=300             at most this many mutants per C file, fixed seed (0: all)
 #   MUTATE_FRESH=1                discard earlier results (default: resume; survivors re-run)
+#   MUTATE_FOCUS=ijc_rls.c=155-167+365-398   plus MUTATE_FOCUS_N (60) mutants from these lines
+#                                 (the sample weighted toward the step/update code)
 #   MUTATE_PYTEST=0               C drivers only (a first quick pass; the score counts only with
 #                                 the pytest stage, the default, which re-runs the survivors)
 #
@@ -22,6 +24,8 @@ MUTATE_FILES  ?=
 MUTATE_SAMPLE ?= 0
 MUTATE_FRESH  ?=
 MUTATE_PYTEST ?= 1
+MUTATE_FOCUS  ?=
+MUTATE_FOCUS_N ?= 60
 MUTATE_NICE   ?= 15
 MUTATE_JOBS   ?= $(or $(patsubst -j%,%,$(filter -j%,$(MAKEFLAGS))),1)
 MUT_STAMP     := $(VENV)/.mutation-tools
@@ -40,7 +44,8 @@ mutation-tools: $(MUT_STAMP)  ## (internal) install the [mutation] extra (univer
 mutate-c: $(MUT_STAMP)  ## mutation score of csrc/*.c (universalmutator; long): out/mutation/c/, tests/README.md
 	PATH="$(abspath $(VENV))/bin:$$PATH" nice -n $(MUTATE_NICE) $(PY) tools/mutation/c_mutate.py \
 	  --files "$(MUTATE_FILES)" -j $(MUTATE_JOBS) --sample $(MUTATE_SAMPLE) --out $(MUT_OUT)/c \
-	  $(if $(MUTATE_FRESH),--fresh) $(if $(filter 0,$(MUTATE_PYTEST)),--no-pytest)
+	  $(if $(MUTATE_FRESH),--fresh) $(if $(filter 0,$(MUTATE_PYTEST)),--no-pytest) \
+	  $(if $(MUTATE_FOCUS),--focus "$(MUTATE_FOCUS)" --focus-n $(MUTATE_FOCUS_N))
 	$(PY) tools/mutation/readme.py
 
 mutate-py: $(MUT_STAMP)  ## mutation score of the claim-holding Python modules (mutmut; long): out/mutation/py/, tests/README.md

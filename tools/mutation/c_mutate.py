@@ -474,6 +474,18 @@ def sample_size(spec: str, f: str) -> int:
     return 0
 
 
+def focus_ranges(spec: str, f: str) -> list[tuple[int, int]]:
+    """file=A-B+C-D,... -> [(A, B), (C, D)] for file f (inclusive line ranges)."""
+    out = []
+    for part in spec.split(","):
+        name, _, rs = part.strip().partition("=")
+        if name and os.path.basename(name.strip()) == f:
+            for r in rs.split("+"):
+                a, _, b = r.partition("-")
+                out.append((int(a), int(b or a)))
+    return out
+
+
 def main(argv=None) -> int:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--files", default="", help="space-separated csrc/*.c (default: all)")
@@ -487,6 +499,10 @@ def main(argv=None) -> int:
     ap.add_argument("--sample", default="0",
                     help="test only N mutants per file, drawn with a fixed seed (0: all); "
                          "N or file=N,file=N,... (files not named: all)")
+    ap.add_argument("--focus", default="",
+                    help="file=A-B+C-D,...: an extra sample of --focus-n mutants drawn (same seed scheme) "
+                         "only from these line ranges, on top of --sample (e.g. the U-D update)")
+    ap.add_argument("--focus-n", type=int, default=60)
     ap.add_argument("--fresh", action="store_true", help="discard earlier results of these files")
     ap.add_argument("--report-only", action="store_true")
     args = ap.parse_args(argv)
@@ -519,7 +535,14 @@ def main(argv=None) -> int:
         n = sample_size(args.sample, f)
         if n and len(js) > n:
             import random
-            js = sorted(random.Random(f).sample(js, n), key=lambda j: j["id"])
+            pool = js
+            js = random.Random(f).sample(pool, n)
+            rng = focus_ranges(args.focus, f)
+            if rng:   # weight the sample toward the step/update code: more mutants from these lines
+                chosen = {j["id"] for j in js}
+                inside = [j for j in pool if any(a <= j["line"] <= b for a, b in rng) and j["id"] not in chosen]
+                js += random.Random(f + ":focus").sample(inside, min(args.focus_n, len(inside)))
+            js = sorted(js, key=lambda j: j["id"])
         for j in js:
             old = results.get((f, j["id"]))
             # a survivor listed as equivalent is not run again (it can only survive)
