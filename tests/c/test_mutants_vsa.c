@@ -100,6 +100,11 @@ static void test_vsa_uninitialised_and_null_batch(void)
         CHECK(ijc_vsa_merge(&v, (real_t)0.0, (real_t)0.1, &x, NULL) == IJC_E_NULL, "merge p NULL");
         CHECK(ijc_vsa_load_torque(NULL, (real_t)0.0, (real_t)0.1, &x) == IJC_E_NULL, "load_torque v NULL");
         CHECK(ijc_vsa_load_torque(&v, (real_t)0.0, (real_t)0.1, NULL) == IJC_E_NULL, "load_torque tau NULL");
+        /* a preset below 0 is refused by every query, however close to 0 */
+        CHECK(ijc_vsa_load_torque(&v, (real_t)0.0, (real_t)-0.5, &x) == (ijc_err_t)IJC_E_VSA_PRESET, "load_torque p < 0");
+        CHECK(ijc_vsa_stiffness(&v, (real_t)-0.5, &x) == (ijc_err_t)IJC_E_VSA_PRESET, "stiffness p < 0");
+        CHECK(ijc_vsa_split(&v, (real_t)0.0, (real_t)-0.5, &x, &y) == (ijc_err_t)IJC_E_VSA_PRESET, "split p < 0");
+        CHECK(ijc_vsa_load_torque(&v, (real_t)0.0, (real_t)0.9, &x) == (ijc_err_t)IJC_E_VSA_PRESET, "load_torque p > preset_max");
     }
 }
 

@@ -570,6 +570,7 @@ def main(argv=None) -> int:
                 cf.ProcessPoolExecutor(args.jobs, initializer=_init_worker, initargs=(base, args)) as ex:
             for r in ex.map(test_mutant, jobs, chunksize=4):
                 r["commit"] = commit
+                r["oracle"] = "c+pytest" if args.pytest else "c"
                 results[(r["file"], r["id"])] = r
                 log.write(json.dumps(r) + "\n")
                 log.flush()
@@ -589,6 +590,10 @@ def main(argv=None) -> int:
     commits = sorted({r.get("commit", commit) for r in results.values()})
     summ = summarize(list(results.values()), done_files, args.out, " ".join(c[:12] for c in commits),
                      time.monotonic() - t0)
+    # which oracle decided the survivors: the pytest stage only runs for what the C drivers leave
+    # alive, so a C-only verdict of "survived" is an upper bound of the survivors
+    summ["survivor_oracle"] = sorted({r.get("oracle", "c+pytest") for r in results.values()
+                                      if r["status"] == "survived"}) or ["none survived"]
     prev = os.path.join(args.out, "summary.prev.json")
     ran = bool(jobs) and not args.report_only
     if not ran and os.path.exists(prev):   # nothing ran: keep when and how long the last real run took

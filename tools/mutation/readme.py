@@ -24,7 +24,9 @@ def table(summ: dict, kind: str) -> str:
     lines = [f"<!-- part:{kind} -->",
              f"**{'C core, `make mutate-c`' if kind == 'c' else 'Python, `make mutate-py`'}** "
              f"({tool}; measured {summ['date']}, code of commit(s) `{' '.join(c[:12] for c in summ['commit'].split())}`, "
-             f"{summ['wall_seconds']:.0f} s wall for the last run, load {' '.join(summ['load'])}):",
+             f"{summ['wall_seconds']:.0f} s wall for the last run, load {' '.join(summ['load'])}"
+             + (f"; survivors decided by: {', '.join(summ['survivor_oracle'])}" if "survivor_oracle" in summ else "")
+             + "):",
              "",
              "| File | Killed | Non-equivalent | Score | Equivalent (auto + listed) | Survived | Invalid |",
              "|---|---|---|---|---|---|---|"]
