@@ -19,11 +19,11 @@
 #define PREC_NAME "float"
 /* Cody-Waite with a 9-term Taylor series: truncation < FLT_EPSILON/1000 (ijc_math.c), rounding
  * of ~12 float operations: measured max 1 ulp against libm's double exp rounded to float over
- * the arguments below; 2 ulp allowed */
-#define ULP_TOL 2.0
+ * the arguments below; 1 ulp allowed */
+#define ULP_TOL 1.0
 #else
 #define PREC_NAME "double"
-#define ULP_TOL 2.0   /* 15 terms, truncation < DBL_EPSILON/1000; measured max 1 ulp */
+#define ULP_TOL 1.0   /* 15 terms, truncation < DBL_EPSILON/1000; measured max 1 ulp over the arguments below */
 #endif
 
 /* |got - want| in units of the last place of want (want a normal real_t) */
@@ -42,7 +42,8 @@ static void test_exp_accuracy(void)
 {
     /* k = round(x / ln2) from -15 to 29: the low part of ln2 (IJC_LN2LO) enters k times, so a
      * wrong low part shows up at |k| >> 1; x = 0.3 (k = 0) checks the series alone */
-    static const double xs[] = {0.3, -0.3, 1.0, -1.0, 2.5, 7.0, -7.5, 10.0, -10.0, 20.0, 0.693, 0.35};
+    static const double xs[] = {0.3, -0.3, 1.0, -1.0, 2.5, 7.0, -7.5, 10.0, -10.0, 20.0, 0.693, 0.35,
+                                0.5, 0.9, -0.9, 0.99, -0.99, 1.38, -1.38, 0.1, -0.1};
     size_t i;
     for (i = 0; i < sizeof xs / sizeof xs[0]; ++i) {
         real_t got = ijc_exp((real_t)xs[i]);
