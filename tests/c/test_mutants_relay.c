@@ -168,6 +168,27 @@ static void test_relay_period_tolerance_boundary(void)
     CHECK(f == IJC_RELAY_DONE && o.u == (real_t)0.25 && o.period == (real_t)1.0, "held after DONE");
 }
 
+/* the crossing fraction is (hyst - e_prev) / (e - e_prev), with de != 1: from 0 to 2.0 over
+ * hyst 0.25 it is 0.125 (crossing at k - 1 + 0.125), from -0.5 to 1.5 it is 0.75 / 2 = 0.375;
+ * the cycle between them (L 7 samples) lasts 7 + (0.375 - 1) - (0.125 - 1) = 7.25 samples */
+static void test_relay_crossing_fraction(void)
+{
+    static const double pre[] = {0.0, -0.5, 0.0};
+    static const double cyc[] = {2.0, 1.0, 0.5, 0.0, -0.5, -1.0, -0.5};
+    ijc_relay_cfg_t c = base_cfg();
+    ijc_relay_t r;
+    ijc_relay_out_t o;
+    CHECK(ijc_relay_init(&r, &c, (real_t)0.125) == IJC_OK, "init");
+    feed(&r, pre, 3, &o);
+    feed(&r, cyc, 1, &o);
+    CHECK_EQ(r.frac_up, -0.875, "0 -> 2.0 crosses 0.25 at 1/8 of the sample");
+    feed(&r, cyc + 1, 6, &o);
+    ijc_relay_step(&r, (real_t)1.5, &o);
+    CHECK_EQ(r.frac_up, -0.625, "-0.5 -> 1.5 crosses 0.25 at 3/8");
+    CHECK_EQ(r.p_prev, 7.25, "period of the cycle [samples]");
+    CHECK_EQ(r.a_prev, 1.5, "amplitude (2 - -1) / 2");
+}
+
 /* the same at the amplitude boundary: |A - A_prev| <= tol A.  Every crossing 0 -> 0.5 (frac
  * -0.5, period 8 each); amplitudes 1, 0.9375 (|d| = 1/16 > 0.9375/16), 1 (1/16 = 1/16 x 1:
  * steady), 1 (steady: DONE, amplitude (1 + 1)/2). */
@@ -331,6 +352,7 @@ int main(void)
     test_relay_defaults_and_null();
     test_relay_validation_bounds();
     test_relay_period_tolerance_boundary();
+    test_relay_crossing_fraction();
     test_relay_amplitude_tolerance_boundary();
     test_relay_skip_and_count();
     test_relay_restart_sums();
