@@ -12,6 +12,7 @@
 #   MUTATE_FRESH=1                discard earlier results (default: resume; survivors re-run)
 #   MUTATE_FOCUS=ijc_rls.c=155-167+365-398   plus MUTATE_FOCUS_N (60) mutants from these lines
 #                                 (the sample weighted toward the step/update code)
+#   MUTATE_REPORT_ONLY=1          no run: rewrite the summary and the table from the results kept
 #   MUTATE_PYTEST=0               C drivers only (a first quick pass; the score counts only with
 #                                 the pytest stage, the default, which re-runs the survivors)
 #
@@ -25,6 +26,7 @@ MUTATE_SAMPLE ?= 0
 MUTATE_FRESH  ?=
 MUTATE_PYTEST ?= 1
 MUTATE_FOCUS  ?=
+MUTATE_REPORT_ONLY ?=
 MUTATE_FOCUS_N ?= 60
 MUTATE_NICE   ?= 15
 MUTATE_JOBS   ?= $(or $(patsubst -j%,%,$(filter -j%,$(MAKEFLAGS))),1)
@@ -45,7 +47,8 @@ mutate-c: $(MUT_STAMP)  ## mutation score of csrc/*.c (universalmutator; long): 
 	PATH="$(abspath $(VENV))/bin:$$PATH" nice -n $(MUTATE_NICE) $(PY) tools/mutation/c_mutate.py \
 	  --files "$(MUTATE_FILES)" -j $(MUTATE_JOBS) --sample $(MUTATE_SAMPLE) --out $(MUT_OUT)/c \
 	  $(if $(MUTATE_FRESH),--fresh) $(if $(filter 0,$(MUTATE_PYTEST)),--no-pytest) \
-	  $(if $(MUTATE_FOCUS),--focus "$(MUTATE_FOCUS)" --focus-n $(MUTATE_FOCUS_N))
+	  $(if $(MUTATE_FOCUS),--focus "$(MUTATE_FOCUS)" --focus-n $(MUTATE_FOCUS_N)) \
+	  $(if $(MUTATE_REPORT_ONLY),--report-only)
 	$(PY) tools/mutation/readme.py
 
 mutate-py: $(MUT_STAMP)  ## mutation score of the claim-holding Python modules (mutmut; long): out/mutation/py/, tests/README.md
