@@ -592,7 +592,7 @@ def main(argv=None) -> int:
                      time.monotonic() - t0)
     # which oracle decided the survivors: the pytest stage only runs for what the C drivers leave
     # alive, so a C-only verdict of "survived" is an upper bound of the survivors
-    summ["survivor_oracle"] = sorted({r.get("oracle", "c+pytest") for r in results.values()
+    summ["survivor_oracle"] = sorted({r.get("oracle", "not recorded") for r in results.values()
                                       if r["status"] == "survived"}) or ["none survived"]
     prev = os.path.join(args.out, "summary.prev.json")
     ran = bool(jobs) and not args.report_only
