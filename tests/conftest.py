@@ -45,7 +45,8 @@ ROOT = Path(__file__).resolve().parents[1]
 #: they run one after the other on one worker (``tests/test_xdist_groups.py`` checks the list)
 BUILD_TREE = frozenset({"test_pil.py", "test_pil_vsa.py", "test_pil_relay.py", "test_pil_thesis.py",
                         "test_porting_doc.py", "test_export_c.py", "test_gain_schedule.py",
-                        "test_installed_wheel.py", "test_cli_ux.py", "test_toolchain_size.py"})
+                        "test_installed_wheel.py", "test_cli_ux.py", "test_toolchain_size.py",
+                        "test_mutants_py_sweep.py"})   # names the pil target (refused, not run): kept safe
 TIMES = os.environ.get("IJC_RT_TEST_TIMES", "")
 
 
