@@ -593,8 +593,7 @@ typedef struct {
     bool     primed;          /**< phi(k-1) is valid */
 } ijc_adapt_state_t;
 
-/** @brief Instance of the adaptive velocity loop: configuration, coefficients precomputed at init and state, all caller-owned (no allocation). */
-/** The parts of ijc_adapt_cfg_t the adaptive loop reads after init (the
+/** @brief The parts of ijc_adapt_cfg_t the adaptive loop reads after init (the
  * estimator's own config is kept once, in ijc_rls_t.cfg; the drive constants
  * only enter the crude model a1, b0 and theta0). */
 typedef struct {
@@ -608,6 +607,7 @@ typedef struct {
     uint32_t       learn_seed; /**< LFSR seed (0 is replaced by 0xACE1) */
 } ijc_adapt_kept_t;
 
+/** @brief Instance of the adaptive velocity loop: configuration, coefficients precomputed at init and state, all caller-owned (no allocation). */
 typedef struct {
     ijc_adapt_kept_t  cfg;         /**< the configuration fields kept after init */
     uint32_t          np;          /**< number of parameters */
