@@ -2,23 +2,6 @@
  * feedforward, fault latching, batch step. */
 #include "ijc_internal.h"
 
-static bool scheme_known(ijc_scheme_t sc)
-{
-    return sc == IJC_SCHEME_1 || sc == IJC_SCHEME_2 || sc == IJC_SCHEME_3 ||
-           sc == IJC_REG_PI || sc == IJC_REG_PID || sc == IJC_REG_PIDD2 ||
-           sc == IJC_SCHEME_ADAPTIVE;
-}
-static bool uses_vel_loop(ijc_scheme_t sc)   /* k_tv, K_V used */
-{
-    return sc == IJC_SCHEME_2 || sc == IJC_SCHEME_3 || sc == IJC_REG_PID || sc == IJC_REG_PIDD2;
-}
-static bool uses_acc_loop(ijc_scheme_t sc)   /* k_ta, K_A used */
-{
-    return sc == IJC_SCHEME_3 || sc == IJC_REG_PIDD2;
-}
-static bool is_pi_pos(ijc_scheme_t sc) { return sc == IJC_SCHEME_1 || sc == IJC_REG_PI; }
-static bool is_pi_vel(ijc_scheme_t sc) { return sc == IJC_SCHEME_2 || sc == IJC_REG_PID; }
-
 void ijc_servo_attach_adaptive(ijc_servo_t *s, ijc_adapt_t *ad)
 {
     if (s) s->ad = ad;
@@ -212,22 +195,43 @@ IJC_COLD static ijc_err_t benign_bounds(const ijc_servo_cfg_t *c, const servo_co
     return IJC_OK;
 }
 
+/* The gain range checks of ijc_servo_validate as one table, in the order they
+ * are reported: the field, the schemes that read it (a mask of 1 << scheme),
+ * whether 0 is allowed (finite and >= 0) or not (finite and > 0), the error. */
+#define SM(sc) (1ul << (unsigned)(sc))
+#define SM_ALL (SM(IJC_SCHEME_1) | SM(IJC_SCHEME_2) | SM(IJC_SCHEME_3) | SM(IJC_REG_PI) | \
+                SM(IJC_REG_PID) | SM(IJC_REG_PIDD2) | SM(IJC_SCHEME_ADAPTIVE))
+#define SM_VEL (SM(IJC_SCHEME_2) | SM(IJC_SCHEME_3) | SM(IJC_REG_PID) | SM(IJC_REG_PIDD2))
+#define SM_ACC (SM(IJC_SCHEME_3) | SM(IJC_REG_PIDD2))
+#define SM_PIPOS (SM(IJC_SCHEME_1) | SM(IJC_REG_PI))
+#define SM_PIVEL (SM(IJC_SCHEME_2) | SM(IJC_REG_PID))
+typedef struct { uint32_t schemes; uint8_t off, nonneg, err; } gain_check_t;
+#define GC(f, sm, nn, e) { sm, (uint8_t)offsetof(ijc_servo_cfg_t, f), nn, (uint8_t)(e) }
+static const gain_check_t GAIN_CHECKS[] = {
+    GC(k_tp, SM_ALL, 0, IJC_E_K_TP), GC(k_tv, SM_VEL, 0, IJC_E_K_TV),
+    GC(k_ta, SM_ACC, 0, IJC_E_K_TA), GC(K_P, SM_ALL, 0, IJC_E_K_P),
+    GC(T_P, SM_PIPOS, 0, IJC_E_T_P), GC(K_V, SM_VEL, 0, IJC_E_K_V),
+    GC(T_V, SM_PIVEL, 1, IJC_E_T_V), GC(K_A, SM_ACC, 0, IJC_E_K_A),
+    GC(T_A, SM_ACC, 1, IJC_E_T_A),
+};
+/* every offset and error fits its byte */
+typedef char ijc_check_gain_off[(offsetof(ijc_servo_cfg_t, T_A) < 256 && IJC_E_T_A < 256) ? 1 : -1];
+
 IJC_COLD ijc_err_t ijc_servo_validate(const ijc_servo_cfg_t *c)
 {
     ijc_err_t e;
     ijc_svf_cfg_t svf;
+    size_t i;
     if (!c) return IJC_E_NULL;
     if (!ijc_period_ok(c->T)) return IJC_E_T;
-    if (!scheme_known(c->scheme)) return IJC_E_SCHEME;
-    if (!ijc_pos_finite(c->k_tp)) return IJC_E_K_TP;
-    if (uses_vel_loop(c->scheme) && !ijc_pos_finite(c->k_tv)) return IJC_E_K_TV;
-    if (uses_acc_loop(c->scheme) && !ijc_pos_finite(c->k_ta)) return IJC_E_K_TA;
-    if (!ijc_pos_finite(c->K_P)) return IJC_E_K_P;
-    if (is_pi_pos(c->scheme) && !ijc_pos_finite(c->T_P)) return IJC_E_T_P;
-    if (uses_vel_loop(c->scheme) && !ijc_pos_finite(c->K_V)) return IJC_E_K_V;
-    if (is_pi_vel(c->scheme) && !ijc_nonneg_finite(c->T_V)) return IJC_E_T_V;
-    if (uses_acc_loop(c->scheme) && !ijc_pos_finite(c->K_A)) return IJC_E_K_A;
-    if (uses_acc_loop(c->scheme) && !ijc_nonneg_finite(c->T_A)) return IJC_E_T_A;
+    if (!((unsigned)c->scheme < 32u && (SM_ALL & SM(c->scheme)))) return IJC_E_SCHEME;
+    for (i = 0; i < sizeof GAIN_CHECKS / sizeof GAIN_CHECKS[0]; ++i) {
+        const gain_check_t *g = &GAIN_CHECKS[i];
+        real_t x = *(const real_t *)(const void *)((const char *)c + g->off);
+        if ((g->schemes & SM(c->scheme)) &&
+            !(ijc_finite(x) && (x > R(0.0) || (g->nonneg && x == R(0.0)))))
+            return (ijc_err_t)g->err;
+    }
     if (c->disc != IJC_DISC_TUSTIN && c->disc != IJC_DISC_BACKWARD_EULER) return IJC_E_PI_DISC;
     if (c->aw != IJC_AW_CLAMP && c->aw != IJC_AW_BACKCALC && c->aw != IJC_AW_NONE)
         return IJC_E_PI_AW;
@@ -247,7 +251,7 @@ IJC_COLD ijc_err_t ijc_servo_validate(const ijc_servo_cfg_t *c)
     if (c->ff_mode != IJC_FF_NONE && c->ff_mode != IJC_FF_DECENTRALIZED) return IJC_E_FF_MODE;
     if (c->ff_mode == IJC_FF_DECENTRALIZED) {
         if (!ijc_pos_finite(c->ff_k_m)) return IJC_E_FF_KM;
-        if (is_pi_pos(c->scheme) && !ijc_nonneg_finite(c->ff_T_m)) return IJC_E_FF_TM;
+        if ((SM_PIPOS & SM(c->scheme)) && !ijc_nonneg_finite(c->ff_T_m)) return IJC_E_FF_TM;
     }
     if (c->safe_mode != IJC_SAFE_ZERO && c->safe_mode != IJC_SAFE_HOLD &&
         c->safe_mode != IJC_SAFE_VALUE)
