@@ -51,8 +51,7 @@ typedef struct {
 IJC_COLD static ijc_err_t derive(const ijc_servo_cfg_t *c, servo_coeffs_t *k)
 {
     bool ff = (c->ff_mode == IJC_FF_DECENTRALIZED);
-    const real_t *v[11];
-    int i;
+    real_t z;
     k->pg_e = k->pg_de = k->pg_dde = R(0.0);
     k->ff_p = k->ff_v = k->ff_a = k->ff_uv = k->ff_ua = R(0.0);
     k->sp_d = ff ? R(1.0) : R(0.0);
@@ -89,14 +88,14 @@ IJC_COLD static ijc_err_t derive(const ijc_servo_cfg_t *c, servo_coeffs_t *k)
         if (ff) { k->ff_uv = R(1.0) / c->ff_k_m; k->ff_ua = c->T_A / c->ff_k_m; }
         break;
     }
-    v[0] = &k->pg_e; v[1] = &k->pg_de; v[2] = &k->pg_dde; v[3] = &k->ff_p; v[4] = &k->ff_v;
-    v[5] = &k->ff_a; v[6] = &k->ff_uv; v[7] = &k->ff_ua; v[8] = &k->K; v[9] = &k->Ti; v[10] = &k->sp_d;
-    for (i = 0; i < 11; ++i)
-        if (!ijc_finite(*v[i])) return IJC_E_COEFF;
-    /* the integrator's own products: K Ti (proportional) and K T (integral) */
-    if (!ijc_finite(k->K * k->Ti) || !ijc_finite(k->K * c->T)) return IJC_E_COEFF;
-    /* position-loop gains the nested schemes multiply at run time */
-    if (!ijc_finite(c->K_P * c->k_tp) || !ijc_finite(c->K_V * c->K_P * c->k_tp)) return IJC_E_COEFF;
+    /* every coefficient finite, and the integrator's own products K Ti
+     * (proportional) and K T (integral), and the position-loop gains the nested
+     * schemes multiply at run time: 0 * a * b * ... is 0 iff every factor is
+     * finite (0 * inf and NaN give NaN) */
+    z = R(0.0) * k->pg_e * k->pg_de * k->pg_dde * k->ff_p * k->ff_v * k->ff_a * k->ff_uv *
+        k->ff_ua * k->K * k->Ti * k->sp_d * (k->K * k->Ti) * (k->K * c->T) * (c->K_P * c->k_tp) *
+        (c->K_V * c->K_P * c->k_tp);
+    if (!(z == R(0.0))) return IJC_E_COEFF;
     return IJC_OK;
 }
 
