@@ -733,13 +733,19 @@ uint32_t ijc_servo_step(ijc_servo_t *s, const ijc_servo_in_t *in, ijc_servo_out_
 }
 
 /* the parts of two servos' coefficients that a gain change must leave alone */
-static bool lim_same(const ijc_lim_t *a, const ijc_lim_t *b)
+IJC_COLD_PATH static bool lim_same(const ijc_lim_t *a, const ijc_lim_t *b)
 {
     return a->lo == b->lo && a->hi == b->hi && a->dmax == b->dmax;
 }
+IJC_COLD_PATH static bool reals_same(const real_t *a, const real_t *b, int n)
+{
+    int i;
+    for (i = 0; i < n; ++i) if (a[i] != b[i]) return false;
+    return true;
+}
 IJC_COLD static bool same_structure(const ijc_servo_t *a, const ijc_servo_t *b)
 {
-    int i, j;
+    int i;
     const ijc_servo_params_t *p = &a->p, *q = &b->p;
     if (p->scheme != q->scheme || p->vel_source != q->vel_source || p->svf_input != q->svf_input ||
         p->safe_mode != q->safe_mode || p->law != q->law || p->pflags != q->pflags ||
@@ -748,14 +754,9 @@ IJC_COLD static bool same_structure(const ijc_servo_t *a, const ijc_servo_t *b)
         return false;
     if (!lim_same(&a->sat_u, &b->sat_u) || !lim_same(&a->sat_v, &b->sat_v) || !lim_same(&a->sat_a, &b->sat_a))
         return false;
-    for (i = 0; i < 2; ++i) {
-        if (a->Bd[i] != b->Bd[i]) return false;
-        for (j = 0; j < 2; ++j) if (a->Ad[i][j] != b->Ad[i][j]) return false;
-    }
-    for (i = 0; i < 3; ++i) {
-        if (a->Dd[i] != b->Dd[i]) return false;
-        for (j = 0; j < 2; ++j) if (a->Cd[i][j] != b->Cd[i][j]) return false;
-    }
+    if (!reals_same(a->Bd, b->Bd, 2) || !reals_same(a->Dd, b->Dd, 3)) return false;
+    for (i = 0; i < 2; ++i) if (!reals_same(a->Ad[i], b->Ad[i], 2)) return false;
+    for (i = 0; i < 3; ++i) if (!reals_same(a->Cd[i], b->Cd[i], 2)) return false;
     return true;
 }
 
