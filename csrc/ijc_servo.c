@@ -197,7 +197,7 @@ IJC_COLD static ijc_err_t benign_bounds(const ijc_servo_cfg_t *c, const servo_co
 /* The gain range checks of ijc_servo_validate as one table, in the order they
  * are reported: the field, the schemes that read it (a mask of 1 << scheme),
  * whether 0 is allowed (finite and >= 0) or not (finite and > 0), the error. */
-#define SM(sc) (1ul << (unsigned)(sc))
+#define SM(sc) ((uint32_t)1u << (unsigned)(sc))   /* scheme < 32: checked first */
 #define SM_ALL (SM(IJC_SCHEME_1) | SM(IJC_SCHEME_2) | SM(IJC_SCHEME_3) | SM(IJC_REG_PI) | \
                 SM(IJC_REG_PID) | SM(IJC_REG_PIDD2) | SM(IJC_SCHEME_ADAPTIVE))
 #define SM_VEL (SM(IJC_SCHEME_2) | SM(IJC_SCHEME_3) | SM(IJC_REG_PID) | SM(IJC_REG_PIDD2))

@@ -486,6 +486,12 @@ static void test_servo_validation(void)
     SV_BAD(c.T = (real_t)NAN, IJC_E_T, "T NaN");
     SV_BAD(c.scheme = (ijc_scheme_t)4, IJC_E_SCHEME, "scheme=4");
     SV_BAD(c.scheme = (ijc_scheme_t)0, IJC_E_SCHEME, "scheme=0");
+    /* the validator's scheme mask has 32 bits: a shift by 33, 52 (= 1, 20 + 32: the bits of
+     * scheme 1 and the adaptive scheme on a target that wraps the count) or 255 without the
+     * scheme < 32 guard would be undefined (UBSan fails `make sanitize`) */
+    SV_BAD(c.scheme = (ijc_scheme_t)33, IJC_E_SCHEME, "scheme=33");
+    SV_BAD(c.scheme = (ijc_scheme_t)52, IJC_E_SCHEME, "scheme=52");
+    SV_BAD(c.scheme = (ijc_scheme_t)255, IJC_E_SCHEME, "scheme=255");
     SV_BAD(c.k_tp = 0, IJC_E_K_TP, "k_tp=0");
     SV_BAD(c.k_tv = 0, IJC_E_K_TV, "k_tv=0 scheme2");
     SV_BAD((c.scheme = IJC_REG_PID, c.k_tv = (real_t)NAN), IJC_E_K_TV, "k_tv NaN pid");
