@@ -2,6 +2,25 @@
  * feedforward, fault latching, batch step. */
 #include "ijc_internal.h"
 
+/* The fault paths are out of line and compiled for size (IJC_COLD_PATH): a
+ * fault happens once per run, and keeping them out of ijc_servo_step leaves
+ * the hot step short (-Os with GCC; other compilers: ordinary functions).
+ * IJC_UNLIKELY marks the rare branch so the common path is laid out straight. */
+#if defined(__GNUC__) && !defined(__clang__)
+#define IJC_COLD_PATH __attribute__((cold, noinline, optimize("Os")))
+#elif defined(__GNUC__)
+#define IJC_COLD_PATH __attribute__((cold, noinline))
+#else
+#define IJC_COLD_PATH
+#endif
+#if defined(__GNUC__)
+#define IJC_NOINLINE __attribute__((noinline))
+#define IJC_UNLIKELY(c) __builtin_expect(!!(c), 0)
+#else
+#define IJC_NOINLINE
+#define IJC_UNLIKELY(c) (c)
+#endif
+
 void ijc_servo_attach_adaptive(ijc_servo_t *s, ijc_adapt_t *ad)
 {
     if (s) s->ad = ad;
@@ -376,7 +395,7 @@ IJC_COLD ijc_err_t ijc_servo_init(ijc_servo_t *s, const ijc_servo_cfg_t *c)
 }
 
 /* (a disabled limiter's +-REAL_MAX clamp leaves every finite y0 as it is) */
-static real_t lim_reset(const ijc_lim_t *l, real_t y0)
+IJC_COLD_PATH static real_t lim_reset(const ijc_lim_t *l, real_t y0)
 {
     return ijc_clamp(y0, l->lo, l->hi);
 }
@@ -403,25 +422,6 @@ IJC_COLD void ijc_servo_reset(ijc_servo_t *s, real_t pos0)
     s->st.fault = 0u;
     if (s->p.scheme == IJC_SCHEME_ADAPTIVE && s->ad) ijc_adapt_reset(s->ad);
 }
-
-/* The fault paths are out of line and compiled for size (IJC_COLD_PATH): a
- * fault happens once per run, and keeping them out of ijc_servo_step leaves
- * the hot step short (-Os with GCC; other compilers: ordinary functions).
- * IJC_UNLIKELY marks the rare branch so the common path is laid out straight. */
-#if defined(__GNUC__) && !defined(__clang__)
-#define IJC_COLD_PATH __attribute__((cold, noinline, optimize("Os")))
-#elif defined(__GNUC__)
-#define IJC_COLD_PATH __attribute__((cold, noinline))
-#else
-#define IJC_COLD_PATH
-#endif
-#if defined(__GNUC__)
-#define IJC_NOINLINE __attribute__((noinline))
-#define IJC_UNLIKELY(c) __builtin_expect(!!(c), 0)
-#else
-#define IJC_NOINLINE
-#define IJC_UNLIKELY(c) (c)
-#endif
 
 /* a faulted / discarded sample: latch the fault bits, then write the safe
  * output and the outputs of the sample once; returns the status word */
