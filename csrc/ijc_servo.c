@@ -2,22 +2,24 @@
  * feedforward, fault latching, batch step. */
 #include "ijc_internal.h"
 
-static bool scheme_known(ijc_scheme_t sc)
-{
-    return sc == IJC_SCHEME_1 || sc == IJC_SCHEME_2 || sc == IJC_SCHEME_3 ||
-           sc == IJC_REG_PI || sc == IJC_REG_PID || sc == IJC_REG_PIDD2 ||
-           sc == IJC_SCHEME_ADAPTIVE;
-}
-static bool uses_vel_loop(ijc_scheme_t sc)   /* k_tv, K_V used */
-{
-    return sc == IJC_SCHEME_2 || sc == IJC_SCHEME_3 || sc == IJC_REG_PID || sc == IJC_REG_PIDD2;
-}
-static bool uses_acc_loop(ijc_scheme_t sc)   /* k_ta, K_A used */
-{
-    return sc == IJC_SCHEME_3 || sc == IJC_REG_PIDD2;
-}
-static bool is_pi_pos(ijc_scheme_t sc) { return sc == IJC_SCHEME_1 || sc == IJC_REG_PI; }
-static bool is_pi_vel(ijc_scheme_t sc) { return sc == IJC_SCHEME_2 || sc == IJC_REG_PID; }
+/* The fault paths are out of line and compiled for size (IJC_COLD_PATH): a
+ * fault happens once per run, and keeping them out of ijc_servo_step leaves
+ * the hot step short (-Os with GCC; other compilers: ordinary functions).
+ * IJC_UNLIKELY marks the rare branch so the common path is laid out straight. */
+#if defined(__GNUC__) && !defined(__clang__)
+#define IJC_COLD_PATH __attribute__((cold, noinline, optimize("Os")))
+#elif defined(__GNUC__)
+#define IJC_COLD_PATH __attribute__((cold, noinline))
+#else
+#define IJC_COLD_PATH
+#endif
+#if defined(__GNUC__)
+#define IJC_NOINLINE __attribute__((noinline))
+#define IJC_UNLIKELY(c) __builtin_expect(!!(c), 0)
+#else
+#define IJC_NOINLINE
+#define IJC_UNLIKELY(c) (c)
+#endif
 
 void ijc_servo_attach_adaptive(ijc_servo_t *s, ijc_adapt_t *ad)
 {
@@ -68,8 +70,7 @@ typedef struct {
 IJC_COLD static ijc_err_t derive(const ijc_servo_cfg_t *c, servo_coeffs_t *k)
 {
     bool ff = (c->ff_mode == IJC_FF_DECENTRALIZED);
-    const real_t *v[11];
-    int i;
+    real_t z;
     k->pg_e = k->pg_de = k->pg_dde = R(0.0);
     k->ff_p = k->ff_v = k->ff_a = k->ff_uv = k->ff_ua = R(0.0);
     k->sp_d = ff ? R(1.0) : R(0.0);
@@ -106,14 +107,14 @@ IJC_COLD static ijc_err_t derive(const ijc_servo_cfg_t *c, servo_coeffs_t *k)
         if (ff) { k->ff_uv = R(1.0) / c->ff_k_m; k->ff_ua = c->T_A / c->ff_k_m; }
         break;
     }
-    v[0] = &k->pg_e; v[1] = &k->pg_de; v[2] = &k->pg_dde; v[3] = &k->ff_p; v[4] = &k->ff_v;
-    v[5] = &k->ff_a; v[6] = &k->ff_uv; v[7] = &k->ff_ua; v[8] = &k->K; v[9] = &k->Ti; v[10] = &k->sp_d;
-    for (i = 0; i < 11; ++i)
-        if (!ijc_finite(*v[i])) return IJC_E_COEFF;
-    /* the integrator's own products: K Ti (proportional) and K T (integral) */
-    if (!ijc_finite(k->K * k->Ti) || !ijc_finite(k->K * c->T)) return IJC_E_COEFF;
-    /* position-loop gains the nested schemes multiply at run time */
-    if (!ijc_finite(c->K_P * c->k_tp) || !ijc_finite(c->K_V * c->K_P * c->k_tp)) return IJC_E_COEFF;
+    /* every coefficient finite, and the integrator's own products K Ti
+     * (proportional) and K T (integral), and the position-loop gains the nested
+     * schemes multiply at run time: 0 * a * b * ... is 0 iff every factor is
+     * finite (0 * inf and NaN give NaN) */
+    z = R(0.0) * k->pg_e * k->pg_de * k->pg_dde * k->ff_p * k->ff_v * k->ff_a * k->ff_uv *
+        k->ff_ua * k->K * k->Ti * k->sp_d * (k->K * k->Ti) * (k->K * c->T) * (c->K_P * c->k_tp) *
+        (c->K_V * c->K_P * c->k_tp);
+    if (!(z == R(0.0))) return IJC_E_COEFF;
     return IJC_OK;
 }
 
@@ -212,22 +213,43 @@ IJC_COLD static ijc_err_t benign_bounds(const ijc_servo_cfg_t *c, const servo_co
     return IJC_OK;
 }
 
+/* The gain range checks of ijc_servo_validate as one table, in the order they
+ * are reported: the field, the schemes that read it (a mask of 1 << scheme),
+ * whether 0 is allowed (finite and >= 0) or not (finite and > 0), the error. */
+#define SM(sc) ((uint32_t)1u << (unsigned)(sc))   /* scheme < 32: checked first */
+#define SM_ALL (SM(IJC_SCHEME_1) | SM(IJC_SCHEME_2) | SM(IJC_SCHEME_3) | SM(IJC_REG_PI) | \
+                SM(IJC_REG_PID) | SM(IJC_REG_PIDD2) | SM(IJC_SCHEME_ADAPTIVE))
+#define SM_VEL (SM(IJC_SCHEME_2) | SM(IJC_SCHEME_3) | SM(IJC_REG_PID) | SM(IJC_REG_PIDD2))
+#define SM_ACC (SM(IJC_SCHEME_3) | SM(IJC_REG_PIDD2))
+#define SM_PIPOS (SM(IJC_SCHEME_1) | SM(IJC_REG_PI))
+#define SM_PIVEL (SM(IJC_SCHEME_2) | SM(IJC_REG_PID))
+typedef struct { uint32_t schemes; uint8_t off, nonneg, err; } gain_check_t;
+#define GC(f, sm, nn, e) { sm, (uint8_t)offsetof(ijc_servo_cfg_t, f), nn, (uint8_t)(e) }
+static const gain_check_t GAIN_CHECKS[] = {
+    GC(k_tp, SM_ALL, 0, IJC_E_K_TP), GC(k_tv, SM_VEL, 0, IJC_E_K_TV),
+    GC(k_ta, SM_ACC, 0, IJC_E_K_TA), GC(K_P, SM_ALL, 0, IJC_E_K_P),
+    GC(T_P, SM_PIPOS, 0, IJC_E_T_P), GC(K_V, SM_VEL, 0, IJC_E_K_V),
+    GC(T_V, SM_PIVEL, 1, IJC_E_T_V), GC(K_A, SM_ACC, 0, IJC_E_K_A),
+    GC(T_A, SM_ACC, 1, IJC_E_T_A),
+};
+/* every offset and error fits its byte */
+typedef char ijc_check_gain_off[(offsetof(ijc_servo_cfg_t, T_A) < 256 && IJC_E_T_A < 256) ? 1 : -1];
+
 IJC_COLD ijc_err_t ijc_servo_validate(const ijc_servo_cfg_t *c)
 {
     ijc_err_t e;
     ijc_svf_cfg_t svf;
+    size_t i;
     if (!c) return IJC_E_NULL;
     if (!ijc_period_ok(c->T)) return IJC_E_T;
-    if (!scheme_known(c->scheme)) return IJC_E_SCHEME;
-    if (!ijc_pos_finite(c->k_tp)) return IJC_E_K_TP;
-    if (uses_vel_loop(c->scheme) && !ijc_pos_finite(c->k_tv)) return IJC_E_K_TV;
-    if (uses_acc_loop(c->scheme) && !ijc_pos_finite(c->k_ta)) return IJC_E_K_TA;
-    if (!ijc_pos_finite(c->K_P)) return IJC_E_K_P;
-    if (is_pi_pos(c->scheme) && !ijc_pos_finite(c->T_P)) return IJC_E_T_P;
-    if (uses_vel_loop(c->scheme) && !ijc_pos_finite(c->K_V)) return IJC_E_K_V;
-    if (is_pi_vel(c->scheme) && !ijc_nonneg_finite(c->T_V)) return IJC_E_T_V;
-    if (uses_acc_loop(c->scheme) && !ijc_pos_finite(c->K_A)) return IJC_E_K_A;
-    if (uses_acc_loop(c->scheme) && !ijc_nonneg_finite(c->T_A)) return IJC_E_T_A;
+    if (!((unsigned)c->scheme < 32u && (SM_ALL & SM(c->scheme)))) return IJC_E_SCHEME;
+    for (i = 0; i < sizeof GAIN_CHECKS / sizeof GAIN_CHECKS[0]; ++i) {
+        const gain_check_t *g = &GAIN_CHECKS[i];
+        real_t x = *(const real_t *)(const void *)((const char *)c + g->off);
+        if ((g->schemes & SM(c->scheme)) &&
+            !(ijc_finite(x) && (x > R(0.0) || (g->nonneg && x == R(0.0)))))
+            return (ijc_err_t)g->err;
+    }
     if (c->disc != IJC_DISC_TUSTIN && c->disc != IJC_DISC_BACKWARD_EULER) return IJC_E_PI_DISC;
     if (c->aw != IJC_AW_CLAMP && c->aw != IJC_AW_BACKCALC && c->aw != IJC_AW_NONE)
         return IJC_E_PI_AW;
@@ -247,7 +269,7 @@ IJC_COLD ijc_err_t ijc_servo_validate(const ijc_servo_cfg_t *c)
     if (c->ff_mode != IJC_FF_NONE && c->ff_mode != IJC_FF_DECENTRALIZED) return IJC_E_FF_MODE;
     if (c->ff_mode == IJC_FF_DECENTRALIZED) {
         if (!ijc_pos_finite(c->ff_k_m)) return IJC_E_FF_KM;
-        if (is_pi_pos(c->scheme) && !ijc_nonneg_finite(c->ff_T_m)) return IJC_E_FF_TM;
+        if ((SM_PIPOS & SM(c->scheme)) && !ijc_nonneg_finite(c->ff_T_m)) return IJC_E_FF_TM;
     }
     if (c->safe_mode != IJC_SAFE_ZERO && c->safe_mode != IJC_SAFE_HOLD &&
         c->safe_mode != IJC_SAFE_VALUE)
@@ -373,7 +395,7 @@ IJC_COLD ijc_err_t ijc_servo_init(ijc_servo_t *s, const ijc_servo_cfg_t *c)
 }
 
 /* (a disabled limiter's +-REAL_MAX clamp leaves every finite y0 as it is) */
-static real_t lim_reset(const ijc_lim_t *l, real_t y0)
+IJC_COLD_PATH static real_t lim_reset(const ijc_lim_t *l, real_t y0)
 {
     return ijc_clamp(y0, l->lo, l->hi);
 }
@@ -400,25 +422,6 @@ IJC_COLD void ijc_servo_reset(ijc_servo_t *s, real_t pos0)
     s->st.fault = 0u;
     if (s->p.scheme == IJC_SCHEME_ADAPTIVE && s->ad) ijc_adapt_reset(s->ad);
 }
-
-/* The fault paths are out of line and compiled for size (IJC_COLD_PATH): a
- * fault happens once per run, and keeping them out of ijc_servo_step leaves
- * the hot step short (-Os with GCC; other compilers: ordinary functions).
- * IJC_UNLIKELY marks the rare branch so the common path is laid out straight. */
-#if defined(__GNUC__) && !defined(__clang__)
-#define IJC_COLD_PATH __attribute__((cold, noinline, optimize("Os")))
-#elif defined(__GNUC__)
-#define IJC_COLD_PATH __attribute__((cold, noinline))
-#else
-#define IJC_COLD_PATH
-#endif
-#if defined(__GNUC__)
-#define IJC_NOINLINE __attribute__((noinline))
-#define IJC_UNLIKELY(c) __builtin_expect(!!(c), 0)
-#else
-#define IJC_NOINLINE
-#define IJC_UNLIKELY(c) (c)
-#endif
 
 /* a faulted / discarded sample: latch the fault bits, then write the safe
  * output and the outputs of the sample once; returns the status word */
@@ -730,13 +733,19 @@ uint32_t ijc_servo_step(ijc_servo_t *s, const ijc_servo_in_t *in, ijc_servo_out_
 }
 
 /* the parts of two servos' coefficients that a gain change must leave alone */
-static bool lim_same(const ijc_lim_t *a, const ijc_lim_t *b)
+IJC_COLD_PATH static bool lim_same(const ijc_lim_t *a, const ijc_lim_t *b)
 {
     return a->lo == b->lo && a->hi == b->hi && a->dmax == b->dmax;
 }
+IJC_COLD_PATH static bool reals_same(const real_t *a, const real_t *b, int n)
+{
+    int i;
+    for (i = 0; i < n; ++i) if (a[i] != b[i]) return false;
+    return true;
+}
 IJC_COLD static bool same_structure(const ijc_servo_t *a, const ijc_servo_t *b)
 {
-    int i, j;
+    int i;
     const ijc_servo_params_t *p = &a->p, *q = &b->p;
     if (p->scheme != q->scheme || p->vel_source != q->vel_source || p->svf_input != q->svf_input ||
         p->safe_mode != q->safe_mode || p->law != q->law || p->pflags != q->pflags ||
@@ -745,14 +754,9 @@ IJC_COLD static bool same_structure(const ijc_servo_t *a, const ijc_servo_t *b)
         return false;
     if (!lim_same(&a->sat_u, &b->sat_u) || !lim_same(&a->sat_v, &b->sat_v) || !lim_same(&a->sat_a, &b->sat_a))
         return false;
-    for (i = 0; i < 2; ++i) {
-        if (a->Bd[i] != b->Bd[i]) return false;
-        for (j = 0; j < 2; ++j) if (a->Ad[i][j] != b->Ad[i][j]) return false;
-    }
-    for (i = 0; i < 3; ++i) {
-        if (a->Dd[i] != b->Dd[i]) return false;
-        for (j = 0; j < 2; ++j) if (a->Cd[i][j] != b->Cd[i][j]) return false;
-    }
+    if (!reals_same(a->Bd, b->Bd, 2) || !reals_same(a->Dd, b->Dd, 3)) return false;
+    for (i = 0; i < 2; ++i) if (!reals_same(a->Ad[i], b->Ad[i], 2)) return false;
+    for (i = 0; i < 3; ++i) if (!reals_same(a->Cd[i], b->Cd[i], 2)) return false;
     return true;
 }
 
