@@ -1,0 +1,368 @@
+/*
+ * tests/c/test_mutants_core.c -- exact-value cases for csrc/ijc_rls.c, csrc/ijc_servo.c and
+ * csrc/ijc_adaptive.c, written because mutants of them survived the other drivers
+ * (`make mutate-c`, tools/mutation/).  Each case names the behaviour it pins; the comment above
+ * it names the mutant(s) it kills.
+ *
+ * The hand-computed numbers are exact in both precisions (sums and products of small dyadic
+ * rationals), so most checks are equalities, not tolerances.
+ * Built and run by `make sanitize` (ASan + UBSan, double and float; mk/mutate.mk) and linked
+ * without sanitizers by tools/mutation/c_mutate.py as one of the oracles.
+ */
+#include <stdio.h>
+#include <stdlib.h>
+#include <float.h>
+#include <math.h>
+#include "ijc_rt.h"
+
+#include "check.h"
+
+#if IJC_REAL_IS_FLOAT
+#define PREC_NAME "float"
+#define EPS_R FLT_EPSILON
+#define MAX_R FLT_MAX
+#define TINY_R ((real_t)ldexp(1.0, -149))     /* the smallest subnormal */
+#else
+#define PREC_NAME "double"
+#define EPS_R DBL_EPSILON
+#define MAX_R DBL_MAX
+#define TINY_R ((real_t)ldexp(1.0, -1074))
+#endif
+
+/* n parameters, lambda 1, sigma = reset_sigma = s, no projection, no bound, given factorisation */
+static void rls_cfg(ijc_rls_cfg_t *c, uint32_t n, real_t s, ijc_rls_fact_t fact)
+{
+    ijc_rls_cfg_default(c);
+    c->n = n;
+    c->lambda = (real_t)1.0;
+    c->sigma = s;
+    c->reset_sigma = s;
+    c->b0_index = -1;
+    c->bound = IJC_RLS_BOUND_NONE;
+    c->trace_max = (real_t)1e4;
+    c->dead_zone = (real_t)0.0;
+    c->fact = fact;
+}
+
+/* validate: n max(sigma, reset_sigma) overflowing names the larger field, sigma on a tie
+ * (kills `sigma >= reset_sigma` -> `>` of the overflow branch) */
+static void test_rls_validate_overflow_tie(void)
+{
+    ijc_rls_cfg_t c;
+    rls_cfg(&c, 3u, MAX_R / (real_t)2.0, IJC_RLS_FACT_FULL);
+    CHECK(ijc_rls_validate(&c) == IJC_E_RLS_SIGMA, "sigma = reset_sigma = max/2, n 3: %d",
+          (int)ijc_rls_validate(&c));
+    c.sigma = (real_t)1.0;
+    CHECK(ijc_rls_validate(&c) == IJC_E_RLS_RESET, "reset_sigma max/2 alone: %d",
+          (int)ijc_rls_validate(&c));
+}
+
+/* validate: trace_max must hold both n * smax and the trace as summed; a smax whose sum
+ * (rounded n - 1 times) is below the product n * smax (rounded once), trace_max = the sum
+ * is rejected (kills `n * smax` -> `n / smax`) */
+static void test_rls_validate_trace_product(void)
+{
+    ijc_rls_cfg_t c;
+    const uint32_t n = (uint32_t)IJC_RLS_MAX;
+    real_t s = (real_t)0.0, t = (real_t)0.0, p = (real_t)0.0;
+    int k, found = 0;
+    uint32_t i;
+    for (k = 1; k < 4000 && !found; ++k) {
+        volatile real_t vs = (real_t)1.0 + (real_t)k * (real_t)1.234567e-4, vt = (real_t)0.0, vp;
+        for (i = 0; i < n; ++i) vt += vs;
+        vp = (real_t)n * vs;
+        if (vt < vp) { s = vs; t = vt; p = vp; found = 1; }
+    }
+    CHECK(found, "a sigma in [1, 1.5) whose %u-fold sum is below the product", (unsigned)n);
+    if (!found) return;
+    rls_cfg(&c, n, s, IJC_RLS_FACT_FULL);
+    c.bound = IJC_RLS_BOUND_RESET;
+    c.trace_max = t;
+    CHECK(ijc_rls_validate(&c) == IJC_E_RLS_TRACE, "trace_max = sum %.9g < n sigma %.9g: %d",
+          (double)t, (double)p, (int)ijc_rls_validate(&c));
+    c.trace_max = p;
+    CHECK(ijc_rls_validate(&c) == IJC_OK, "trace_max = n sigma %.9g: %d", (double)p,
+          (int)ijc_rls_validate(&c));
+}
+
+/* the a priori error is y - theta^T phi (kills `theta * phi` -> `theta - phi` and the
+ * dropped `st->eps = u->eps`) */
+static void test_rls_apriori_error(void)
+{
+    ijc_rls_cfg_t c;
+    ijc_rls_t r;
+    const real_t th0[2] = {(real_t)2.0, (real_t)3.0};
+    const real_t phi[2] = {(real_t)0.5, (real_t)4.0};
+    real_t e = (real_t)99.0;
+    rls_cfg(&c, 2u, (real_t)1.0, IJC_RLS_FACT_FULL);
+    CHECK(ijc_rls_init(&r, &c, th0) == IJC_OK, "init");
+    (void)ijc_rls_update(&r, phi, (real_t)1.0, &e);
+    CHECK(e == (real_t)-12.0, "eps = 1 - (2*0.5 + 3*4) = -12: %.9g", (double)e);
+    CHECK(r.st.eps == (real_t)-12.0, "st.eps = -12: %.9g", (double)r.st.eps);
+}
+
+/* dead zone: |eps| < dead_zone and |eps| == dead_zone freeze, just above updates (kills
+ * `<=` -> `==`) */
+static void test_rls_dead_zone_threshold(void)
+{
+    ijc_rls_cfg_t c;
+    ijc_rls_t r;
+    const real_t phi[2] = {(real_t)1.0, (real_t)0.0};
+    real_t e;
+    uint32_t f;
+    rls_cfg(&c, 2u, (real_t)1.0, IJC_RLS_FACT_FULL);
+    c.dead_zone = (real_t)0.5;
+    CHECK(ijc_rls_init(&r, &c, NULL) == IJC_OK, "init");
+    f = ijc_rls_update(&r, phi, (real_t)0.25, &e);
+    CHECK(f == IJC_RLS_DEADZONE && e == (real_t)0.25 && r.st.theta[0] == (real_t)0.0,
+          "eps 0.25 < 0.5: flags 0x%x eps %.9g", (unsigned)f, (double)e);
+    f = ijc_rls_update(&r, phi, (real_t)-0.5, &e);
+    CHECK(f == IJC_RLS_DEADZONE, "eps -0.5 = -dead_zone: flags 0x%x", (unsigned)f);
+    f = ijc_rls_update(&r, phi, (real_t)0.75, &e);
+    CHECK(f == IJC_RLS_UPDATED && r.st.theta[0] == (real_t)0.375,
+          "eps 0.75: flags 0x%x theta0 %.9g (0.75 / 2)", (unsigned)f, (double)r.st.theta[0]);
+    CHECK(r.st.n_deadzone == 2u && r.st.n_updates == 1u, "counters %u %u",
+          (unsigned)r.st.n_deadzone, (unsigned)r.st.n_updates);
+}
+
+/* the U-D update on a hand-computed case: sigma 3, phi (1, 2), lambda 1: beta = 1, 4, 16,
+ * D = (0.75, 0.75), u01 = -1.5, F = 3 I - 9 phi phi^T / 16, theta = (3, 6) for y = 16.
+ * The FULL form gives the same F and theta; the trace is 3.1875 either way */
+static void test_rls_ud_hand_2x2(void)
+{
+    ijc_rls_cfg_t c;
+    ijc_rls_t r;
+    const real_t phi[2] = {(real_t)1.0, (real_t)2.0};
+    const real_t Fx[4] = {(real_t)2.4375, (real_t)-1.125, (real_t)-1.125, (real_t)0.75};
+    real_t F[4], e;
+    uint32_t f;
+    int fact, i;
+    for (fact = 0; fact < 2; ++fact) {
+        rls_cfg(&c, 2u, (real_t)3.0, fact ? IJC_RLS_FACT_UD : IJC_RLS_FACT_FULL);
+        CHECK(ijc_rls_init(&r, &c, NULL) == IJC_OK, "init");
+        f = ijc_rls_update(&r, phi, (real_t)16.0, &e);
+        CHECK(f == IJC_RLS_UPDATED, "fact %d flags 0x%x", fact, (unsigned)f);
+        CHECK(r.st.theta[0] == (real_t)3.0 && r.st.theta[1] == (real_t)6.0,
+              "fact %d theta (%.9g, %.9g) = (3, 6)", fact, (double)r.st.theta[0],
+              (double)r.st.theta[1]);
+        ijc_rls_covariance(&r, F);
+        for (i = 0; i < 4; ++i)
+            CHECK(F[i] == Fx[i], "fact %d F[%d] %.9g = %.9g", fact, i, (double)F[i], (double)Fx[i]);
+        CHECK(ijc_rls_trace(&r) == (real_t)3.1875, "fact %d trace %.9g", fact,
+              (double)ijc_rls_trace(&r));
+        if (fact) {
+            CHECK(r.st.F[0] == (real_t)0.75 && r.st.F[3] == (real_t)0.75 &&
+                  r.st.F[1] == (real_t)-1.5 && r.st.F[2] == (real_t)0.0,
+                  "UD factors d (%.9g, %.9g) u01 %.9g", (double)r.st.F[0], (double)r.st.F[3],
+                  (double)r.st.F[1]);
+        }
+    }
+}
+
+/* projection clamps above b0_max (kills the dropped upper clamp) */
+static void test_rls_project_upper(void)
+{
+    ijc_rls_cfg_t c;
+    ijc_rls_t r;
+    const real_t phi[2] = {(real_t)1.0, (real_t)2.0};
+    const real_t th0[2] = {(real_t)0.0, (real_t)0.0};
+    uint32_t f;
+    rls_cfg(&c, 2u, (real_t)3.0, IJC_RLS_FACT_FULL);
+    c.b0_index = 0;
+    c.b0_min = (real_t)-2.0;
+    c.b0_max = (real_t)-1.0;
+    CHECK(ijc_rls_init(&r, &c, th0) == IJC_OK, "init");
+    CHECK(r.st.theta[0] == (real_t)-1.0, "theta0 0 projected to b0_max -1: %.9g",
+          (double)r.st.theta[0]);
+    /* from theta (-1, 0): eps = 16 + 1 = 17, q = 17/16, theta = (-1 + 3 q, 6 q) */
+    f = ijc_rls_update(&r, phi, (real_t)16.0, NULL);
+    CHECK(f == (IJC_RLS_UPDATED | IJC_RLS_PROJECTED), "flags 0x%x", (unsigned)f);
+    CHECK(r.st.theta[0] == (real_t)-1.0 && r.st.theta[1] == (real_t)6.375,
+          "theta (%.9g, %.9g) = (-1, 6.375)", (double)r.st.theta[0], (double)r.st.theta[1]);
+    CHECK(r.st.n_projected == 1u, "n_projected %u", (unsigned)r.st.n_projected);
+}
+
+/* the certificate's growth bound: 2 for n = 1, 2; (n + 1) / 2 from n = 3.  n = 2 and a growth
+ * (1 + s) = 1.8125 < 2: no certificate yet (pd_age 1); n = 3 and growth 3 > 2: certified
+ * (pd_age 0) (kills `n < 3` -> `n == 3` and 0.5 -> 1.5) */
+static void test_rls_pd_growth_bound(void)
+{
+    ijc_rls_cfg_t c;
+    ijc_rls_t r;
+    const real_t phi2[2] = {(real_t)0.5, (real_t)0.75};
+    const real_t phi3[3] = {(real_t)1.0, (real_t)1.0, (real_t)0.0};
+    uint32_t f;
+    rls_cfg(&c, 2u, (real_t)1.0, IJC_RLS_FACT_FULL);
+    CHECK(ijc_rls_init(&r, &c, NULL) == IJC_OK, "init");
+    f = ijc_rls_update(&r, phi2, (real_t)1.8125, NULL);
+    CHECK(f == IJC_RLS_UPDATED && r.st.pd_age == 1u && r.st.pd_growth == (real_t)1.8125,
+          "n 2 growth 1.8125: flags 0x%x pd_age %u pd_growth %.9g", (unsigned)f,
+          (unsigned)r.st.pd_age, (double)r.st.pd_growth);
+    /* theta = phi * eps / (1 + s) = phi exactly */
+    CHECK(r.st.theta[0] == (real_t)0.5 && r.st.theta[1] == (real_t)0.75,
+          "theta (%.9g, %.9g) = phi", (double)r.st.theta[0], (double)r.st.theta[1]);
+    rls_cfg(&c, 3u, (real_t)1.0, IJC_RLS_FACT_FULL);
+    CHECK(ijc_rls_init(&r, &c, NULL) == IJC_OK, "init");
+    f = ijc_rls_update(&r, phi3, (real_t)3.0, NULL);
+    CHECK(f == IJC_RLS_UPDATED && r.st.pd_age == 0u && r.st.pd_growth == (real_t)1.0,
+          "n 3 growth 3: flags 0x%x pd_age %u pd_growth %.9g", (unsigned)f,
+          (unsigned)r.st.pd_age, (double)r.st.pd_growth);
+}
+
+/* the certificate's shift 2 (n + 1) eps tr: F = diag(~1, sigma) after phi = (1, 0) with
+ * sigma = 0.1875 / eps: the first pivot ~1 is below the shift 6 eps tr = 1.125 (not PD:
+ * reset), above 4 eps tr = 0.75 and far from 0 (kills (n + 1) -> (n * 1) and `- sh` ->
+ * `/ sh`); with sigma = 0.125 / eps (shift 0.75) the same F is certified */
+static void test_rls_certificate_shift(void)
+{
+    ijc_rls_cfg_t c;
+    ijc_rls_t r;
+    const real_t phi[2] = {(real_t)1.0, (real_t)0.0};
+    uint32_t f;
+    rls_cfg(&c, 2u, (real_t)0.1875 / (real_t)EPS_R, IJC_RLS_FACT_FULL);
+    CHECK(ijc_rls_init(&r, &c, NULL) == IJC_OK, "init");
+    f = ijc_rls_update(&r, phi, (real_t)1.0, NULL);
+    CHECK(f == (IJC_RLS_UPDATED | IJC_RLS_NOT_PD | IJC_RLS_COV_RESET),
+          "sigma 0.1875/eps: flags 0x%x", (unsigned)f);
+    CHECK(r.st.F[0] == c.reset_sigma && r.st.F[1] == (real_t)0.0, "F reset: %.9g",
+          (double)r.st.F[0]);
+    rls_cfg(&c, 2u, (real_t)0.125 / (real_t)EPS_R, IJC_RLS_FACT_FULL);
+    CHECK(ijc_rls_init(&r, &c, NULL) == IJC_OK, "init");
+    f = ijc_rls_update(&r, phi, (real_t)1.0, NULL);
+    CHECK(f == IJC_RLS_UPDATED && r.st.pd_age == 0u, "sigma 0.125/eps: flags 0x%x", (unsigned)f);
+}
+
+/* bound SCALE: F = I, lambda 0.5, phi = 0 gives F = 2 I (trace 4 > 2.5): scaled by 0.625 to
+ * 1.25 I, trace 2.5 (both factorisations; kills the FULL scale loop over n / n and n % n
+ * entries, the trace of the UD factors skipping its terms, and the RESET branch run after
+ * SCALE) */
+static void test_rls_scale_bound(void)
+{
+    ijc_rls_cfg_t c;
+    ijc_rls_t r;
+    const real_t phi[2] = {(real_t)0.0, (real_t)0.0};
+    real_t F[4];
+    uint32_t f;
+    int fact;
+    for (fact = 0; fact < 2; ++fact) {
+        rls_cfg(&c, 2u, (real_t)1.0, fact ? IJC_RLS_FACT_UD : IJC_RLS_FACT_FULL);
+        c.lambda = (real_t)0.5;
+        c.bound = IJC_RLS_BOUND_SCALE;
+        c.trace_max = (real_t)2.5;
+        CHECK(ijc_rls_init(&r, &c, NULL) == IJC_OK, "init");
+        f = ijc_rls_update(&r, phi, (real_t)1.0, NULL);
+        CHECK(f == (IJC_RLS_UPDATED | IJC_RLS_COV_RESET), "fact %d flags 0x%x", fact, (unsigned)f);
+        ijc_rls_covariance(&r, F);
+        CHECK(F[0] == (real_t)1.25 && F[3] == (real_t)1.25 && F[1] == (real_t)0.0,
+              "fact %d F = 1.25 I: (%.9g, %.9g)", fact, (double)F[0], (double)F[3]);
+        CHECK(ijc_rls_trace(&r) == (real_t)2.5, "fact %d trace %.9g", fact,
+              (double)ijc_rls_trace(&r));
+        /* bound RESET: the same growth resets F to reset_sigma I */
+        c.bound = IJC_RLS_BOUND_RESET;
+        CHECK(ijc_rls_init(&r, &c, NULL) == IJC_OK, "init");
+        f = ijc_rls_update(&r, phi, (real_t)1.0, NULL);
+        ijc_rls_covariance(&r, F);
+        CHECK(f == (IJC_RLS_UPDATED | IJC_RLS_COV_RESET) && F[0] == (real_t)1.0 &&
+              F[3] == (real_t)1.0, "fact %d RESET: flags 0x%x F (%.9g, %.9g)", fact,
+              (unsigned)f, (double)F[0], (double)F[3]);
+        /* bound NONE: F = 2 I stays, whatever trace_max says (kills `bound != NONE` -> 1) */
+        c.bound = IJC_RLS_BOUND_NONE;
+        c.trace_max = (real_t)1.0;
+        CHECK(ijc_rls_init(&r, &c, NULL) == IJC_OK, "init");
+        f = ijc_rls_update(&r, phi, (real_t)1.0, NULL);
+        ijc_rls_covariance(&r, F);
+        CHECK(f == IJC_RLS_UPDATED && F[0] == (real_t)2.0 && F[3] == (real_t)2.0 &&
+              ijc_rls_trace(&r) == (real_t)4.0, "fact %d NONE: flags 0x%x F (%.9g, %.9g)", fact,
+              (unsigned)f, (double)F[0], (double)F[3]);
+    }
+}
+
+/* bound SCALE when scaling cannot reach trace_max: subnormal F = 4u I (u the smallest
+ * subnormal; sigma 2u, lambda 0.5), trace_max 7u: 4u * 7/8 = 3.5u rounds (to even) to 4u and
+ * the 1 - 2 eps shrinks leave a subnormal unchanged, so the trace stays 8u > 7u and F is reset
+ * to reset_sigma I (kills the dropped `tr > trace_max ||` of the SCALE branch) */
+static void test_rls_scale_unreachable_resets(void)
+{
+    ijc_rls_cfg_t c;
+    ijc_rls_t r;
+    const real_t phi[2] = {(real_t)0.0, (real_t)0.0};
+    const real_t u = TINY_R;
+    real_t F[4];
+    uint32_t f;
+    rls_cfg(&c, 2u, (real_t)2.0 * u, IJC_RLS_FACT_FULL);
+    c.lambda = (real_t)0.5;
+    c.bound = IJC_RLS_BOUND_SCALE;
+    c.trace_max = (real_t)7.0 * u;
+    CHECK(u > (real_t)0.0 && ijc_rls_init(&r, &c, NULL) == IJC_OK, "init (subnormal sigma)");
+    f = ijc_rls_update(&r, phi, (real_t)1.0, NULL);
+    ijc_rls_covariance(&r, F);
+    CHECK(f == (IJC_RLS_UPDATED | IJC_RLS_COV_RESET), "flags 0x%x", (unsigned)f);
+    CHECK(F[0] == (real_t)2.0 * u && F[3] == (real_t)2.0 * u, "F reset to 2u I: (%g, %g) u",
+          (double)(F[0] / u), (double)(F[3] / u));
+    CHECK(ijc_rls_trace(&r) <= c.trace_max, "trace %g u <= 7u", (double)(ijc_rls_trace(&r) / u));
+}
+
+/* n = 1 through ijc_rls_apply and ijc_rls_run: sigma 1, phi 1: y 2 -> theta 1, F 0.5; y 2.5 ->
+ * eps 1.5, theta 1.5 (kills `n < 1` -> `n == 1` in apply and the skipped apply of run) */
+static void test_rls_n1_apply_run(void)
+{
+    ijc_rls_cfg_t c;
+    ijc_rls_t r;
+    const real_t phi[2] = {(real_t)1.0, (real_t)1.0};
+    const real_t y[2] = {(real_t)2.0, (real_t)2.5};
+    real_t eps[2] = {(real_t)0.0, (real_t)0.0}, th[2] = {(real_t)0.0, (real_t)0.0};
+    uint32_t fl[2] = {0u, 0u}, f;
+    size_t rej;
+    rls_cfg(&c, 1u, (real_t)1.0, IJC_RLS_FACT_FULL);
+    CHECK(ijc_rls_init(&r, &c, NULL) == IJC_OK, "init");
+    f = ijc_rls_apply(&r, &r.st, phi, (real_t)2.0);
+    CHECK(f == IJC_RLS_UPDATED && r.st.theta[0] == (real_t)1.0 && r.st.F[0] == (real_t)0.5,
+          "apply n 1: flags 0x%x theta %.9g F %.9g", (unsigned)f, (double)r.st.theta[0],
+          (double)r.st.F[0]);
+    ijc_rls_reset(&r, NULL);
+    rej = ijc_rls_run(&r, phi, y, 2u, eps, fl, th);
+    CHECK(rej == 0u && fl[0] == IJC_RLS_UPDATED && fl[1] == IJC_RLS_UPDATED,
+          "run: rej %u flags 0x%x 0x%x", (unsigned)rej, (unsigned)fl[0], (unsigned)fl[1]);
+    CHECK(eps[0] == (real_t)2.0 && eps[1] == (real_t)1.5, "run eps (%.9g, %.9g)",
+          (double)eps[0], (double)eps[1]);
+    CHECK(th[0] == (real_t)1.0 && th[1] == (real_t)1.5, "run theta (%.9g, %.9g)",
+          (double)th[0], (double)th[1]);
+}
+
+/* NULL arguments are rejected, not dereferenced (kills the dropped NULL tests of commit and
+ * update) */
+static void test_rls_null_args(void)
+{
+    ijc_rls_cfg_t c;
+    ijc_rls_t r;
+    ijc_rls_upd_t u;
+    const real_t phi[2] = {(real_t)1.0, (real_t)2.0};
+    real_t e = (real_t)7.0;
+    rls_cfg(&c, 2u, (real_t)3.0, IJC_RLS_FACT_FULL);
+    CHECK(ijc_rls_init(&r, &c, NULL) == IJC_OK, "init");
+    (void)ijc_rls_prepare(&r, &r.st, phi, (real_t)16.0, &u);
+    CHECK(ijc_rls_commit(NULL, &r.st, &u) == IJC_RLS_REJECTED, "commit(NULL r)");
+    CHECK(ijc_rls_commit(&r, NULL, &u) == IJC_RLS_REJECTED, "commit(NULL st)");
+    CHECK(ijc_rls_commit(&r, &r.st, NULL) == IJC_RLS_REJECTED, "commit(NULL upd)");
+    CHECK(r.st.n_updates == 0u && r.st.theta[0] == (real_t)0.0, "state untouched");
+    CHECK(ijc_rls_update(NULL, phi, (real_t)1.0, &e) == IJC_RLS_REJECTED && e == (real_t)7.0,
+          "update(NULL r): eps untouched %.9g", (double)e);
+}
+
+int main(void)
+{
+    test_rls_validate_overflow_tie();
+    test_rls_validate_trace_product();
+    test_rls_apriori_error();
+    test_rls_dead_zone_threshold();
+    test_rls_ud_hand_2x2();
+    test_rls_project_upper();
+    test_rls_pd_growth_bound();
+    test_rls_certificate_shift();
+    test_rls_scale_bound();
+    test_rls_scale_unreachable_resets();
+    test_rls_n1_apply_run();
+    test_rls_null_args();
+    printf("test_mutants_core (%s): %ld passed, %ld failed\n", PREC_NAME, n_pass, n_fail);
+    return n_fail ? 1 : 0;
+}
