@@ -349,6 +349,102 @@ static void test_rls_null_args(void)
           "update(NULL r): eps untouched %.9g", (double)e);
 }
 
+/* ---------------------------------------------------------------- adaptive */
+
+#if IJC_REAL_IS_FLOAT
+/* ijc_exp and the few float operations of the crude model: a few ulps (6e-8 each);
+ * 2e-6 allowed, 150x below the 3e-4 a wrong series term gives at x = 5e-5 */
+#define CRUDE_TOL 2e-6
+#else
+#define CRUDE_TOL 1e-13   /* a few double ulps, 3e9 x below a wrong series term */
+#endif
+
+/* ijc_adapt_cfg_default: no learning signal by default (kills learn_time 0 -> 0.1) */
+static void test_adapt_defaults(void)
+{
+    ijc_adapt_cfg_t c;
+    ijc_adapt_cfg_default(&c);
+    CHECK(c.learn_time == (real_t)0.0 && c.learn_amp == (real_t)0.0 && c.learn_hold == 1u,
+          "learn_time %.9g learn_amp %.9g hold %u", (double)c.learn_time, (double)c.learn_amp,
+          (unsigned)c.learn_hold);
+}
+
+/* the crude model with alpha = beta = 1 (K_t = K_B = R_m = J = 1, B_v = 0): a1 = -e^-T and
+ * b0 = 1 - e^-T, against libm's expm1 (independent of ijc_exp); T = 5e-5 takes the series
+ * 1 - x (1/2 - x/6), T = 1 the closed form (kills `x / 6` -> `x - 6` and the inverted
+ * branch test) */
+static void test_adapt_crude_branches(void)
+{
+    ijc_adapt_cfg_t c;
+    const double Ts[2] = {5e-5, 1.0};
+    int i;
+    ijc_adapt_cfg_default(&c);
+    c.K_t = c.K_B = c.R_m = c.J = (real_t)1.0;
+    c.B_v = (real_t)0.0;
+    for (i = 0; i < 2; ++i) {
+        real_t a1 = (real_t)0.0, b0 = (real_t)0.0;
+        const real_t T = (real_t)Ts[i];
+        const double b0x = -expm1(-(double)T), a1x = -exp(-(double)T);
+        ijc_adapt_crude(&c, T, &a1, &b0);
+        CHECK(fabs((double)b0 - b0x) <= CRUDE_TOL * b0x, "T %g: b0 %.17g, 1 - e^-T %.17g", Ts[i],
+              (double)b0, b0x);
+        CHECK(fabs((double)a1 - a1x) <= CRUDE_TOL, "T %g: a1 %.17g, -e^-T %.17g", Ts[i],
+              (double)a1, a1x);
+    }
+}
+
+/* validation at the bounds of joint and learn_amp (kills the dropped `joint >= n_joints` and
+ * the dropped learn_amp test) */
+static void test_adapt_validate_bounds(void)
+{
+    ijc_adapt_cfg_t c;
+    const real_t T = (real_t)0.001;
+    ijc_adapt_cfg_default(&c);
+    CHECK(ijc_adapt_validate(&c, T) == IJC_OK, "defaults: %d", (int)ijc_adapt_validate(&c, T));
+    c.n_joints = 2u;
+    c.joint = 1u;
+    CHECK(ijc_adapt_validate(&c, T) == IJC_OK, "joint 1 of 2: %d", (int)ijc_adapt_validate(&c, T));
+    c.joint = 2u;
+    CHECK(ijc_adapt_validate(&c, T) == IJC_E_AD_JOINT, "joint 2 of 2: %d",
+          (int)ijc_adapt_validate(&c, T));
+    ijc_adapt_cfg_default(&c);
+    c.learn_amp = (real_t)-0.5;
+    CHECK(ijc_adapt_validate(&c, T) == IJC_E_AD_LEARN_AMP, "learn_amp -0.5: %d",
+          (int)ijc_adapt_validate(&c, T));
+    c.learn_amp = (real_t)NAN;
+    CHECK(ijc_adapt_validate(&c, T) == IJC_E_AD_LEARN_AMP, "learn_amp NaN: %d",
+          (int)ijc_adapt_validate(&c, T));
+}
+
+/* fill the stack below the caller with a non-zero pattern, so that a value the code under test
+ * forgets to set reads as garbage and not as a lucky 0 */
+static void dirty_stack(void)
+{
+    volatile unsigned char junk[8192];
+    size_t i;
+    for (i = 0; i < sizeof junk; ++i) junk[i] = 0x5Au;
+}
+
+/* init = ZERO: the crude model is not used, a1 = b0 = 0 as documented, theta0[0] = b0_min
+ * (kills the dropped `*b0 = 0`) */
+static void test_adapt_init_zero(void)
+{
+    static ijc_adapt_t a;
+    ijc_adapt_cfg_t c;
+    ijc_err_t e;
+    ijc_adapt_cfg_default(&c);
+    c.init = IJC_AD_INIT_ZERO;
+    c.b0_min = (real_t)0.5;
+    c.b0_max = (real_t)2.0;
+    dirty_stack();
+    e = ijc_adapt_init(&a, &c, (real_t)0.001);
+    CHECK(e == IJC_OK, "init ZERO: %d", (int)e);
+    CHECK(a.b0 == (real_t)0.0 && a.a1 == (real_t)0.0, "a1 %.9g b0 %.9g (0 for ZERO)",
+          (double)a.a1, (double)a.b0);
+    CHECK(a.rls.st.theta[0] == (real_t)0.5, "theta0[0] = b0_min: %.9g",
+          (double)a.rls.st.theta[0]);
+}
+
 int main(void)
 {
     test_rls_validate_overflow_tie();
@@ -363,6 +459,10 @@ int main(void)
     test_rls_scale_unreachable_resets();
     test_rls_n1_apply_run();
     test_rls_null_args();
+    test_adapt_defaults();
+    test_adapt_crude_branches();
+    test_adapt_validate_bounds();
+    test_adapt_init_zero();
     printf("test_mutants_core (%s): %ld passed, %ld failed\n", PREC_NAME, n_pass, n_fail);
     return n_fail ? 1 : 0;
 }
