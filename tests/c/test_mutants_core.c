@@ -13,6 +13,7 @@
 #include <stdlib.h>
 #include <float.h>
 #include <math.h>
+#include <string.h>
 #include "ijc_rt.h"
 
 #include "check.h"
@@ -445,6 +446,198 @@ static void test_adapt_init_zero(void)
           (double)a.rls.st.theta[0]);
 }
 
+/* init = DRIVE: theta0 = (b0, c_R1 - a1, 0) of the crude model, the loop state reset even
+ * when the caller's struct holds garbage; reset(NULL) is a no-op (kills the inverted init
+ * test, the dropped th[0] = b0, the dropped ijc_adapt_reset and its NULL test) */
+static void test_adapt_init_drive(void)
+{
+    static ijc_adapt_t a;
+    ijc_adapt_cfg_t c;
+    ijc_err_t e;
+    ijc_adapt_cfg_default(&c);
+    c.c_R1 = (real_t)0.25;
+    memset(&a, 0x5A, sizeof a);
+    e = ijc_adapt_init(&a, &c, (real_t)0.001);
+    CHECK(e == IJC_OK, "init DRIVE: %d", (int)e);
+    CHECK(a.np == 3u && a.b0 > (real_t)0.0 && a.a1 < (real_t)0.0, "np %u a1 %.9g b0 %.9g",
+          (unsigned)a.np, (double)a.a1, (double)a.b0);
+    CHECK(a.rls.st.theta[0] == a.b0 && a.rls.st.theta[1] == (real_t)0.25 - a.a1 &&
+          a.rls.st.theta[2] == (real_t)0.0, "theta0 (%.9g, %.9g, %.9g) = (b0, c_R1 - a1, 0)",
+          (double)a.rls.st.theta[0], (double)a.rls.st.theta[1], (double)a.rls.st.theta[2]);
+    CHECK(a.st.k == 0u && a.st.lfsr == 0xACE1u && a.st.prbs == (real_t)1.0 && !a.st.primed &&
+          a.st.flags == 0u && a.st.w_prev == (real_t)0.0 && a.st.wd_prev == (real_t)0.0,
+          "state after init: k %u lfsr 0x%x prbs %.9g primed %d", (unsigned)a.st.k,
+          (unsigned)a.st.lfsr, (double)a.st.prbs, (int)a.st.primed);
+    ijc_adapt_reset(NULL);
+}
+
+/* the first sample of model 2 (unprimed: wd_prev = w): u = (wd + c_R1 w - r0 w - 0 * 1) / b0,
+ * the regressor (0, w, 1), no learning: the PRBS state carried unchanged (kills `num -=` ->
+ * `num =-` and the dropped upd->lfsr = st->lfsr) */
+static void test_adapt_first_sample_model2(void)
+{
+    static ijc_adapt_t a;
+    ijc_adapt_cfg_t c;
+    ijc_adapt_upd_t upd;
+    const real_t bus[1] = {(real_t)0.0};
+    volatile real_t num;
+    real_t u, ux;
+    uint32_t fl = 99u;
+    ijc_adapt_cfg_default(&c);
+    c.c_R1 = (real_t)0.25;
+    CHECK(ijc_adapt_init(&a, &c, (real_t)0.001) == IJC_OK, "init");
+    memset(&upd, 0x5A, sizeof upd);
+    u = ijc_adapt_output(&a, &upd, (real_t)0.0, (real_t)2.0, bus, bus, (real_t)3.0, &fl);
+    num = (real_t)3.0 + (real_t)0.25 * (real_t)2.0;
+    num = num - a.rls.st.theta[1] * (real_t)2.0;
+    num = num - a.rls.st.theta[2] * (real_t)1.0;
+    ux = num / a.rls.st.theta[0];
+    CHECK(u == ux, "u %.9g = (3 + 0.5 - 2 r0) / b0 = %.9g", (double)u, (double)ux);
+    CHECK(fl == 0u && upd.flags == 0u, "flags 0x%x", (unsigned)fl);
+    CHECK(upd.phi[0] == (real_t)0.0 && upd.phi[1] == (real_t)2.0 && upd.phi[2] == (real_t)1.0,
+          "phi (%.9g, %.9g, %.9g) = (0, 2, 1)", (double)upd.phi[0], (double)upd.phi[1],
+          (double)upd.phi[2]);
+    CHECK(upd.lfsr == 0xACE1u && upd.prbs == (real_t)1.0 && upd.wd == (real_t)3.0,
+          "lfsr 0x%x prbs %.9g wd %.9g", (unsigned)upd.lfsr, (double)upd.prbs, (double)upd.wd);
+}
+
+/* model 3, two joints, own index 0: phi = (0, w, w1, w1 (history = current before the first
+ * sample), 1) (kills the dropped history entry of model 3) */
+static void test_adapt_first_sample_model3(void)
+{
+    static ijc_adapt_t a;
+    ijc_adapt_cfg_t c;
+    ijc_adapt_upd_t upd;
+    const real_t pos[2] = {(real_t)0.0, (real_t)0.5}, vel[2] = {(real_t)9.0, (real_t)-1.5};
+    ijc_adapt_cfg_default(&c);
+    c.model = IJC_AD_MODEL3;
+    c.n_joints = 2u;
+    c.joint = 0u;
+    CHECK(ijc_adapt_init(&a, &c, (real_t)0.001) == IJC_OK, "init model 3");
+    CHECK(a.np == 5u, "np %u = 2 N + 1", (unsigned)a.np);
+    memset(&upd, 0x5A, sizeof upd);
+    (void)ijc_adapt_output(&a, &upd, (real_t)0.0, (real_t)2.0, pos, vel, (real_t)1.0, NULL);
+    CHECK(upd.phi[1] == (real_t)2.0 && upd.phi[2] == (real_t)-1.5 && upd.phi[3] == (real_t)-1.5 &&
+          upd.phi[4] == (real_t)1.0, "phi (%.9g, %.9g, %.9g, %.9g) = (2, -1.5, -1.5, 1)",
+          (double)upd.phi[1], (double)upd.phi[2], (double)upd.phi[3], (double)upd.phi[4]);
+}
+
+/* one output + commit of the adaptive loop with the applied input u_share = its output */
+static real_t adapt_sample(ijc_adapt_t *a, ijc_adapt_upd_t *upd, const real_t *pos,
+                           const real_t *vel, real_t wd)
+{
+    real_t u = ijc_adapt_output(a, upd, pos[a->cfg.joint], vel[a->cfg.joint], pos, vel, wd, NULL);
+    (void)ijc_adapt_commit(a, upd, u);
+    return u;
+}
+
+/* the histories kept by commit: model 1 (N 2, own 0) keeps y(k-1), y(k-2) per joint, model 3
+ * (N 4, own 1) w(k-1) of the other joints; the third sample's regressor shows them; commit
+ * stores phi(k) with phi[0] = u_share and counts k (kills the commit's model tests, loops,
+ * indices and the k increment) */
+static void test_adapt_commit_histories(void)
+{
+    static ijc_adapt_t a;
+    ijc_adapt_cfg_t c;
+    ijc_adapt_upd_t upd;
+    const real_t P[3][3] = {{1, 0, 2}, {3, 0, 4}, {5, 0, 6}};
+    const real_t p1x[8] = {0, 0, 5, 3, 1, 6, 4, 2};          /* model 1, (pos joint 0, 2 -> 1) */
+    real_t pos[4], vel[4];
+    int k, i;
+    ijc_adapt_cfg_default(&c);
+    c.model = IJC_AD_MODEL1;
+    c.n_joints = 2u;
+    CHECK(ijc_adapt_init(&a, &c, (real_t)0.001) == IJC_OK && a.np == 8u, "init model 1");
+    for (k = 0; k < 3; ++k) {
+        pos[0] = P[k][0];
+        pos[1] = P[k][2];
+        vel[0] = vel[1] = vel[2] = (real_t)0.0;
+        if (k < 2) (void)adapt_sample(&a, &upd, pos, vel, (real_t)0.0);
+        else (void)ijc_adapt_output(&a, &upd, pos[0], vel[0], pos, vel, (real_t)0.0, NULL);
+    }
+    for (i = 2; i < 8; ++i)
+        CHECK(upd.phi[i] == p1x[i], "model 1 sample 3: phi[%d] %.9g = %.9g", i,
+              (double)upd.phi[i], (double)p1x[i]);
+    CHECK(a.st.k == 2u && a.st.yh[0][0] == (real_t)3.0 && a.st.yh[0][1] == (real_t)1.0 &&
+          a.st.yh[1][0] == (real_t)4.0 && a.st.yh[1][1] == (real_t)2.0,
+          "model 1 after 2 samples: k %u yh0 (%.9g, %.9g) yh1 (%.9g, %.9g)", (unsigned)a.st.k,
+          (double)a.st.yh[0][0], (double)a.st.yh[0][1], (double)a.st.yh[1][0],
+          (double)a.st.yh[1][1]);
+
+    ijc_adapt_cfg_default(&c);
+    c.model = IJC_AD_MODEL3;
+    c.n_joints = 4u;
+    c.joint = 1u;
+    CHECK(ijc_adapt_init(&a, &c, (real_t)0.001) == IJC_OK && a.np == 9u, "init model 3");
+    for (k = 0; k < 3; ++k) {
+        for (i = 0; i < 4; ++i) { vel[i] = (real_t)(10 * k + i); pos[i] = (real_t)0.0; }
+        vel[1] = (real_t)0.5;
+        if (k < 2) {
+            real_t u = adapt_sample(&a, &upd, pos, vel, (real_t)0.0);
+            CHECK(a.st.phi[0] == u && a.st.phi[1] == (real_t)0.5 && a.st.phi[2] == vel[0] &&
+                  a.st.phi[4] == vel[2] && a.st.phi[6] == vel[3] && a.st.phi[8] == (real_t)1.0,
+                  "model 3 sample %d: stored phi (%.9g, %.9g, %.9g, _, %.9g, _, %.9g, _, %.9g)",
+                  k + 1, (double)a.st.phi[0], (double)a.st.phi[1], (double)a.st.phi[2],
+                  (double)a.st.phi[4], (double)a.st.phi[6], (double)a.st.phi[8]);
+        } else {
+            (void)ijc_adapt_output(&a, &upd, pos[1], vel[1], pos, vel, (real_t)0.0, NULL);
+        }
+    }
+    /* sample 3: (w0, w0(k-1), w2, w2(k-1), w3, w3(k-1), 1) = (20, 10, 22, 12, 23, 13, 1) */
+    CHECK(upd.phi[2] == (real_t)20.0 && upd.phi[3] == (real_t)10.0 && upd.phi[4] == (real_t)22.0 &&
+          upd.phi[5] == (real_t)12.0 && upd.phi[6] == (real_t)23.0 && upd.phi[7] == (real_t)13.0 &&
+          upd.phi[8] == (real_t)1.0,
+          "model 3 sample 3: phi (%.9g, %.9g, %.9g, %.9g, %.9g, %.9g, %.9g)",
+          (double)upd.phi[2], (double)upd.phi[3], (double)upd.phi[4], (double)upd.phi[5],
+          (double)upd.phi[6], (double)upd.phi[7], (double)upd.phi[8]);
+    CHECK(a.st.k == 2u && a.st.wh[0] == (real_t)10.0 && a.st.wh[2] == (real_t)12.0 &&
+          a.st.wh[3] == (real_t)13.0, "model 3 after 2 samples: k %u wh (%.9g, %.9g, %.9g)",
+          (unsigned)a.st.k, (double)a.st.wh[0], (double)a.st.wh[2], (double)a.st.wh[3]);
+}
+
+/* the PRBS learning signal: learn_amp 0.5 for 10 samples (learn_time 0.01 s at T 1 ms), hold 1,
+ * seed 0xACE1; the level follows bit 0 of the 16-bit Galois LFSR (taps 0xB400), re-implemented
+ * here: -1 four times, then +1 twice.  Open loop: u = 0.5 prbs; closed loop: u = law + 0.5 prbs
+ * (kills the PRBS level 1 -> 0 and the dropped closed-loop branch) */
+static void test_adapt_learning_signal(void)
+{
+    static ijc_adapt_t a;
+    ijc_adapt_cfg_t c;
+    ijc_adapt_upd_t upd;
+    const real_t pos[1] = {(real_t)0.0}, vel[1] = {(real_t)0.0};
+    uint32_t l = 0xACE1u, fl = 0u;
+    real_t u, ux;
+    volatile real_t num;
+    int k;
+    /* the RLS flags of the primed samples ride in the low byte: only the IJC_AD_* bits here */
+    ijc_adapt_cfg_default(&c);
+    c.learn_amp = (real_t)0.5;
+    c.learn_time = (real_t)0.01;
+    CHECK(ijc_adapt_init(&a, &c, (real_t)0.001) == IJC_OK && a.learn_n == 10u, "init learning");
+    for (k = 0; k < 6; ++k) {
+        real_t lvl;
+        l = (l >> 1) ^ ((l & 1u) ? 0xB400u : 0u);
+        lvl = (l & 1u) ? (real_t)1.0 : (real_t)-1.0;
+        u = ijc_adapt_output(&a, &upd, (real_t)0.0, (real_t)0.0, pos, vel, (real_t)0.0, &fl);
+        CHECK(u == (real_t)0.5 * lvl && upd.prbs == lvl && upd.lfsr == l &&
+              (fl & ~(uint32_t)0xFFu) == (IJC_AD_LEARNING | IJC_AD_OPEN), "open sample %d: u %.9g lfsr 0x%x (0x%x) flags 0x%x",
+              k, (double)u, (unsigned)upd.lfsr, (unsigned)l, (unsigned)fl);
+        (void)ijc_adapt_commit(&a, &upd, u);
+    }
+    CHECK(l == 0xB313u, "the reference LFSR after 6 steps: 0x%x", (unsigned)l);
+    c.learn_closed = true;
+    c.c_R1 = (real_t)0.25;
+    CHECK(ijc_adapt_init(&a, &c, (real_t)0.001) == IJC_OK, "init closed-loop learning");
+    u = ijc_adapt_output(&a, &upd, (real_t)0.0, (real_t)2.0, pos, vel, (real_t)3.0, &fl);
+    num = (real_t)3.0 + (real_t)0.25 * (real_t)2.0;
+    num = num - a.rls.st.theta[1] * (real_t)2.0;
+    num = num - a.rls.st.theta[2] * (real_t)1.0;
+    ux = num / a.rls.st.theta[0];
+    ux = ux + (real_t)0.5 * (real_t)-1.0;
+    CHECK(u == ux && fl == IJC_AD_LEARNING, "closed: u %.9g = law - 0.5 = %.9g flags 0x%x",
+          (double)u, (double)ux, (unsigned)fl);
+}
+
 int main(void)
 {
     test_rls_validate_overflow_tie();
@@ -463,6 +656,11 @@ int main(void)
     test_adapt_crude_branches();
     test_adapt_validate_bounds();
     test_adapt_init_zero();
+    test_adapt_init_drive();
+    test_adapt_first_sample_model2();
+    test_adapt_first_sample_model3();
+    test_adapt_commit_histories();
+    test_adapt_learning_signal();
     printf("test_mutants_core (%s): %ld passed, %ld failed\n", PREC_NAME, n_pass, n_fail);
     return n_fail ? 1 : 0;
 }
