@@ -638,6 +638,131 @@ static void test_adapt_learning_signal(void)
           (double)u, (double)ux, (unsigned)fl);
 }
 
+/* ---------------------------------------------------------------- servo */
+
+#if IJC_REAL_IS_FLOAT
+#define SERVO_TOL 1e-5   /* a handful of float roundings (6e-8 each) on O(1..100) values */
+#else
+#define SERVO_TOL 1e-12
+#endif
+#define NEAR(a, b) (fabs((double)(a) - (double)(b)) <= SERVO_TOL * (1.0 + fabs((double)(b))))
+
+/* the fixed-gain first step of schemes 2 and 3 from rest, tachometer feedback, decentralized
+ * feedforward, no limits: ref_v = K_P k_tp e + ff_p vel_d; scheme 2: x = ref_v - k_tv vel +
+ * ff_v acc_d; scheme 3: ref_a = K_V (ref_v - k_tv vel) + ff_a acc_d; the integrator stage from
+ * I = 0, e_prev = 0 (Tustin): v = kp x + ki x.  The filter: x(1) = Ad x(0) + Bd w with x(0) = 0,
+ * acc_est = Cd[2] x(0) + Dd[2] w (kills the sign and rate-flag mutants of the reference chain
+ * and the filter's Dd / Bd mutants) */
+static void test_servo_s2_s3_first_step(void)
+{
+    static ijc_servo_t s;
+    ijc_servo_cfg_t c;
+    ijc_servo_in_t in;
+    ijc_servo_out_t out;
+    int sch;
+    for (sch = 2; sch <= 3; ++sch) {
+        real_t e, refv, x, v, refa = (real_t)0.0;
+        uint32_t st;
+        ijc_servo_cfg_default(&c);
+        c.scheme = sch == 2 ? IJC_SCHEME_2 : IJC_SCHEME_3;
+        c.vel_source = IJC_VEL_TACH;
+        c.ff_mode = IJC_FF_DECENTRALIZED;
+        c.aw = IJC_AW_NONE;
+        c.sat_v.enabled = false;
+        c.sat_a.enabled = false;
+        c.sat_u.enabled = false;
+        CHECK(ijc_servo_init(&s, &c) == IJC_OK, "init scheme %d", sch);
+        ijc_servo_reset(&s, (real_t)0.0);
+        CHECK(s.ff_p != (real_t)0.0 && (sch == 2 ? s.ff_v : s.ff_a) != (real_t)0.0,
+              "scheme %d: feedforward gains on", sch);
+        memset(&in, 0, sizeof in);
+        in.pos = (real_t)0.1;
+        in.vel = (real_t)2.0;
+        in.pos_d = (real_t)0.25;
+        in.vel_d = (real_t)1.5;
+        in.acc_d = (real_t)4.0;
+        memset(&out, 0x5A, sizeof out);
+        st = ijc_servo_step(&s, &in, &out);
+        e = in.pos_d - in.pos;
+        refv = s.p.kpp * e + s.ff_p * in.vel_d;
+        if (sch == 2) {
+            x = refv - s.p.k_tv * in.vel + s.ff_v * in.acc_d;
+        } else {
+            refa = s.p.K_V * (refv - s.p.k_tv * in.vel) + s.ff_a * in.acc_d;
+            x = refa - s.p.k_ta * out.acc_est;
+        }
+        v = s.kp * x + s.ki * x;
+        CHECK((st & (IJC_ST_FAULT_ANY | IJC_ST_SAT_ANY)) == 0u, "scheme %d status 0x%x", sch,
+              (unsigned)st);
+        CHECK(NEAR(out.ref_v, refv), "scheme %d ref_v %.9g = %.9g", sch, (double)out.ref_v,
+              (double)refv);
+        CHECK(NEAR(out.ref_a, refa), "scheme %d ref_a %.9g = %.9g", sch, (double)out.ref_a,
+              (double)refa);
+        CHECK(NEAR(out.u_unsat, v) && out.u == out.u_unsat, "scheme %d u %.9g = kp x + ki x = %.9g",
+              sch, (double)out.u_unsat, (double)v);
+        CHECK(NEAR(out.vel_est, in.vel), "scheme %d vel_est %.9g = tach", sch, (double)out.vel_est);
+        CHECK(NEAR(out.acc_est, s.Dd[2] * in.pos) && s.Dd[2] != s.Dd[1],
+              "scheme %d acc_est %.9g = Dd[2] w %.9g", sch, (double)out.acc_est,
+              (double)(s.Dd[2] * in.pos));
+        CHECK(NEAR(s.st.svf.x[0], s.Bd[0] * in.pos) && s.Bd[0] != (real_t)0.0,
+              "scheme %d svf x0 %.9g = Bd[0] w %.9g", sch, (double)s.st.svf.x[0],
+              (double)(s.Bd[0] * in.pos));
+    }
+}
+
+/* a latched fault writes the safe output: every reference and estimate 0, pos_est the last
+ * good one; an unconfigured servo writes zeros and FAULT_CONFIG; a failed init latches
+ * FAULT_CONFIG (kills the fault / unconfigured output mutants and the dropped latch) */
+static void test_servo_fault_outputs(void)
+{
+    static ijc_servo_t s;
+    ijc_servo_cfg_t c;
+    ijc_servo_in_t in;
+    ijc_servo_out_t out;
+    uint32_t st;
+    ijc_servo_cfg_default(&c);
+    c.scheme = IJC_SCHEME_3;
+    CHECK(ijc_servo_init(&s, &c) == IJC_OK, "init");
+    memset(&in, 0, sizeof in);
+    in.pos = (real_t)NAN;
+    memset(&out, 0x5A, sizeof out);
+    st = ijc_servo_step(&s, &in, &out);
+    CHECK((st & IJC_ST_FAULT_INPUT) && (st & IJC_ST_FAULT), "NaN input: status 0x%x", (unsigned)st);
+    CHECK(out.u == (real_t)0.0 && out.vel_est == (real_t)0.0 && out.acc_est == (real_t)0.0 &&
+          out.ref_v == (real_t)0.0 && out.ref_a == (real_t)0.0 && out.u_unsat == (real_t)0.0 &&
+          out.b0_est == (real_t)0.0 && out.eps == (real_t)0.0 && out.trace_f == (real_t)0.0 &&
+          out.pos_est == (real_t)0.0, "faulted outputs: ref_v %.9g ref_a %.9g b0 %.9g eps %.9g",
+          (double)out.ref_v, (double)out.ref_a, (double)out.b0_est, (double)out.eps);
+    memset(&out, 0x5A, sizeof out);
+    st = ijc_servo_step(NULL, &in, &out);
+    CHECK(st == (IJC_ST_FAULT_CONFIG | IJC_ST_FAULT), "NULL servo: 0x%x", (unsigned)st);
+    CHECK(out.u == (real_t)0.0 && out.pos_est == (real_t)0.0 && out.vel_est == (real_t)0.0 &&
+          out.acc_est == (real_t)0.0 && out.ref_v == (real_t)0.0 && out.ref_a == (real_t)0.0 &&
+          out.u_unsat == (real_t)0.0 && out.b0_est == (real_t)0.0 && out.eps == (real_t)0.0 &&
+          out.trace_f == (real_t)0.0, "unconfigured outputs all 0 (ref_a %.9g)", (double)out.ref_a);
+    c.T = (real_t)-1.0;
+    memset(&s, 0, sizeof s);
+    CHECK(ijc_servo_init(&s, &c) != IJC_OK, "init with T -1 fails");
+    CHECK(s.st.fault == IJC_ST_FAULT_CONFIG, "failed init latches FAULT_CONFIG: 0x%x",
+          (unsigned)s.st.fault);
+}
+
+/* reset: a start position exactly at input_max is kept (|pos0| <= input_max), just beyond it
+ * is replaced by 0 (kills `<=` -> `<`) */
+static void test_servo_reset_at_input_max(void)
+{
+    static ijc_servo_t s;
+    ijc_servo_cfg_t c;
+    ijc_servo_cfg_default(&c);
+    c.input_max = (real_t)8.0;
+    CHECK(ijc_servo_init(&s, &c) == IJC_OK, "init");
+    ijc_servo_reset(&s, (real_t)-8.0);
+    CHECK(s.st.pos_last == (real_t)-8.0, "reset(-input_max): pos_last %.9g", (double)s.st.pos_last);
+    ijc_servo_reset(&s, (real_t)8.0 * ((real_t)1.0 + (real_t)EPS_R));
+    CHECK(s.st.pos_last == (real_t)0.0, "reset(input_max + ulp): pos_last %.9g",
+          (double)s.st.pos_last);
+}
+
 int main(void)
 {
     test_rls_validate_overflow_tie();
@@ -661,6 +786,9 @@ int main(void)
     test_adapt_first_sample_model3();
     test_adapt_commit_histories();
     test_adapt_learning_signal();
+    test_servo_s2_s3_first_step();
+    test_servo_fault_outputs();
+    test_servo_reset_at_input_max();
     printf("test_mutants_core (%s): %ld passed, %ld failed\n", PREC_NAME, n_pass, n_fail);
     return n_fail ? 1 : 0;
 }
