@@ -763,6 +763,152 @@ static void test_servo_reset_at_input_max(void)
           (double)s.st.pos_last);
 }
 
+/* the adaptive scheme's first step (unprimed estimator): the velocity demand is
+ * wd = K_P k_tp e + w_r(k+1), w_r(k+1) = vel_d + T acc_d + T^2 jerk_d / 2 (docs/theory.md §7),
+ * reported as ref_v; b0_est is theta0[0] = the crude b0, eps 0 (no update yet), trace_f the
+ * trace of sigma I (kills the dropped adaptive branch of the references) */
+static void test_servo_adaptive_first_step(void)
+{
+    static ijc_servo_t s;
+    static ijc_adapt_t ad;
+    ijc_servo_cfg_t c;
+    ijc_servo_in_t in;
+    ijc_servo_out_t out;
+    real_t wd;
+    uint32_t st;
+    ijc_servo_cfg_default(&c);
+    c.scheme = IJC_SCHEME_ADAPTIVE;
+    c.sat_v.enabled = false;
+    c.sat_u.enabled = false;
+    ijc_servo_attach_adaptive(&s, &ad);
+    CHECK(ijc_servo_init(&s, &c) == IJC_OK, "init adaptive");
+    memset(&in, 0, sizeof in);
+    in.pos_d = (real_t)0.25;
+    in.vel_d = (real_t)1.5;
+    in.acc_d = (real_t)4.0;
+    in.jerk_d = (real_t)8.0;
+    memset(&out, 0x5A, sizeof out);
+    st = ijc_servo_step(&s, &in, &out);
+    wd = s.p.kpp * (real_t)0.25 +
+         ((real_t)1.5 + c.T * (real_t)4.0 + (real_t)0.5 * c.T * c.T * (real_t)8.0);
+    CHECK((st & IJC_ST_FAULT_ANY) == 0u, "status 0x%x", (unsigned)st);
+    CHECK(NEAR(out.ref_v, wd), "ref_v %.9g = K_P k_tp e + w_r(k+1) = %.9g", (double)out.ref_v,
+          (double)wd);
+    CHECK(out.b0_est == ad.b0 && out.b0_est > (real_t)0.0 && out.eps == (real_t)0.0,
+          "b0_est %.9g = crude b0 %.9g, eps %.9g", (double)out.b0_est, (double)ad.b0,
+          (double)out.eps);
+    CHECK(NEAR(out.trace_f, (real_t)3.0 * c.adaptive.rls.sigma), "trace_f %.9g = 3 sigma",
+          (double)out.trace_f);
+}
+
+/* clamping anti-windup: saturated from above with a positive integrator increment, the
+ * integrator holds (scheme 1, sat_u +-1 V, a large position error) (kills aw == CLAMP -> <) */
+static void test_servo_clamping_holds_integrator(void)
+{
+    static ijc_servo_t s;
+    ijc_servo_cfg_t c;
+    ijc_servo_in_t in;
+    ijc_servo_out_t out;
+    uint32_t st;
+    ijc_servo_cfg_default(&c);
+    c.scheme = IJC_SCHEME_1;
+    c.aw = IJC_AW_CLAMP;
+    c.sat_u.enabled = true;
+    c.sat_u.lo = (real_t)-1.0;
+    c.sat_u.hi = (real_t)1.0;
+    c.sat_u.rate = (real_t)0.0;
+    CHECK(ijc_servo_init(&s, &c) == IJC_OK, "init");
+    memset(&in, 0, sizeof in);
+    in.pos_d = (real_t)5.0;
+    st = ijc_servo_step(&s, &in, &out);
+    CHECK((st & IJC_ST_SAT_U_HI) && out.u == (real_t)1.0 && out.u_unsat > (real_t)1.0,
+          "saturated: status 0x%x u %.9g v %.9g", (unsigned)st, (double)out.u, (double)out.u_unsat);
+    CHECK(s.st.pi.I == (real_t)0.0, "clamped integrator stays 0: %.9g", (double)s.st.pi.I);
+}
+
+/* a fixed-gain scheme reads no bus: a NaN bus entry does not fault it, even with an adaptive
+ * sub-config of model 1 left in cfg (kills `scheme == ADAPTIVE &&` -> 1 of n_bus) */
+static void test_servo_fixed_gain_ignores_bus(void)
+{
+    static ijc_servo_t s;
+    ijc_servo_cfg_t c;
+    ijc_servo_in_t in;
+    ijc_servo_out_t out;
+    uint32_t st;
+    ijc_servo_cfg_default(&c);
+    c.scheme = IJC_SCHEME_2;
+    c.adaptive.model = IJC_AD_MODEL1;
+    c.adaptive.n_joints = 2u;
+    CHECK(ijc_servo_init(&s, &c) == IJC_OK && s.p.n_bus == 0u, "init: n_bus %u",
+          (unsigned)s.p.n_bus);
+    memset(&in, 0, sizeof in);
+    in.bus_pos[1] = (real_t)NAN;
+    in.bus_vel[1] = (real_t)NAN;
+    st = ijc_servo_step(&s, &in, &out);
+    CHECK((st & IJC_ST_FAULT_ANY) == 0u, "NaN bus entry, scheme 2: status 0x%x", (unsigned)st);
+}
+
+/* set_gains keeps the structure: another scheme of the same control law (scheme 1 -> its
+ * equivalent REG_PI), switching the feedforward on (set-point derivatives enter e') or another
+ * safe mode is
+ * IJC_E_GAINS, the servo unchanged; new gains alone are accepted (kills the dropped scheme
+ * test and sp_d != -> >) */
+static void test_servo_set_gains_structure(void)
+{
+    static ijc_servo_t s, s0;
+    ijc_servo_cfg_t c, c2;
+    ijc_servo_in_t in;
+    ijc_err_t e;
+    ijc_servo_cfg_default(&c);
+    c.scheme = IJC_SCHEME_1;
+    c.ff_mode = IJC_FF_NONE;
+    CHECK(ijc_servo_init(&s, &c) == IJC_OK, "init");
+    memset(&in, 0, sizeof in);
+    s0 = s;
+    c2 = c;
+    c2.scheme = IJC_REG_PI;
+    e = ijc_servo_set_gains(&s, &c2, &in);
+    CHECK(e == IJC_E_GAINS, "scheme 1 -> REG_PI: %d", (int)e);
+    c2 = c;
+    c2.ff_mode = IJC_FF_DECENTRALIZED;
+    e = ijc_servo_set_gains(&s, &c2, &in);
+    CHECK(e == IJC_E_GAINS, "feedforward off -> on: %d", (int)e);
+    c2 = c;
+    c2.safe_mode = IJC_SAFE_HOLD;
+    e = ijc_servo_set_gains(&s, &c2, &in);
+    CHECK(e == IJC_E_GAINS, "safe_mode ZERO -> HOLD: %d", (int)e);
+    CHECK(s.kp == s0.kp && s.ki == s0.ki && s.pg_e == s0.pg_e && s.pg_de == s0.pg_de &&
+          s.sp_d == s0.sp_d && s.p.scheme == s0.p.scheme && s.p.kpp == s0.p.kpp,
+          "servo unchanged after the refusals");
+    c2 = c;
+    c2.K_P = c.K_P * (real_t)2.0;
+    e = ijc_servo_set_gains(&s, &c2, &in);
+    CHECK(e == IJC_OK, "K_P x 2: %d", (int)e);
+}
+
+/* benign_bounds, the velocity-reference bound 2 K_P k_tp + |ff_p| of schemes 2/3 against
+ * IJC_SIG_MAX = REAL_MAX / 2^24 (ijc_internal.h; a limited sat_v keeps every later bound
+ * small): K_P = SIG_MAX / 4 with k_tp = 1 gives SIG_MAX / 2 (accepted), with k_tp = 4 gives
+ * 2 SIG_MAX (IJC_E_COEFF) (kills `K_P * k_tp` -> `K_P - k_tp`) */
+static void test_servo_benign_bound_velocity_reference(void)
+{
+    ijc_servo_cfg_t c;
+    const real_t sig = MAX_R * (real_t)5.9604645e-8;
+    ijc_err_t e;
+    ijc_servo_cfg_default(&c);
+    c.scheme = IJC_SCHEME_2;
+    c.sat_v.enabled = true;
+    c.sat_v.lo = (real_t)-10.0;
+    c.sat_v.hi = (real_t)10.0;
+    c.K_P = sig / (real_t)4.0;
+    c.k_tp = (real_t)1.0;
+    e = ijc_servo_validate(&c);
+    CHECK(e == IJC_OK, "2 K_P k_tp = SIG_MAX / 2: %d", (int)e);
+    c.k_tp = (real_t)4.0;
+    e = ijc_servo_validate(&c);
+    CHECK(e == IJC_E_COEFF, "2 K_P k_tp = 2 SIG_MAX: %d", (int)e);
+}
+
 int main(void)
 {
     test_rls_validate_overflow_tie();
@@ -789,6 +935,11 @@ int main(void)
     test_servo_s2_s3_first_step();
     test_servo_fault_outputs();
     test_servo_reset_at_input_max();
+    test_servo_adaptive_first_step();
+    test_servo_clamping_holds_integrator();
+    test_servo_fixed_gain_ignores_bus();
+    test_servo_set_gains_structure();
+    test_servo_benign_bound_velocity_reference();
     printf("test_mutants_core (%s): %ld passed, %ld failed\n", PREC_NAME, n_pass, n_fail);
     return n_fail ? 1 : 0;
 }
