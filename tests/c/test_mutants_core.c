@@ -909,6 +909,31 @@ static void test_servo_benign_bound_velocity_reference(void)
     CHECK(e == IJC_E_COEFF, "2 K_P k_tp = 2 SIG_MAX: %d", (int)e);
 }
 
+/* benign_bounds, scheme 1: the integrator-stage input bound X = 2 |pg_e| + ... (pg_e = k_tp for
+ * the PI on the position error; sat_u on with clamping bounds the integrator, kp = K_P T_P =
+ * 0.5 keeps kp X small): k_tp = SIG_MAX / 4 is accepted, k_tp = SIG_MAX gives X = 2 SIG_MAX
+ * (IJC_E_COEFF) (kills `|pg_e| * 2` -> `|pg_e| / 2`) */
+static void test_servo_benign_bound_scheme1(void)
+{
+    ijc_servo_cfg_t c;
+    const real_t sig = MAX_R * (real_t)5.9604645e-8;
+    ijc_err_t e;
+    ijc_servo_cfg_default(&c);
+    c.scheme = IJC_SCHEME_1;
+    c.K_P = (real_t)1.0;
+    c.T_P = (real_t)0.5;
+    c.aw = IJC_AW_CLAMP;
+    c.sat_u.enabled = true;
+    c.sat_u.lo = (real_t)-10.0;
+    c.sat_u.hi = (real_t)10.0;
+    c.k_tp = sig / (real_t)4.0;
+    e = ijc_servo_validate(&c);
+    CHECK(e == IJC_OK, "scheme 1, k_tp = SIG_MAX / 4: %d", (int)e);
+    c.k_tp = sig;
+    e = ijc_servo_validate(&c);
+    CHECK(e == IJC_E_COEFF, "scheme 1, k_tp = SIG_MAX: %d", (int)e);
+}
+
 int main(void)
 {
     test_rls_validate_overflow_tie();
@@ -940,6 +965,7 @@ int main(void)
     test_servo_fixed_gain_ignores_bus();
     test_servo_set_gains_structure();
     test_servo_benign_bound_velocity_reference();
+    test_servo_benign_bound_scheme1();
     printf("test_mutants_core (%s): %ld passed, %ld failed\n", PREC_NAME, n_pass, n_fail);
     return n_fail ? 1 : 0;
 }
