@@ -934,6 +934,34 @@ static void test_servo_benign_bound_scheme1(void)
     CHECK(e == IJC_E_COEFF, "scheme 1, k_tp = SIG_MAX: %d", (int)e);
 }
 
+/* ijc_adapt_state_finite: true for a fresh state; false for NULL arguments and for one
+ * non-finite entry of theta, phi, the last covariance entry, a history or w_prev (kills the
+ * dropped NULL test, the inverted entry tests and the always-false history test) */
+static void test_adapt_state_finite(void)
+{
+    static ijc_adapt_t a;
+    ijc_adapt_state_t st;
+    ijc_adapt_cfg_t c;
+    ijc_adapt_cfg_default(&c);
+    CHECK(ijc_adapt_init(&a, &c, (real_t)0.001) == IJC_OK && a.np == 3u, "init");
+    CHECK(ijc_adapt_state_finite(&a, &a.st), "fresh state is finite");
+    CHECK(!ijc_adapt_state_finite(NULL, &a.st) && !ijc_adapt_state_finite(&a, NULL), "NULL: false");
+    st = a.st;
+    st.phi[2] = (real_t)NAN;
+    CHECK(!ijc_adapt_state_finite(&a, &st), "phi[2] NaN: false");
+    st = a.st;
+    st.yh[0][1] = (real_t)INFINITY;
+    CHECK(!ijc_adapt_state_finite(&a, &st), "yh[0][1] inf: false");
+    st = a.st;
+    st.w_prev = (real_t)NAN;
+    CHECK(!ijc_adapt_state_finite(&a, &st), "w_prev NaN: false");
+    a.rls.st.F[8] = (real_t)NAN;
+    CHECK(!ijc_adapt_state_finite(&a, &a.st), "F[8] NaN: false");
+    a.rls.st.F[8] = (real_t)1.0;
+    a.rls.st.theta[2] = (real_t)-INFINITY;
+    CHECK(!ijc_adapt_state_finite(&a, &a.st), "theta[2] -inf: false");
+}
+
 int main(void)
 {
     test_rls_validate_overflow_tie();
@@ -957,6 +985,7 @@ int main(void)
     test_adapt_first_sample_model3();
     test_adapt_commit_histories();
     test_adapt_learning_signal();
+    test_adapt_state_finite();
     test_servo_s2_s3_first_step();
     test_servo_fault_outputs();
     test_servo_reset_at_input_max();
