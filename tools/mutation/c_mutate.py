@@ -532,6 +532,11 @@ def main(argv=None) -> int:
         js = generate(f, os.path.join(args.out, "mutants", f[:-2]))
         ids = {j["id"] for j in js}
         gen_counts[f] = len(js)
+        # results of another version of the file are dropped (a sample that leaves an id out
+        # would otherwise keep its verdict on the old source in the summary)
+        cur_sha = js[0]["source_sha"] if js else None
+        for k in [k for k in results if k[0] == f and results[k].get("source_sha") != cur_sha]:
+            results.pop(k)
         n = sample_size(args.sample, f)
         if n and len(js) > n:
             import random
