@@ -407,3 +407,107 @@ def test_paper_perfect_tracking_and_scheme_3_recovery_texts():
                                "paper's condition), same ω_n, ζ: measured recovery of scheme 3 below schemes 1 and 2")
     assert below.measured == ("recovery 0.5 / 0.3 / 0.2 s (schemes 1/2/3); T_R of scheme 3 from its disturbance "
                               "pole 0.05 s")
+
+
+def test_claim_map_scale_is_the_three_codes_and_the_legend_sits_right_of_the_axes(monkeypatch, tmp_path):
+    """A map with no confirmed point (codes -1, 0 only) keeps the colour scale -1..1 (green stays
+    'confirmed'), and the legend is anchored outside the axes at (1.01, 1.0) of the axes box."""
+    import matplotlib
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+    figs, close = [], plt.close
+    monkeypatch.setattr(plt, "close", lambda fig=None: figs.append(fig))
+    CM.heatmaps({"5.4.2-best": {"claim": "c", "codes": np.array([[0, -1], [-1, 0]])}},
+                [0.9, 0.98], ["1e-4", "100"], tmp_path)
+    (fig,) = figs
+    ax = fig.axes[0]
+    assert ax.images[0].get_clim() == (-1, 1)
+    leg = ax.get_legend()
+    anchor = ax.transAxes.inverted().transform(leg.get_bbox_to_anchor().get_points())
+    # a point, not the axes box; 1e-9: the display round trip in float64 (errors ~1e-16 x 558 px)
+    assert np.allclose(anchor, [[1.01, 1.0], [1.01, 1.0]], rtol=0, atol=1e-9)
+    close(fig)
+
+
+def test_claim_map_load_runs_its_sweep_quietly_in_one_process(monkeypatch, tmp_path):
+    """load(run=True) runs the claim-map sweep with one worker and no progress bar, then reads
+    the results; the grid's λ values and σ names come from the shipped sweep file."""
+    import pyarrow as pa
+    import ijc_rt.sweep as SW
+    calls = []
+    monkeypatch.setattr(SW, "run_sweep", lambda spec, out, **kw: calls.append((spec.name, out, kw)))
+    monkeypatch.setattr(SW, "load_results", lambda out: pa.Table.from_pylist([{"point": 0}]))
+    rows, lams, sigmas = CM.load(tmp_path)
+    spec = SW.load_spec(CM.SPEC)
+    assert calls == [(spec.name, tmp_path, {"workers": 1, "progress": False})]
+    assert rows == [{"point": 0}]
+    axes = {a.name: a for a in spec.axes}
+    assert lams == [float(x) for x in axes["controller.adaptive.lam"].values] and len(lams) >= 2
+    assert sigmas == [v["name"] for v in axes["sigma"].values] and "100" in sigmas
+    calls.clear()
+    CM.load(tmp_path, run=False)
+    assert calls == []
+
+
+def test_paper_claim_texts_of_the_arm_and_the_xr_formulas():
+    """The criterion lines of P-arm-pid and P-XR, and P-XR's measured line (ideal sensors, 10 ms:
+    the measured X_R equal the formula to 3 digits; verdict pinned: confirmed)."""
+    from ijc_rt.studies import compare_claims as CC
+    L = CC.L
+    arm = {L[2]: {"gripper_err": 0.004}, L[5]: {"gripper_err": 0.002}, L[9]: {"gripper_err": 0.001},
+           L[7]: {"gripper_err": 0.003}}
+    pid = CC.c_arm(arm)[1]
+    assert pid.criterion == ("gripper error of scheme 3 + ff (controller 6) below PID + ff (controller 8), "
+                             "Stanford arm")
+    xr = CC.c_xr_formulas()
+    assert xr.criterion == ("measured X_R = V_d/(T Σe) within 1 % of the formula for schemes 1/2/3 (T = 10 ms, "
+                            "no quantisation, step disturbance at rest)")
+    assert xr.measured == "predicted 0.711 / 40.4 / 80.8; measured 0.711 / 40.4 / 80.8"
+    assert xr.ok is True
+
+
+def _reference_bus(mode, precision):
+    """An independent servo bank with the documented bus alternatives (thesis_runs.BUS_ALTERNATIVES):
+    'delay' hands the servos the previous sample's bus position/velocity (the first sample as is),
+    'noise' adds N(0, 1) x one quantum (encoder 2π/4096 rad, 14-bit tach over ±1000 rad/s) drawn
+    from numpy.random.default_rng(20) at every reset."""
+    from ijc_rt.core.constants import MAX_JOINTS
+    from ijc_rt.core.servo import BUS_POS, BUS_VEL, ServoBank
+    cols = np.r_[BUS_POS:BUS_POS + MAX_JOINTS, BUS_VEL:BUS_VEL + MAX_JOINTS]
+    quantum = np.r_[[2 * np.pi / 4096] * MAX_JOINTS, [2 * 1000.0 / 2 ** 14] * MAX_JOINTS]
+
+    class Bus(ServoBank):
+        def reset(self, pos0=0.0):
+            super().reset(pos0)
+            self.prev, self.rng = None, np.random.default_rng(20)
+
+        def step(self, inputs=None):
+            assert inputs is None                              # the rig fills self.inputs in place
+            now = self.inputs[:, cols].copy()
+            if mode == "delay":
+                if self.prev is not None:
+                    self.inputs[:, cols] = self.prev
+                self.prev = now
+            else:
+                self.inputs[:, cols] = now + quantum * self.rng.standard_normal(now.shape)
+            return super().step()
+
+    return lambda cfgs: Bus(cfgs, precision=precision)
+
+
+@pytest.mark.parametrize("mode", ["delay", "noise"])
+def test_bus_alternatives_equal_an_independent_bus(mode):
+    """run(.., bus=mode) of 5.2 control 1 (model 1 regresses on the bus) gives bit for bit the errors
+    of the same scenario run with the reference bus above, and differs from the plain run.  The
+    override names this process: run() is cached per process and a run made before the code under
+    test changed (mutmut forks from a warmed process) must not answer."""
+    import os
+    from ijc_rt import scenario as S
+    from ijc_rt.studies import thesis_runs as R
+    ov = {"scenario": {"description": f"bus test, pid {os.getpid()}"}}
+    got = R.errors(R.run("5.2", "control1", ov, bus=mode)).e
+    s = R.scenario("5.2", "control1", ov)
+    ref = S.run(s, progress=False, record_theta=True, servo_factory=_reference_bus(mode, s.controller.precision))
+    assert got.shape == (150, 3)
+    assert np.array_equal(got, R.errors(ref).e)
+    assert not np.array_equal(got, R.errors(R.run("5.2", "control1", ov)).e)

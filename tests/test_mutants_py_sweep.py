@@ -4,6 +4,7 @@ the one line a user sees), the defaults a minimal file gets, and the unit of eve
 The expected strings are literals read against the sweep documentation (docs/sweeps.md)."""
 from __future__ import annotations
 
+import json
 import math
 
 import pytest
@@ -286,3 +287,337 @@ def test_plan_check_refuses_points_the_scenarios_refuse(raw, message):
     with pytest.raises(S.SweepError) as ei:
         P.check(s, P.points(s))
     assert str(ei.value) == message
+
+
+# --- sweep plots, read back from the figure (written for the survivors of report.plots) ---------
+
+def _figure(monkeypatch, spec, rows, tmp_path):
+    """Run report.plots on synthetic rows; return (files, the figure it saved)."""
+    pytest.importorskip("matplotlib")
+    import matplotlib.figure
+    import pyarrow as pa
+    from ijc_rt.sweep import report as R
+    seen: dict = {}
+    monkeypatch.setattr(matplotlib.figure.Figure, "savefig", lambda fig, *a, **k: seen.setdefault("fig", fig))
+    files = R.plots(spec, pa.Table.from_pylist(rows), tmp_path)
+    return [f.name for f in files], seen["fig"]
+
+
+def test_heatmap_marks_the_refused_cell_and_labels_both_axes(monkeypatch, tmp_path):
+    """omega_n x zeta, max_err_j1, (omega_n 20, zeta 1) refused: a red centred 'x' at column 1,
+    row 1, the title counts it, tick labels are the axis values, axis labels carry the units."""
+    s = S.parse({"sweep": {"base": "thesis_5_3", "name": "h", "metrics": ["max_err_j1"]},
+                 "axes": {"controller.omega_n": [10.0, 20.0, 30.0], "controller.zeta": [0.7, 1.0]}})
+    rows = [{"point": 0, "controller.omega_n": w, "controller.zeta": z,
+             "status": "refused" if (w, z) == (20.0, 1.0) else "ok", "reason": "",
+             "max_err_j1": None if (w, z) == (20.0, 1.0) else w / 100 + z}
+            for z in (0.7, 1.0) for w in (10.0, 20.0, 30.0)]
+    names, fig = _figure(monkeypatch, s, rows, tmp_path)
+    assert names == ["heatmap.png"]
+    (ax,) = [a for a in fig.axes if a.get_images()]
+    assert ax.get_title() == "max_err_j1\nx = not ok (1)"
+    marks = [(t.get_position(), t.get_text(), t.get_ha(), t.get_va(), t.get_color()) for t in ax.texts]
+    assert marks == [((1, 1), "x", "center", "center", "red")]
+    assert [t.get_text() for t in ax.get_xticklabels()] == ["10", "20", "30"]
+    assert [t.get_text() for t in ax.get_yticklabels()] == ["0.7", "1"]
+    assert (ax.get_xlabel(), ax.get_ylabel()) == ("controller.omega_n [rad/s]", "controller.zeta")
+    assert ax.get_images()[0].get_clim() == (10.0 / 100 + 0.7, 30.0 / 100 + 1.0)     # the min and max ok cell
+
+
+def test_heatmap_panels_share_the_colour_scale_of_all_panels(monkeypatch, tmp_path):
+    """by = payload.mass (0, 1): two panels, each titled with its value, one colour limit pair
+    (the min and max over both panels), the colour bar labelled with the metric's unit."""
+    s = S.parse({"sweep": {"base": "thesis_5_3", "name": "h", "metrics": ["max_err_j1"]},
+                 "axes": {"controller.omega_n": [10.0, 20.0], "controller.zeta": [0.7, 1.0],
+                          "payload.mass": [0.0, 1.0]},
+                 "report": {"by": "payload.mass"}})
+    rows = [{"point": 0, "controller.omega_n": w, "controller.zeta": z, "payload.mass": m, "status": "ok",
+             "reason": "", "max_err_j1": w / 10 + z + 10 * m}
+            for m in (0.0, 1.0) for z in (0.7, 1.0) for w in (10.0, 20.0)]
+    names, fig = _figure(monkeypatch, s, rows, tmp_path)
+    panels = [a for a in fig.axes if a.get_images()]
+    assert names == ["heatmap.png"] and len(panels) == 2
+    assert [p.get_title() for p in panels] == ["max_err_j1\npayload.mass = 0.0", "max_err_j1\npayload.mass = 1.0"]
+    assert [p.get_images()[0].get_clim() for p in panels] == [(1.7, 13.0)] * 2
+    assert [a.get_ylabel() for a in fig.axes if not a.get_images()] == ["max_err_j1 [rad]"]
+
+
+def test_line_plot_draws_one_line_per_variant_with_its_own_points(monkeypatch, tmp_path):
+    """by = a variant axis: each line holds only its variant's (omega_n, metric) points."""
+    s = S.parse({"sweep": {"base": "thesis_5_3", "name": "l", "metrics": ["max_err_j1"]},
+                 "axes": {"controller.omega_n": [10.0, 20.0],
+                          "v": [{"name": "a", "set": {"controller.zeta": 0.7}},
+                                {"name": "b", "set": {"controller.zeta": 1.0}}]},
+                 "report": {"by": "v"}})
+    rows = [{"point": 0, "controller.omega_n": w, "v": v, "status": "ok", "reason": "",
+             "max_err_j1": w / 10 + (0.5 if v == "b" else 0.0)} for v in ("a", "b") for w in (10.0, 20.0)]
+    names, fig = _figure(monkeypatch, s, rows, tmp_path)
+    (ax,) = fig.axes
+    assert names == ["metric_vs_axis.png"]
+    assert [(ln.get_label(), list(ln.get_xdata()), list(ln.get_ydata())) for ln in ax.get_lines()] == \
+        [("a", [10.0, 20.0], [1.0, 2.0]), ("b", [10.0, 20.0], [1.5, 2.5])]
+    assert (ax.get_xlabel(), ax.get_ylabel()) == ("controller.omega_n [rad/s]", "max_err_j1 [rad]")
+
+
+def test_one_grid_axis_and_a_variant_axis_without_by_is_a_line_plot(monkeypatch, tmp_path):
+    """Only grid axes make heatmap axes: a variant axis is not one (without by, one 'ok' line)."""
+    s = S.parse({"sweep": {"base": "thesis_5_3", "name": "l", "metrics": ["max_err_j1"]},
+                 "axes": {"controller.omega_n": [10.0, 20.0],
+                          "v": [{"name": "a", "set": {"controller.zeta": 0.7}}]}})
+    rows = [{"point": 0, "controller.omega_n": w, "v": "a", "status": "ok", "reason": "", "max_err_j1": w / 10}
+            for w in (10.0, 20.0)]
+    names, fig = _figure(monkeypatch, s, rows, tmp_path)
+    assert names == ["metric_vs_axis.png"]
+    assert [(ln.get_label(), list(ln.get_ydata())) for ln in fig.axes[0].get_lines()] == [("ok", [1.0, 2.0])]
+
+
+def _mc_rows(masses, statuses):
+    return [{"point": i, "payload.mass": m, "status": st, "reason": "", "max_err_j1": 0.1 * (i + 1)}
+            for i, (m, st) in enumerate(zip(masses, statuses))]
+
+
+def test_monte_carlo_histogram_and_status_counts(monkeypatch, tmp_path):
+    """Left: histogram of the ok runs (x labelled with the unit, no legend without by); right: one
+    bar per status at 0, 0.2, .. with its count, ticks labelled 'all'."""
+    s = S.parse({"sweep": {"base": "thesis_5_3", "name": "mc", "samples": 4, "metrics": ["max_err_j1"]},
+                 "axes": {"payload.mass": {"dist": "uniform", "lo": 0.0, "hi": 1.0}}})
+    names, fig = _figure(monkeypatch, s, _mc_rows([0.1, 0.2, 0.3, 0.4], ["ok", "ok", "ok", "refused"]), tmp_path)
+    h, b = fig.axes
+    assert names == ["distribution.png"]
+    assert (h.get_xlabel(), h.get_ylabel(), b.get_xlabel(), b.get_ylabel()) == \
+        ("max_err_j1 [rad]", "runs (ok)", "", "runs by status")
+    assert h.get_legend_handles_labels()[1] == [] and h.get_legend() is None
+    assert sum(p.get_height() for p in h.patches) == 3
+    bars = [(round(p.get_x() + p.get_width() / 2, 12), p.get_height()) for p in b.patches]
+    assert bars == [(0.0, 3), (0.2, 1)]
+    assert [t.get_text() for t in b.get_xticklabels()] == ["all"]
+    assert b.get_legend_handles_labels()[1] == ["ok", "refused"]
+
+
+def test_monte_carlo_by_the_distribution_axis_draws_one_histogram_per_value(monkeypatch, tmp_path):
+    """by = the distribution axis itself: its drawn values, sorted, label the histograms and bars."""
+    s = S.parse({"sweep": {"base": "thesis_5_3", "name": "mc", "samples": 4, "metrics": ["max_err_j1"]},
+                 "axes": {"payload.mass": {"dist": "uniform", "lo": 0.0, "hi": 1.0}},
+                 "report": {"by": "payload.mass"}})
+    names, fig = _figure(monkeypatch, s, _mc_rows([0.75, 0.25, 0.75, 0.25], ["ok", "ok", "ok", "error"]), tmp_path)
+    h, b = fig.axes
+    assert h.get_legend_handles_labels()[1] == ["0.25", "0.75"]
+    assert [t.get_text() for t in b.get_xticklabels()] == ["0.25", "0.75"]
+    assert [p.get_height() for p in b.patches] == [1, 0, 1, 2]      # error at (0.25, 0.75), then ok
+
+
+def test_report_lists_fifty_not_ok_points_and_counts_the_rest():
+    import pyarrow as pa
+    from ijc_rt.sweep import report as R
+    s = S.parse({"sweep": {"base": "thesis_5_3", "name": "n", "metrics": ["max_err_j1"]},
+                 "axes": {"controller.omega_n": [float(w) for w in range(1, 54)]}})
+    rows = [{"point": i, "controller.omega_n": float(i + 1), "status": "refused", "reason": "r",
+             "max_err_j1": None} for i in range(53)]
+    lines = R.text(s, pa.Table.from_pylist(rows)).splitlines()
+    assert lines[-1] == "- ... and 3 more"
+    assert lines[-2] == "- point 49 (controller.omega_n=50): refused: r"
+
+
+# --- the store: resume, checksums, the lock (written for the survivors of sweep.store) ----------
+
+def _store_case(tmp_path, chunk=2):
+    """A 4-point grid cut in chunks of ``chunk``; its plan hash, chunks and a writer of chunk i."""
+    from ijc_rt.sweep import plan as P
+    from ijc_rt.sweep import store as ST
+    s = S.parse({"sweep": {"base": "thesis_5_3", "name": "st", "chunk": chunk, "metrics": ["max_err_j1"]},
+                 "axes": {"controller.omega_n": [10.0, 20.0, 30.0, 40.0]}})
+    h, chs = P.chunks(s, P.points(s))
+
+    def write(i):
+        ch = chs[i]
+        rows = [{"point": p.id, "status": "ok", "reason": "", "fault_joint": None, "fault_time": None,
+                 "max_err_j1": 0.5 * p.id} for p in ch.points]
+        tab = ST.to_table(s, ch, rows, h)
+        ST.write_atomic(tab, ST.chunk_path(tmp_path, ch.index))
+        return tab
+    return s, h, chs, write
+
+
+def test_a_chunk_file_carries_plan_chunk_hash_index_format_and_checksum(tmp_path):
+    from ijc_rt.sweep import store as ST
+    s, h, chs, write = _store_case(tmp_path)
+    tab = write(1)
+    meta = tab.schema.metadata
+    assert sorted(meta) == [b"chunk", b"chunk_hash", b"format", b"plan_hash", b"rows_sha256"]
+    assert (meta[b"plan_hash"], meta[b"chunk_hash"], meta[b"chunk"], meta[b"format"]) == \
+        (h.encode(), chs[1].hash.encode(), b"1", b"2")
+    assert meta[b"rows_sha256"] == ST.content_hash(tab.replace_schema_metadata(None)).encode()
+
+
+def test_a_resumed_run_keeps_the_finished_chunks_of_the_same_plan(tmp_path):
+    from ijc_rt.sweep import store as ST
+    s, h, chs, write = _store_case(tmp_path)
+    assert [c.index for c in ST.prepare(tmp_path, h, chs, s).todo] == [0, 1]
+    write(0)
+    res = ST.prepare(tmp_path, h, chs, s)
+    assert [c.index for c in res.todo] == [1] and (res.damaged, res.rechunked) == ([], "")
+    assert sorted(f.name for f in (tmp_path / "chunks").iterdir()) == ["chunk-00000.parquet"]
+
+
+def test_another_chunk_size_without_finished_chunks_is_not_reported(tmp_path):
+    """plan.json says chunk = 2 but no chunk file is left: nothing is recomputed, no note."""
+    from ijc_rt.sweep import store as ST
+    s, h, chs, _ = _store_case(tmp_path, chunk=2)
+    ST.prepare(tmp_path, h, chs, s)
+    s4, h4, chs4, _ = _store_case(tmp_path, chunk=4)
+    assert h4 == h                                           # the chunk size is not part of the plan
+    res = ST.prepare(tmp_path, h4, chs4, s4)
+    assert res.rechunked == "" and [c.index for c in res.todo] == [0]
+    assert json.loads((tmp_path / "plan.json").read_text()) == {"plan_hash": h, "name": "st", "chunk": 4, "chunks": 1}
+
+
+def test_results_of_another_plan_are_not_overwritten(tmp_path):
+    """Only results.parquet is left (no chunk files): still another plan's results, refused."""
+    from ijc_rt.sweep import store as ST
+    s, h, chs, _ = _store_case(tmp_path)
+    (tmp_path / "plan.json").write_text(json.dumps({"plan_hash": "f" * 64, "name": "other", "chunk": 2}))
+    (tmp_path / "results.parquet").write_bytes(b"x")
+    with pytest.raises(S.SweepError) as ei:
+        ST.prepare(tmp_path, h, chs, s)
+    assert str(ei.value) == (f"[--out] = {str(tmp_path)!r}: holds the results of another plan: sweep 'other' "
+                             f"(plan ffffffffffff..); one directory holds one plan: give another --out, or "
+                             f"--replace to discard them")
+
+
+def test_an_altered_chunk_names_both_checksums(tmp_path):
+    import pyarrow.parquet as pq
+    from ijc_rt.sweep import store as ST
+    s, h, chs, write = _store_case(tmp_path)
+    tab = write(0)
+    p = ST.chunk_path(tmp_path, 0)
+    want = tab.schema.metadata[b"rows_sha256"].decode()
+    bad = tab.set_column(tab.column_names.index("max_err_j1"), "max_err_j1",
+                         pa_array([9.0] * tab.num_rows)).replace_schema_metadata(tab.schema.metadata)
+    pq.write_table(bad, p)
+    got = ST.content_hash(bad.replace_schema_metadata(None))
+    with pytest.raises(ST.Damaged) as ei:
+        ST.read_verified(p)
+    assert ei.value.why == (f"its rows do not match their checksum (altered after they were written: "
+                            f"sha256 {got[:12]}.. != {want[:12]}..)")
+
+
+def pa_array(values):
+    import pyarrow as pa
+    return pa.array(values, pa.float64())
+
+
+def test_content_hash_of_a_boolean_column_with_nulls():
+    """Booleans are hashed by their bytes too: a null and a False differ (by the null mask)."""
+    import pyarrow as pa
+    from ijc_rt.sweep import store as ST
+    a = ST.content_hash(pa.table({"b": pa.array([True, None], pa.bool_())}))
+    b = ST.content_hash(pa.table({"b": pa.array([True, False], pa.bool_())}))
+    assert len(a) == 64 and a != b
+
+
+def test_a_live_lock_is_respected_where_the_start_time_cannot_be_read(tmp_path, monkeypatch):
+    """Without /proc (macOS) a live pid's start time is unknown: the lock is not taken over, and
+    the refusal names the sweep, plan, pid, host and since when."""
+    import os
+    import pathlib
+    import socket
+    from ijc_rt.sweep import store as ST
+    real = pathlib.Path.read_text
+
+    def no_proc(self, *a, **k):
+        if str(self).startswith("/proc/"):
+            raise OSError("no /proc")
+        return real(self, *a, **k)
+
+    held = {"pid": os.getpid(), "host": socket.gethostname(), "plan": "p0" * 8, "name": "other",
+            "start": "12345", "since": "2026-01-02 03:04:05"}
+    (tmp_path / ".lock").write_text(json.dumps(held))
+    monkeypatch.setattr(pathlib.Path, "read_text", no_proc)
+    who = f"pid {os.getpid()} on {socket.gethostname()}, since 2026-01-02 03:04:05"
+    with pytest.raises(S.SweepError) as ei:
+        with ST.lock(tmp_path, "plan1", "sw"):
+            pass
+    assert str(ei.value) == (f"[--out] = {str(tmp_path)!r}: is being written by sweep 'other' (plan "
+                             f"p0p0p0p0p0p0.., {who}); one directory holds one plan: give another --out")
+    with pytest.raises(S.SweepError) as ei:
+        with ST.lock(tmp_path, "p0" * 8, "sw"):
+            pass
+    assert str(ei.value) == (f"[--out] = {str(tmp_path)!r}: another run of this same plan is writing it "
+                             f"({who}); wait for it to finish, then re-run to resume")
+
+
+# --- plan.check / apply and the base scenario (written for the survivors of sweep.plan, spec) ----
+
+def test_apply_refuses_a_path_through_a_value():
+    from ijc_rt.scenario.reader import ScenarioError
+    from ijc_rt.sweep import plan as P
+    with pytest.raises(ScenarioError) as ei:
+        P.apply({"controller": 5}, {"controller.omega_n": 1.0})
+    assert str(ei.value) == "[controller.omega_n] = 1.0: 'controller' is not a table in the base scenario"
+
+
+def test_a_base_scenario_that_does_not_parse_is_named_as_sweep_base(tmp_path):
+    """A base file whose duration is shorter than two periods (T = 0.01 s): [sweep.base]."""
+    from ijc_rt.sweep import plan as P
+    base = tmp_path / "short.toml"
+    base.write_text((S.SCENARIO_DIR / "thesis_5_3.toml").read_text(encoding="utf-8")
+                    .replace("duration = 1.8", "duration = 0.015"), encoding="utf-8")
+    s = S.parse({"sweep": {"base": str(base)}, "axes": {"controller.omega_n": [10.0]}}, source="x.toml")
+    with pytest.raises(S.SweepError) as ei:
+        P.check(s, P.points(s))
+    assert str(ei.value) == (f"x.toml: [sweep.base] = {str(base)!r}: {base} + sweep: [scenario.duration] = 0.015: "
+                             f"must cover at least two control periods (T = 0.01 s)")
+
+
+def test_a_refusal_of_the_built_scenario_drops_the_base_name_once():
+    """The scenario's own 'thesis_5_3: ' prefix is replaced by 'thesis_5_3 + sweep: '."""
+    from ijc_rt.sweep import plan as P
+    s = S.parse({"sweep": {"base": "thesis_5_3"}, "axes": {"sensors.tach_bits": [2]}}, source="x.toml")
+    with pytest.raises(S.SweepError) as ei:
+        P.check(s, P.points(s))
+    assert str(ei.value) == (
+        "x.toml: [axes.sensors.tach_bits] = 2: thesis_5_3 + sweep: [sensors.tach_range] = 1000.0: joint 3: a 2-bit "
+        "tachometer over ±1000 rad/s has an LSB of 500 rad/s, coarser than the path's peak motor speed 180.9 "
+        "rad/s: every reading would be 0 (lower tach_range to <= 723.5 or raise tach_bits)")
+
+
+def test_a_chunk_too_large_for_the_memory_names_the_chunk_size(monkeypatch):
+    """5 points in chunks of 4 (batch 4): 180 steps x 4 x 3 joints x 40 signals x 8 B = 675 KiB
+    against a limit of half of 1000 B of available memory."""
+    from ijc_rt.scenario import resources as RS
+    from ijc_rt.sweep import plan as P
+    monkeypatch.setattr(RS, "available_memory", lambda: 1000)
+    s = S.parse({"sweep": {"base": "thesis_5_3", "chunk": 4},
+                 "axes": {"controller.omega_n": [10.0, 20.0, 30.0, 40.0, 50.0]}}, source="x.toml")
+    with pytest.raises(S.SweepError) as ei:
+        P.check(s, P.points(s))
+    assert (ei.value.field, ei.value.value) == ("sweep.chunk", 4)
+    assert str(ei.value) == (
+        "x.toml: [sweep.chunk] = 4: a chunk of this size is too large: the run would record 675 KiB (180 steps x "
+        "batch 4 x 3 joints x 40 signals x 8 B), above the limit of 500 B; shorten duration, lower batch, or raise "
+        "--max-memory")
+
+
+def test_a_payload_override_gets_its_own_batched_run():
+    """payload.mass is batchable (two masses share a run), but points with and without a payload
+    override do not share one."""
+    from ijc_rt.sweep import plan as P
+    sig = [P.Point(0, {}, "thesis_5_3", ov, -1, -1).signature()
+           for ov in ({"payload.mass": 1.0}, {"payload.mass": 2.0}, {})]
+    assert sig[0] == sig[1] and sig[0] != sig[2]
+    assert json.loads(sig[0]) == ["thesis_5_3", [], ["payload.mass"]]
+    assert json.loads(sig[2]) == ["thesis_5_3", []]
+
+
+def test_an_unknown_or_unreadable_base_is_named_as_sweep_base(tmp_path):
+    shipped = ", ".join(sorted(p.stem for p in S.SCENARIO_DIR.glob("*.toml")))
+    with pytest.raises(S.SweepError) as ei:
+        S.parse({"sweep": {"base": "no_such_base"}, "axes": AX})
+    assert (ei.value.field, ei.value.value) == ("sweep.base", "no_such_base")
+    assert ei.value.why == f"no such scenario (shipped: {shipped}; or a file path)"
+    bad = tmp_path / "bad.toml"
+    bad.write_text("[scenario\n", encoding="utf-8")
+    with pytest.raises(S.SweepError) as ei:
+        S.parse({"sweep": {"base": str(bad)}, "axes": AX})
+    assert (ei.value.field, ei.value.value) == ("sweep.base", str(bad))
+    assert ei.value.why.startswith("not valid TOML: ")
