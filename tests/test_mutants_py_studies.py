@@ -495,19 +495,21 @@ def _reference_bus(mode, precision):
     return lambda cfgs: Bus(cfgs, precision=precision)
 
 
+@pytest.mark.parametrize("variant", ["control1", "control3"])
 @pytest.mark.parametrize("mode", ["delay", "noise"])
-def test_bus_alternatives_equal_an_independent_bus(mode):
-    """run(.., bus=mode) of 5.2 control 1 (model 1 regresses on the bus) gives bit for bit the errors
-    of the same scenario run with the reference bus above, and differs from the plain run.  The
+def test_bus_alternatives_equal_an_independent_bus(mode, variant):
+    """run(.., bus=mode) of 5.2 controls 1 and 3 (model 1 regresses on the bus position, model 3
+    also on its velocity) gives bit for bit the errors of the same scenario run with the reference
+    bus above, and differs from the plain run.  The
     override names this process: run() is cached per process and a run made before the code under
     test changed (mutmut forks from a warmed process) must not answer."""
     import os
     from ijc_rt import scenario as S
     from ijc_rt.studies import thesis_runs as R
     ov = {"scenario": {"description": f"bus test, pid {os.getpid()}"}}
-    got = R.errors(R.run("5.2", "control1", ov, bus=mode)).e
-    s = R.scenario("5.2", "control1", ov)
+    got = R.errors(R.run("5.2", variant, ov, bus=mode)).e
+    s = R.scenario("5.2", variant, ov)
     ref = S.run(s, progress=False, record_theta=True, servo_factory=_reference_bus(mode, s.controller.precision))
     assert got.shape == (150, 3)
     assert np.array_equal(got, R.errors(ref).e)
-    assert not np.array_equal(got, R.errors(R.run("5.2", "control1", ov)).e)
+    assert not np.array_equal(got, R.errors(R.run("5.2", variant, ov)).e)
