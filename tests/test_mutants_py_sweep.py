@@ -621,3 +621,40 @@ def test_an_unknown_or_unreadable_base_is_named_as_sweep_base(tmp_path):
         S.parse({"sweep": {"base": str(bad)}, "axes": AX})
     assert (ei.value.field, ei.value.value) == ("sweep.base", str(bad))
     assert ei.value.why.startswith("not valid TOML: ")
+
+
+# --- run_sweep (written for the survivors of sweep/__init__.py) ----------------------------------
+
+def _two_chunks():
+    return S.parse({"sweep": {"name": "r", "base": "thesis_5_2", "chunk": 1, "metrics": ["max_err_j1"]},
+                    "axes": {"controller.omega_n": [10.0, 20.0]}}, source="r.toml")
+
+
+def test_run_sweep_reports_each_chunk_and_a_rerun_skips_them(tmp_path):
+    from ijc_rt.sweep import run_sweep
+    seen = []
+    st = run_sweep(_two_chunks(), tmp_path, workers=1, progress=False, on_chunk=lambda i, p: seen.append((i, p)))
+    assert sorted(seen) == [(0, tmp_path / "chunks" / "chunk-00000.parquet"),
+                            (1, tmp_path / "chunks" / "chunk-00001.parquet")]
+    assert (st.computed, st.scenarios, st.simulated, st.skipped) == (2, 2, 2, 0)
+    st2 = run_sweep(_two_chunks(), tmp_path, workers=1, progress=False)
+    assert (st2.computed, st2.scenarios, st2.skipped) == (0, 0, 2)
+
+
+def test_run_sweep_draws_progress_on_a_terminal_by_default(tmp_path, monkeypatch):
+    """progress defaults to on; on a terminal (stderr.isatty()) one '\\r' line per chunk with the
+    chunk count, the rate and the ETA of the remaining scenarios (0 s at the end), then a newline."""
+    import io
+    import re
+    import sys
+    from ijc_rt.sweep import run_sweep
+
+    class Tty(io.StringIO):
+        def isatty(self):
+            return True
+
+    err = Tty()
+    monkeypatch.setattr(sys, "stderr", err)
+    run_sweep(_two_chunks(), tmp_path, workers=1)
+    line = r"\rsweep: chunks {}/2 \| +\d+\.\d scenarios/s \| ETA +{} s "
+    assert re.fullmatch(line.format(1, r"\d+") + line.format(2, "0") + "\n", err.getvalue()), err.getvalue()
