@@ -658,3 +658,15 @@ def test_run_sweep_draws_progress_on_a_terminal_by_default(tmp_path, monkeypatch
     run_sweep(_two_chunks(), tmp_path, workers=1)
     line = r"\rsweep: chunks {}/2 \| +\d+\.\d scenarios/s \| ETA +{} s "
     assert re.fullmatch(line.format(1, r"\d+") + line.format(2, "0") + "\n", err.getvalue()), err.getvalue()
+
+
+def test_reach_bound_adds_the_stroke_of_prismatic_joints_only():
+    """Stanford arm (R, R, P; only d2 nonzero, no tool offset): |q| bounds 5, 7 rad on the
+    revolute joints do not lengthen the arm; the prismatic joint's 0.3 m does."""
+    import numpy as np
+    from ijc_rt.studies.thesis_runs import scenario
+    from ijc_rt.sweep.batch import reach_bound
+    arm = scenario("5.2", "fixed").arm
+    assert [(lk.a, lk.joint) for lk in arm.links] == [(0.0, "R"), (0.0, "R"), (0.0, "P")]
+    assert [arm.links[0].d, arm.links[2].d] == [0.0, 0.0] and np.linalg.norm(arm.tool) == 0.0
+    assert reach_bound(arm, np.array([5.0, 7.0, 0.3])) == arm.links[1].d + 0.3
