@@ -85,6 +85,7 @@ def test_rejected_change_leaves_every_servo_untouched(precision):
         ([_cfg("scheme2", NEW["scheme2"]), _cfg("scheme2", dict(NEW["scheme2"], K_V=-1.0))], Err.K_V),
         ([_cfg("scheme2", NEW["scheme2"]), old.replace(T=0.02)], Err.GAINS),           # the period
         ([old, old.replace(sat_u=Limit.symmetric(5.0))], Err.GAINS),                    # a limit
+        ([old, old.replace(safe_mode="value", safe_value=1.0)], Err.GAINS),             # the safe output
         ([old, _cfg("scheme3", SCHEMES["scheme3"])], Err.GAINS),                         # the scheme
     ]
     for cfgs, code in cases:

@@ -67,6 +67,7 @@ SERVO_CASES = [
     (dict(ff_mode="decentralized", ff_k_m=0.0), 51, "ff_k_m", 0.0),
     (dict(scheme="scheme1", ff_mode="decentralized", ff_T_m=-0.1), 52, "ff_T_m", -0.1),
     (dict(safe_mode="value", safe_value=20.0), 61, "safe_value", 20.0),
+    (dict(safe_mode="value", safe_value=-20.0), 61, "safe_value", -20.0),     # below sat_u.lo (a mutant survived)
     (dict(safe_mode="value", safe_value=NAN), 61, "safe_value", NAN),
     (dict(input_max=0.0), 54, "input_max", 0.0),
     (dict(input_max=INF), 54, "input_max", INF),

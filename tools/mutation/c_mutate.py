@@ -58,7 +58,11 @@ PYTESTS = {
     "ijc_sat.c": ["tests/test_saturation.py"],
     "ijc_pi.c": ["tests/test_pi.py"],
     "ijc_svf.c": ["tests/test_svf.py"],
-    "ijc_servo.c": ["tests/test_servo.py", "tests/test_servo_config.py"],
+    "ijc_servo.c": ["tests/test_servo.py", "tests/test_servo_config.py",
+                    # ijc_servo_set_gains (the PIL frame test of that file needs the firmware: left out)
+                    "tests/test_gain_schedule.py::test_next_command_is_the_old_gains_command",
+                    "tests/test_gain_schedule.py::test_rejected_change_leaves_every_servo_untouched",
+                    "tests/test_gain_schedule.py::test_adaptive_servo_refuses_a_gain_change"],
     "ijc_rls.c": ["tests/test_rls.py"],
     "ijc_adaptive.c": ["tests/test_adaptive.py"],
     "ijc_vsa.c": ["tests/test_vsa.py"],
