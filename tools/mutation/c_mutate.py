@@ -59,6 +59,7 @@ PYTESTS = {
     "ijc_pi.c": ["tests/test_pi.py"],
     "ijc_svf.c": ["tests/test_svf.py"],
     "ijc_servo.c": ["tests/test_servo.py", "tests/test_servo_config.py",
+                    "tests/test_adaptive.py",              # the servo's adaptive period (step_adaptive)
                     # ijc_servo_set_gains (the PIL frame test of that file needs the firmware: left out)
                     "tests/test_gain_schedule.py::test_next_command_is_the_old_gains_command",
                     "tests/test_gain_schedule.py::test_rejected_change_leaves_every_servo_untouched",
