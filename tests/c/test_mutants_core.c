@@ -886,6 +886,38 @@ static void test_servo_set_gains_structure(void)
     CHECK(e == IJC_OK, "K_P x 2: %d", (int)e);
 }
 
+/* set_gains refuses another period or another safe value (the period/safe-value line of the
+ * structure comparison: its mutants survived, the Python binding checks T before the C call),
+ * and any change of an unconfigured servo (the init check) */
+static void test_servo_set_gains_period_safe_value_unconfigured(void)
+{
+    static ijc_servo_t s, z;
+    ijc_servo_cfg_t c, c2;
+    ijc_servo_in_t in;
+    ijc_err_t e;
+    ijc_servo_cfg_default(&c);
+    c.scheme = IJC_SCHEME_2;
+    c.safe_mode = IJC_SAFE_VALUE;
+    c.safe_value = (real_t)0.5;
+    CHECK(ijc_servo_init(&s, &c) == IJC_OK, "init");
+    memset(&in, 0, sizeof in);
+    c2 = c;
+    c2.T = c.T * (real_t)2.0;
+    e = ijc_servo_set_gains(&s, &c2, &in);
+    CHECK(e == IJC_E_GAINS, "T x 2: %d", (int)e);
+    c2 = c;
+    c2.safe_value = (real_t)0.25;
+    e = ijc_servo_set_gains(&s, &c2, &in);
+    CHECK(e == IJC_E_GAINS, "safe_value 0.5 -> 0.25: %d", (int)e);
+    memset(&z, 0, sizeof z);
+    e = ijc_servo_set_gains(&z, &c, &in);
+    CHECK(e == IJC_E_GAINS, "unconfigured servo: %d", (int)e);
+    c2 = c;
+    c2.K_V = c.K_V * (real_t)1.5;
+    e = ijc_servo_set_gains(&s, &c2, &in);
+    CHECK(e == IJC_OK, "K_V x 1.5 after the refusals: %d", (int)e);
+}
+
 /* benign_bounds, the velocity-reference bound 2 K_P k_tp + |ff_p| of schemes 2/3 against
  * IJC_SIG_MAX = REAL_MAX / 2^24 (ijc_internal.h; a limited sat_v keeps every later bound
  * small): K_P = SIG_MAX / 4 with k_tp = 1 gives SIG_MAX / 2 (accepted), with k_tp = 4 gives
@@ -993,6 +1025,7 @@ int main(void)
     test_servo_clamping_holds_integrator();
     test_servo_fixed_gain_ignores_bus();
     test_servo_set_gains_structure();
+    test_servo_set_gains_period_safe_value_unconfigured();
     test_servo_benign_bound_velocity_reference();
     test_servo_benign_bound_scheme1();
     printf("test_mutants_core (%s): %ld passed, %ld failed\n", PREC_NAME, n_pass, n_fail);
