@@ -20,4 +20,12 @@ static long n_pass = 0, n_fail = 0;
         }                                                                 \
     } while (0)
 
+/* exact equality (compared as double, both values printed in full): for expected values that are
+ * exactly representable and computed exactly in both precisions (small dyadic sums/products) */
+#define CHECK_EQ(a, b, what)                                                                \
+    do {                                                                                    \
+        double a_ = (double)(a), b_ = (double)(b);                                          \
+        CHECK(a_ == b_, "%s: got %.17g, expected %.17g", what, a_, b_);                     \
+    } while (0)
+
 #endif

@@ -30,13 +30,6 @@
 #define REL_T 1e-11 /* series truncation 2e-12 + rounding */
 #endif
 
-/* exact equality: every expected value below is exactly representable and the computation
- * that produces it is exact in both precisions (sums and products of small dyadic numbers) */
-#define CHECK_EQ(a, b, what)                                                                \
-    do {                                                                                    \
-        double a_ = (double)(a), b_ = (double)(b);                                          \
-        CHECK(a_ == b_, "%s: got %.17g, expected %.17g", what, a_, b_);                     \
-    } while (0)
 
 
 /* ------------------------------------------------------------------------ */

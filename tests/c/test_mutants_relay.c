@@ -23,11 +23,6 @@
 #define REAL_MAX_T DBL_MAX
 #endif
 
-#define CHECK_EQ(a, b, what)                                                                \
-    do {                                                                                    \
-        double a_ = (double)(a), b_ = (double)(b);                                          \
-        CHECK(a_ == b_, "%s: got %.17g, expected %.17g", what, a_, b_);                     \
-    } while (0)
 
 static ijc_relay_cfg_t base_cfg(void)
 {
