@@ -133,9 +133,3 @@ real_t ijc_pi_step(ijc_pi_t *pi, real_t e, uint32_t *flags)
     return y;
 }
 
-IJC_COLD void ijc_pi_run(ijc_pi_t *pi, const real_t *e, real_t *u, uint32_t *flags, size_t n)
-{
-    size_t k;
-    if (!pi || !e || !u) return;
-    for (k = 0; k < n; ++k) u[k] = ijc_pi_step(pi, e[k], flags ? &flags[k] : NULL);
-}

@@ -180,28 +180,6 @@ real_t ijc_rls_trace(const ijc_rls_t *r)
     return r->st.trace;         /* = trace_of(F), kept by every change of F */
 }
 
-IJC_COLD void ijc_rls_covariance(const ijc_rls_t *r, real_t *F)
-{
-    uint32_t i, j, k, n;
-    const real_t *S;
-    if (!r || !F) return;
-    n = r->cfg.n;
-    if (n < 1u || n > (uint32_t)IJC_RLS_MAX) return;
-    S = r->st.F;
-    if (r->cfg.fact != IJC_RLS_FACT_UD) {
-        for (i = 0; i < n * n; ++i) F[i] = S[i];
-        return;
-    }
-    /* F_ik = sum_{j >= max(i, k)} u_ij d_j u_kj, u_jj = 1 */
-    for (i = 0; i < n; ++i)
-        for (k = i; k < n; ++k) {
-            real_t a = S[k * n + k] * (i == k ? R(1.0) : S[i * n + k]);
-            for (j = k + 1u; j < n; ++j) a += S[i * n + j] * S[j * n + j] * S[k * n + j];
-            F[i * n + k] = a;
-            F[k * n + i] = a;
-        }
-}
-
 /* Positive-definiteness certificate (Rump's test): the Cholesky factorization
  * of F - s I, s = 2 (n + 1) eps trace(F), must succeed with every pivot finite
  * and > 0 (eps = machine epsilon of real_t).  Its backward error is below
@@ -414,12 +392,37 @@ IJC_COLD static bool scaled_pd(const ijc_rls_cfg_t *c, const real_t *F, uint32_t
     return ijc_finite(tr);
 }
 
+/* 5. the covariance bound, for trace(F) = tr > trace_max: SCALE shrinks F so
+ * that trace(F) <= trace_max holds exactly for the trace as ijc_rls_trace sums
+ * it (the scale is shrunk by ulps until it does) and re-certifies it, RESET
+ * restarts it.  Returns the new trace. */
+IJC_COLD static real_t bound_trace(const ijc_rls_cfg_t *c, ijc_rls_state_t *st, real_t tr)
+{
+    uint32_t n = c->n;
+    int tries;
+    if (c->bound == IJC_RLS_BOUND_SCALE) {
+        scale_cov(c, st, c->trace_max / tr);
+        for (tries = 0; tries < 8 && trace_of(c, st->F, n) > c->trace_max; ++tries)
+            scale_cov(c, st, R(1.0) - R(2.0) * IJC_EPS);
+        tr = trace_of(c, st->F, n);
+        if (tr > c->trace_max || !scaled_pd(c, st->F, n, tr)) {
+            cov_reset(st, n, c->reset_sigma);
+            tr = st->trace;
+        }
+        st->pd_growth = R(1.0);   /* certified (or reset) just now */
+        st->pd_age = 0u;
+    } else {
+        cov_reset(st, n, c->reset_sigma);
+        tr = st->trace;
+    }
+    return tr;
+}
+
 uint32_t ijc_rls_commit(const ijc_rls_t *r, ijc_rls_state_t *st, const ijc_rls_upd_t *u)
 {
     const ijc_rls_cfg_t *c;
     real_t tr, il;
     uint32_t i, n, flags;
-    int tries;
     bool pd;
     if (!r || !st || !u) return IJC_RLS_REJECTED;
     c = &r->cfg;
@@ -442,24 +445,9 @@ uint32_t ijc_rls_commit(const ijc_rls_t *r, ijc_rls_state_t *st, const ijc_rls_u
         flags |= IJC_RLS_NOT_PD | IJC_RLS_COV_RESET;
         tr = trace_of(c, st->F, n);
     }
-    /* 5. covariance bound: trace(F) <= trace_max holds exactly for the trace as
-     * ijc_rls_trace sums it (the scale is shrunk by ulps until it does) */
+    /* 5. covariance bound (rare: out of line) */
     if (c->bound != IJC_RLS_BOUND_NONE && tr > c->trace_max) {
-        if (c->bound == IJC_RLS_BOUND_SCALE) {
-            scale_cov(c, st, c->trace_max / tr);
-            for (tries = 0; tries < 8 && trace_of(c, st->F, n) > c->trace_max; ++tries)
-                scale_cov(c, st, R(1.0) - R(2.0) * IJC_EPS);
-            tr = trace_of(c, st->F, n);
-            if (tr > c->trace_max || !scaled_pd(c, st->F, n, tr)) {
-                cov_reset(st, n, c->reset_sigma);
-                tr = st->trace;
-            }
-            st->pd_growth = R(1.0);   /* certified (or reset) just now */
-            st->pd_age = 0u;
-        } else {
-            cov_reset(st, n, c->reset_sigma);
-            tr = st->trace;
-        }
+        tr = bound_trace(c, st, tr);
         flags |= IJC_RLS_COV_RESET;
     }
     st->trace = tr;
@@ -488,20 +476,3 @@ IJC_COLD uint32_t ijc_rls_update(ijc_rls_t *r, const real_t *phi, real_t y, real
     return f;
 }
 
-IJC_COLD size_t ijc_rls_run(ijc_rls_t *r, const real_t *phi, const real_t *y, size_t m,
-                   real_t *eps, uint32_t *flags, real_t *theta_hist)
-{
-    size_t k, rej = 0;
-    uint32_t n, i;
-    if (!r || !phi || !y) return 0;
-    n = r->cfg.n;
-    for (k = 0; k < m; ++k) {
-        uint32_t f = ijc_rls_apply(r, &r->st, phi + k * n, y[k]);
-        if (f & IJC_RLS_REJECTED) ++rej;
-        if (eps) eps[k] = r->st.eps;
-        if (flags) flags[k] = f;
-        if (theta_hist)
-            for (i = 0; i < n; ++i) theta_hist[k * n + i] = r->st.theta[i];
-    }
-    return rej;
-}

@@ -80,9 +80,3 @@ real_t ijc_sat_step(ijc_sat_t *s, real_t x, uint32_t *flags)
     return ijc_sat_apply(s, s ? &s->st : NULL, x, flags);
 }
 
-IJC_COLD void ijc_sat_run(ijc_sat_t *s, const real_t *x, real_t *y, uint32_t *flags, size_t n)
-{
-    size_t k;
-    if (!s || !x || !y) return;
-    for (k = 0; k < n; ++k) y[k] = ijc_sat_step(s, x[k], flags ? &flags[k] : NULL);
-}

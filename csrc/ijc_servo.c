@@ -13,11 +13,24 @@
 #else
 #define IJC_COLD_PATH
 #endif
+/* The adaptive period (IJC_ADAPT_PERIOD) is out of line and, with GCC,
+ * compiled for size: its RLS update costs ~1 000 instructions a period, so -O2
+ * on its servo part buys < 2 % of them for ~350 bytes of flash.  The steps of
+ * the period (IJC_STEP) are inlined into both periods whatever their
+ * optimisation level (GCC inlines no -O2 function into a -Os one by itself). */
+#if defined(__GNUC__) && !defined(__clang__)
+#define IJC_ADAPT_PERIOD __attribute__((noinline, optimize("Os")))
+#define IJC_STEP static inline __attribute__((always_inline))
+#elif defined(__GNUC__)
+#define IJC_ADAPT_PERIOD __attribute__((noinline))
+#define IJC_STEP static inline __attribute__((always_inline))
+#else
+#define IJC_ADAPT_PERIOD
+#define IJC_STEP static inline
+#endif
 #if defined(__GNUC__)
-#define IJC_NOINLINE __attribute__((noinline))
 #define IJC_UNLIKELY(c) __builtin_expect(!!(c), 0)
 #else
-#define IJC_NOINLINE
 #define IJC_UNLIKELY(c) (c)
 #endif
 
@@ -504,7 +517,7 @@ static inline real_t lim_apply(const ijc_lim_t *l, bool rate, real_t *y_prev, re
  * would be kept in memory, not registers: +11 % instructions per step). */
 
 /* estimate: the state variable filter (the new state stays in x0, x1 until commit) */
-static inline void step_estimate(const ijc_servo_t *s, const ijc_servo_in_t *in, real_t *x0,
+IJC_STEP void step_estimate(const ijc_servo_t *s, const ijc_servo_in_t *in, real_t *x0,
                                   real_t *x1, real_t *pos_e, real_t *vel_e, real_t *acc_e)
 {
     const ijc_servo_state_t *S = &s->st;
@@ -536,7 +549,7 @@ static inline void step_estimate(const ijc_servo_t *s, const ijc_servo_in_t *in,
  * memories in *yv, *ya), or the polynomial of the equivalent regulator.
  * Returns the integrator-stage input x; *ref_v is the limited velocity
  * reference (the velocity demand of the adaptive scheme). */
-static inline real_t step_references(const ijc_servo_t *s, const ijc_servo_in_t *in, uint8_t law,
+IJC_STEP real_t step_references(const ijc_servo_t *s, const ijc_servo_in_t *in, uint8_t law,
                                      bool adaptive, real_t vel_e,
                                      real_t acc_e, real_t *yv, real_t *ya, real_t *ref_v,
                                      real_t *ref_a, uint32_t *status, bool *bad)
@@ -571,7 +584,7 @@ static inline real_t step_references(const ijc_servo_t *s, const ijc_servo_in_t 
 /* integrate: the PI stage (ijc_pi_output / ijc_pi_update, inlined) with its
  * anti-windup, plus feedforward, then the voltage limit.  Returns the new
  * integrator state; *v, *u: the command before / after sat_u. */
-static inline real_t step_integrate(const ijc_servo_t *s, const ijc_servo_in_t *in, real_t x,
+IJC_STEP real_t step_integrate(const ijc_servo_t *s, const ijc_servo_in_t *in, real_t x,
                                     real_t *yu, real_t *v_out, real_t *u_out, uint32_t *status,
                                     bool *bad)
 {
@@ -601,7 +614,7 @@ static inline real_t step_integrate(const ijc_servo_t *s, const ijc_servo_in_t *
 
 /* adapt: the adaptive velocity law (THEORY 7) in place of the integrator, then
  * the voltage limit.  Returns the v_ff part of v. */
-static inline real_t step_adapt(const ijc_servo_t *s, const ijc_servo_in_t *in, real_t vel_e,
+IJC_STEP real_t step_adapt(const ijc_servo_t *s, const ijc_servo_in_t *in, real_t vel_e,
                                 real_t ref_v, ijc_adapt_upd_t *upd, real_t *yu, real_t *v_out,
                                 real_t *u_out, uint32_t *status, bool *bad)
 {
@@ -620,7 +633,7 @@ static inline real_t step_adapt(const ijc_servo_t *s, const ijc_servo_in_t *in, 
 
 /* commit, adaptive part: the regressor gets the input actually applied (after
  * sat_u); the estimator's update is committed only now that the sample is kept */
-static inline uint32_t step_commit_adapt(ijc_servo_t *s, const ijc_adapt_upd_t *upd, real_t u_share,
+IJC_STEP uint32_t step_commit_adapt(ijc_servo_t *s, const ijc_adapt_upd_t *upd, real_t u_share,
                                          ijc_servo_out_t *out)
 {
     uint32_t rf = ijc_adapt_commit(s->ad, upd, u_share);
@@ -652,7 +665,7 @@ IJC_COLD_PATH static uint32_t step_unconfigured(ijc_servo_out_t *out)
 
 /* commit: the new filter state, limiter memories, last good command and
  * position, and the outputs of a kept sample (the integrator is the caller's) */
-static inline void step_commit(ijc_servo_t *s, real_t x0, real_t x1, real_t yv, real_t ya,
+IJC_STEP void step_commit(ijc_servo_t *s, real_t x0, real_t x1, real_t yv, real_t ya,
                                real_t yu, real_t u, real_t v, real_t pos_e, real_t vel_e,
                                real_t acc_e, real_t ref_v, real_t ref_a, ijc_servo_out_t *out)
 {
@@ -680,7 +693,7 @@ static inline void step_commit(ijc_servo_t *s, real_t x0, real_t x1, real_t yv, 
 
 /* one period of the adaptive scheme (docs/theory.md section 7): out of line,
  * so the fixed-gain period keeps neither its update record nor its tests */
-IJC_NOINLINE static uint32_t step_adaptive(ijc_servo_t *s, const ijc_servo_in_t *in, ijc_servo_out_t *out)
+IJC_ADAPT_PERIOD static uint32_t step_adaptive(ijc_servo_t *s, const ijc_servo_in_t *in, ijc_servo_out_t *out)
 {
     const ijc_servo_state_t *S = &s->st;
     ijc_adapt_upd_t upd;
@@ -794,24 +807,6 @@ IJC_COLD ijc_err_t ijc_servo_set_gains(ijc_servo_t *s, const ijc_servo_cfg_t *cf
     }
     *s = t;                                           /* all or nothing */
     return IJC_OK;
-}
-
-IJC_COLD void ijc_servo_step_batch(ijc_servo_t *s, size_t n, const ijc_servo_in_t *in,
-                          ijc_servo_out_t *out, uint32_t *status)
-{
-    size_t i;
-    if (!s || !in) return;
-    for (i = 0; i < n; ++i) {
-        uint32_t st = ijc_servo_step(&s[i], &in[i], out ? &out[i] : NULL);
-        if (status) status[i] = st;
-    }
-}
-
-IJC_COLD void ijc_servo_reset_batch(ijc_servo_t *s, size_t n, const real_t *pos0)
-{
-    size_t i;
-    if (!s) return;
-    for (i = 0; i < n; ++i) ijc_servo_reset(&s[i], pos0 ? pos0[i] : R(0.0));
 }
 
 /* compile-time layout checks: the in/out structs are plain real_t arrays */

@@ -206,11 +206,3 @@ bool ijc_svf_step(ijc_svf_t *f, real_t w, real_t y[3])
     return ijc_svf_apply(f, f ? &f->st : NULL, w, y);
 }
 
-IJC_COLD size_t ijc_svf_run(ijc_svf_t *f, const real_t *w, real_t *y, size_t n)
-{
-    size_t k, bad = 0;
-    if (!f || !w || !y) return 0;
-    for (k = 0; k < n; ++k)
-        if (!ijc_svf_step(f, w[k], &y[3 * k])) ++bad;
-    return bad;
-}

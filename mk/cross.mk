@@ -17,7 +17,12 @@ XCOMMON := $(XARCH) -std=c99 -ffreestanding -O2 -g -DIJC_REAL_FLOAT -ffp-contrac
            -fno-math-errno -ffunction-sections -fdata-sections -fstack-usage \
            -Wall -Wextra -Werror -Wdouble-promotion -Wshadow -Wstrict-prototypes \
            -I$(MCU)/include -Icsrc -I$(MCU)
-XCORE   := $(XCOMMON) -pedantic
+XCORE   := $(XCOMMON) -pedantic -fno-reorder-blocks -fno-thread-jumps
+# -O2 for the sources of the budgeted periods (docs/porting.md: the servo step,
+# the adaptive RLS path); every other csrc/ source (the PI / limiter / filter /
+# VSA blocks, ijc_exp) is compiled for size.  IJC_COLD functions are -Os anyway.
+XSPEED  ?= ijc_servo ijc_rls
+xopt     = $(if $(filter $(1),$(XSPEED)),,-Os)
 XLDFLAGS := $(XARCH) -nostdlib -nostartfiles -T $(MCU)/link.ld -Wl,--gc-sections -Wl,--no-warn-rwx-segments
 
 # every csrc/ source, unchanged (override XCSRC only to bisect a broken source)
@@ -48,7 +53,7 @@ cross-toolchain:  ## (internal) apt-install gcc-arm-none-eabi + qemu-system-arm 
 
 $(XDIR)/core/%.o: csrc/%.c $(CHDR) $(FW_HDR) mk/cross.mk | cross-toolchain
 	@mkdir -p $(@D)
-	$(ARM_CC) $(XCORE) -c $< -o $@
+	$(ARM_CC) $(XCORE) $(call xopt,$*) -c $< -o $@
 
 $(XDIR)/fw/libc_min.o: XEXTRA := -fno-tree-loop-distribute-patterns
 $(XDIR)/fw/%.o: $(MCU)/%.c $(CHDR) $(FW_HDR) mk/cross.mk | cross-toolchain

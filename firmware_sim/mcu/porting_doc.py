@@ -54,8 +54,10 @@ def render(rep: dict) -> dict[str, str]:
         "| evolving state of an adaptive servo (servo state + `ijc_adapt_state_t`, RLS state not included; "
         f"RLS_MAX {sz['rls_max']} / 3) | {sz['live_adaptive']} / {rls['3']['live_adaptive']} |",
         f"| `ijc_servo_cfg_t` (target) | {sz['ijc_servo_cfg_t']} |",
-        f"| csrc/ code, all functions (`.text` + `.data`) | {_kib(rep['core_flash'])} |",
+        f"| csrc/ core code, all functions but the two lines below (`.text` + `.data`) | {_kib(rep['core_flash'])} |",
         f"| relay autotune block `ijc_relay.o` (optional, not in the line above) | {_kib(rep.get('relay_flash', 0))} |",
+        f"| host batch / analysis loops `ijc_host.o` (not in the core line: a firmware steps each unit "
+        f"once a period) | {_kib(rep.get('host_flash', 0))} |",
         f"| reference firmware image (flash) | {_kib(img['flash'])} |",
         f"| firmware static RAM (servo slots, `ijc_adapt_t` slots, frame buffers) | {_kib(img['ram_static'])}, "
         f"plus {_kib(img['stack_region'])} of stack region |",
@@ -78,6 +80,7 @@ def render(rep: dict) -> dict[str, str]:
 
     rows = [("csrc/ code", _kib(b["core_flash"]), mm("core_flash")),
             ("relay block code", _kib(b.get("relay_flash", 0)), mm("relay_flash")),
+            ("host loops code", _kib(b.get("host_flash", 0)), mm("host_flash")),
             ("firmware flash", _kib(b["fw_flash"]), mm("fw_flash")),
             ("static RAM", _kib(b["fw_ram_static"]), mm("fw_ram_static")),
             ("fixed-gain servo (`ijc_servo_t`)", f"{b['servo_ram_scheme']} B", mm("servo_ram_scheme")),

@@ -23,6 +23,8 @@ BUDGET = {
                                       # derived-coefficient validation and the inlined step)
     "relay_flash": 2 * 1024,          # .text+.rodata of csrc/ijc_relay.o, the optional autotune block
                                       # (not in core_flash: a servo firmware links it only to tune) [bytes]
+    "host_flash": 1024,               # .text+.rodata of csrc/ijc_host.o, the host batch / analysis loops
+                                      # (not in core_flash: a firmware steps each unit once a period) [bytes]
     "fw_flash": 32 * 1024,            # whole firmware image [bytes]
     "fw_ram_static": 64 * 1024,       # .data + .bss without the stack region [bytes]
     "servo_ram_scheme": 256,          # a fixed-gain servo: sizeof(ijc_servo_t) (no RLS memory) [bytes]
@@ -122,15 +124,21 @@ def main() -> int:
     print(f"  {'object':34s} {'text':>7s} {'data':>6s} {'bss':>6s}")
     core_text = 0
     relay_text = 0
+    host_text = 0
     for name, t, d, b in sizes(core + fw):
         print(f"  {os.path.relpath(name, xdir):34s} {t:7d} {d:6d} {b:6d}")
         if name.endswith(os.path.join("core", "ijc_relay.o")):
             relay_text = t + d
+        elif name.endswith(os.path.join("core", "ijc_host.o")):
+            host_text = t + d
         elif "/core/" in name:
             core_text += t + d
-    print(f"  {'csrc/ total (all functions, without the relay block)':34s} {core_text:7d}")
+    print(f"  {'csrc/ total (all functions, without the relay block and the host loops)':34s} {core_text:7d}")
     print(f"  {'csrc/ijc_relay.o (autotune, optional)':34s} {relay_text:7d}")
+    print(f"  {'csrc/ijc_host.o (host batch / analysis loops)':34s} {host_text:7d}")
+    print(f"  {'csrc/ every object':34s} {core_text + relay_text + host_text:7d}")
     rep["relay_flash"] = relay_text
+    rep["host_flash"] = host_text
     rep["core_flash"] = core_text
     for name, t, d, b in sizes(elfs):
         stack = int(run(P + "nm", name).split("__stack_top")[0].split()[-2], 16) - \
@@ -258,7 +266,7 @@ def main() -> int:
         print(f"  {os.path.basename(e)}: " + ("no double-precision arithmetic" if not bad else "; ".join(bad)))
         ok &= not bad
     measured = {
-        "core_flash": core_text, "relay_flash": relay_text, "fw_flash": img["flash"], "fw_ram_static": img["ram_static"],
+        "core_flash": core_text, "relay_flash": relay_text, "host_flash": host_text, "fw_flash": img["flash"], "fw_ram_static": img["ram_static"],
         "servo_ram_scheme": szs["servo_without_adapt"], "adapt_ram": szs["ijc_adapt_t"],
         "servo_ram_adaptive": szs["ijc_servo_t"] + szs["ijc_adapt_t"],
         "scheme3_live_state": szs["live_scheme3"],

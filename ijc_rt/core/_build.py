@@ -22,7 +22,7 @@ from cffi import FFI
 HERE = os.path.dirname(os.path.abspath(__file__))
 CSRC = os.path.normpath(os.path.join(HERE, os.pardir, os.pardir, "csrc"))
 SOURCES = ("ijc_math.c", "ijc_sat.c", "ijc_pi.c", "ijc_svf.c", "ijc_rls.c", "ijc_adaptive.c", "ijc_servo.c", "ijc_vsa.c",
-           "ijc_relay.c")
+           "ijc_relay.c", "ijc_host.c")
 # No fused multiply-add: the host float build must compute what the MCU computes.
 # compile-time sizes used as array dimensions in the public structs
 ARRAY_DIMS = ("IJC_RLS_MAX", "IJC_MAX_JOINTS")
