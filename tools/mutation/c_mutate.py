@@ -69,6 +69,9 @@ PYTESTS = {
     "ijc_vsa.c": ["tests/test_vsa.py"],
     "ijc_relay.c": ["tests/test_ident.py"],
     "ijc_math.c": ["tests/test_vsa.py", "tests/test_adaptive.py"],
+    # the host batch / analysis loops, reached through the block bindings that use them
+    "ijc_host.c": ["tests/test_saturation.py", "tests/test_pi.py", "tests/test_svf.py", "tests/test_rls.py",
+                   "tests/test_servo.py", "tests/test_vsa.py"],
 }
 MUTANTS_PY = "tests/test_mutants_c.py"
 # the C drivers that exercise each block most directly run first (a mutant is usually killed by
