@@ -1,10 +1,11 @@
 /* ijc_host.c -- host-side batch and analysis calls: loops over the public
- * step functions (a time series through one block, or n units one period
- * each) and the covariance of an RLS estimator as a full matrix.  They hold no
- * control logic of their own; a servo firmware steps each unit once a period
- * and does not link them (the Cortex-M4F report budgets them apart from the
- * core, as host_flash).  The Python binding uses them so that no per-sample
- * Python loop is needed. */
+ * step functions over a time series (n samples through one block) and the
+ * covariance of an RLS estimator as a full matrix.  They hold no control logic
+ * of their own; a firmware steps each block once a period and does not link
+ * them (the Cortex-M4F report budgets them apart from the core, as
+ * host_flash).  The Python binding uses them so that no per-sample Python loop
+ * is needed.  (The n-unit batches, ijc_servo_step_batch and the like, one
+ * period of every joint, stay with their blocks: a firmware may call them.) */
 #include "ijc_internal.h"
 
 /* ---- time series: n samples through one block, one step call each ---- */
@@ -71,34 +72,4 @@ IJC_COLD size_t ijc_rls_run(ijc_rls_t *r, const real_t *phi, const real_t *y, si
             for (i = 0; i < n; ++i) theta_hist[k * n + i] = r->st.theta[i];
     }
     return rej;
-}
-
-/* ---- n units, one period each (a population of servos / VSA joints) ---- */
-IJC_COLD void ijc_servo_step_batch(ijc_servo_t *s, size_t n, const ijc_servo_in_t *in,
-                          ijc_servo_out_t *out, uint32_t *status)
-{
-    size_t i;
-    if (!s || !in) return;
-    for (i = 0; i < n; ++i) {
-        uint32_t st = ijc_servo_step(&s[i], &in[i], out ? &out[i] : NULL);
-        if (status) status[i] = st;
-    }
-}
-
-IJC_COLD void ijc_servo_reset_batch(ijc_servo_t *s, size_t n, const real_t *pos0)
-{
-    size_t i;
-    if (!s) return;
-    for (i = 0; i < n; ++i) ijc_servo_reset(&s[i], pos0 ? pos0[i] : R(0.0));
-}
-
-IJC_COLD void ijc_vsa_step_batch(ijc_vsa_t *v, size_t n, const real_t *qbar, const real_t *cmd,
-                        ijc_vsa_out_t *out, uint32_t *flags)
-{
-    size_t i;
-    if (!v || !qbar || !cmd) return;
-    for (i = 0; i < n; ++i) {
-        uint32_t f = ijc_vsa_step(&v[i], qbar[i], cmd[i], out ? &out[i] : NULL);
-        if (flags) flags[i] = f;
-    }
 }

@@ -809,6 +809,24 @@ IJC_COLD ijc_err_t ijc_servo_set_gains(ijc_servo_t *s, const ijc_servo_cfg_t *cf
     return IJC_OK;
 }
 
+IJC_COLD void ijc_servo_step_batch(ijc_servo_t *s, size_t n, const ijc_servo_in_t *in,
+                          ijc_servo_out_t *out, uint32_t *status)
+{
+    size_t i;
+    if (!s || !in) return;
+    for (i = 0; i < n; ++i) {
+        uint32_t st = ijc_servo_step(&s[i], &in[i], out ? &out[i] : NULL);
+        if (status) status[i] = st;
+    }
+}
+
+IJC_COLD void ijc_servo_reset_batch(ijc_servo_t *s, size_t n, const real_t *pos0)
+{
+    size_t i;
+    if (!s) return;
+    for (i = 0; i < n; ++i) ijc_servo_reset(&s[i], pos0 ? pos0[i] : R(0.0));
+}
+
 /* compile-time layout checks: the in/out structs are plain real_t arrays */
 typedef char ijc_check_in_layout[(sizeof(ijc_servo_in_t) == IJC_SERVO_IN_N * sizeof(real_t)) ? 1 : -1];
 typedef char ijc_check_in_n[(IJC_SERVO_IN_N == 7 + 2 * IJC_MAX_JOINTS) ? 1 : -1];

@@ -186,6 +186,17 @@ uint32_t ijc_vsa_step(ijc_vsa_t *v, real_t qbar, real_t cmd, ijc_vsa_out_t *out)
     return f;
 }
 
+IJC_COLD void ijc_vsa_step_batch(ijc_vsa_t *v, size_t n, const real_t *qbar, const real_t *cmd,
+                        ijc_vsa_out_t *out, uint32_t *flags)
+{
+    size_t i;
+    if (!v || !qbar || !cmd) return;
+    for (i = 0; i < n; ++i) {
+        uint32_t f = ijc_vsa_step(&v[i], qbar[i], cmd[i], out ? &out[i] : NULL);
+        if (flags) flags[i] = f;
+    }
+}
+
 IJC_COLD ijc_err_t ijc_vsa_stiffness(const ijc_vsa_t *v, real_t p, real_t *sigma)
 {
     if (!v || !sigma) return IJC_E_NULL;
