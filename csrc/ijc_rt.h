@@ -10,6 +10,11 @@
  *     (section 4) and a computed-torque feedforward voltage input (section 6),
  *     with fault latching and a batch step                 (ijc_servo_*)
  *
+ * Sources: one file per block (csrc/ijc_<block>.c); the time-series loops
+ * ijc_*_run and ijc_rls_covariance are in csrc/ijc_host.c (host-side: a
+ * firmware steps each block once a period and need not compile it); the relay
+ * autotune block, csrc/ijc_relay.c, is optional too.
+ *
  * Rules of the core: no malloc, no globals, no I/O; every block is a
  * caller-owned struct with init (validates config, returns an ijc_err_t code
  * naming the first bad field), reset (clears state) and step.  Only
