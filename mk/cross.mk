@@ -96,5 +96,5 @@ pil: $(STAMP) cross-fw  ## PIL: smoke run of each scheme and adaptive model vs h
 	$(PY) -m ijc_rt.pil --smoke
 	@for f in firmware_sim/scenarios/thesis_*.toml; do $(PY) -m ijc_rt run $$f --target pil --quiet || exit 1; done
 
-cross-flags:  ## (internal) print the compiler flags used for csrc/ on the target
+cross-flags:  ## (internal) print the compiler flags used for csrc/ on the target (-Os is added for the sources not in XSPEED)
 	@echo $(ARM_CC) $(XCORE)
