@@ -67,6 +67,42 @@ static void test_exp_accuracy(void)
     }
 }
 
+/* Correct rounding at given arguments.  ijc_exp exists so that the host float build and the
+ * firmware compute bit-identical results (PIL bit identity, docs/porting.md): its bits are part
+ * of the product, and these arguments pin them where the reduction or the series is
+ * off by one ulp when mutated.  The expected values are not the code's own output: they are
+ * e^x correctly rounded to the precision, computed with mpmath at 300 bits (e^x of a nonzero
+ * rational is transcendental, so never a rounding tie).  Measured over 9 119 arguments
+ * (x = i/64 and 4 000 uniform float x, |x| <= 40), the unmutated ijc_exp is correctly rounded at
+ * 90 % (double 8 227, float 8 157) and never off by more than 1 ulp (test_exp_accuracy); every
+ * argument below is one of those.  Kills, each in both precisions unless said:
+ *   k = round(x / ln2) with +0.5 -> +0.0 or +0.1 (positive x reduced to r in [0, ln2) or
+ *     [-0.1 ln2, 0.9 ln2): x = 2.5);  -0.5 -> -0.0 or -0.1 (negative x: x = -0.375, -2.0);
+ *   the Taylor/Horner start e = 1 -> 0 (one term fewer, < 0.01 ulp: x = -21.78125 in double,
+ *     19.78125 and -7.984375 in float). */
+static void test_exp_correctly_rounded(void)
+{
+    static const struct { double x, want_d, want_f; } cases[] = {
+        {2.5, 0x1.85d6fd931e0bbp+3, 0x1.85d6fep+3},
+        {-0.375, 0x1.5fe4615e98e8fp-1, 0x1.5fe462p-1},
+        {-2.0, 0x1.152aaa3bf81ccp-3, 0x1.152aaap-3},
+        {-21.78125, 0x1.7db36bcce56d9p-32, 0x1.7db36cp-32},
+        {19.78125, 0x1.73c81227ae34cp+28, 0x1.73c812p+28},
+        {-7.984375, 0x1.654c254952670p-12, 0x1.654c26p-12},
+    };
+    size_t i;
+    for (i = 0; i < sizeof cases / sizeof cases[0]; ++i) {
+#if IJC_REAL_IS_FLOAT
+        const real_t want = (real_t)cases[i].want_f;
+#else
+        const real_t want = (real_t)cases[i].want_d;
+#endif
+        real_t got = ijc_exp((real_t)cases[i].x);
+        CHECK(got == want, "ijc_exp(%g) = %a, correctly rounded %a", cases[i].x, (double)got,
+              (double)want);
+    }
+}
+
 static void test_exp_non_finite(void)
 {
     /* documented: a non-finite x is returned as is (-inf stays -inf, not e^-inf = 0) */
@@ -88,6 +124,7 @@ static void test_exp_clamp(void)
 int main(void)
 {
     test_exp_accuracy();
+    test_exp_correctly_rounded();
     test_exp_non_finite();
     test_exp_clamp();
     printf("test_mutants_math (%s): %ld checks passed, %ld failed\n", PREC_NAME, n_pass, n_fail);
