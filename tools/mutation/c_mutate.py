@@ -81,6 +81,7 @@ C_FIRST = {
     "ijc_rls.c": ["test_mutants_rls"],
     "ijc_adaptive.c": ["test_mutants_adaptive"],
     "ijc_servo.c": ["test_mutants_servo"],
+    "ijc_pi.c": ["test_mutants_pi"],
 }
 
 
@@ -423,6 +424,34 @@ def load_equivalents(path: str) -> dict[tuple[str, int, str], str]:
     return eq
 
 
+_SRC_LINES: dict[str, list[str]] = {}
+_MOVED_WARNED: set[tuple[str, int, int]] = set()
+
+
+def is_listed(eq: dict[tuple[str, int, str], str], r: dict) -> bool:
+    """Is result r an equivalent mutant listed in eq?  By file, line and mutated text; when the
+    source moved (an edit elsewhere in the file shifted the lines), by file and mutated text
+    alone, if exactly one entry of the file has that text and the mutant's original line occurs
+    once in the current source (so the text names one place); such a match is reported, so that
+    the entry's line number gets updated."""
+    f, line, mut = r["file"], r["line"], r["mutant"]
+    if (f, line, mut) in eq:
+        return True
+    lines = [k[1] for k in eq if k[0] == f and k[2] == mut]
+    if len(lines) != 1:
+        return False
+    if f not in _SRC_LINES:
+        src = os.path.join(ROOT, "csrc", f)
+        _SRC_LINES[f] = [l.strip() for l in open(src, encoding="utf-8")] if os.path.exists(src) else []
+    if _SRC_LINES[f].count(r.get("orig", "")) != 1:
+        return False
+    if (f, lines[0], line) not in _MOVED_WARNED:
+        _MOVED_WARNED.add((f, lines[0], line))
+        print(f"mutate-c: equivalent_c.txt: the {f} entry of line {lines[0]} matches the mutant now "
+              f"at line {line} (same mutated text): update its line number", file=sys.stderr)
+    return True
+
+
 def summarize(results: list[dict], files: list[str], out: str, commit: str, wall: float) -> dict:
     eq_listed = load_equivalents(os.path.join(HERE, "equivalent_c.txt"))
     per: dict[str, dict] = {}
@@ -442,7 +471,7 @@ def summarize(results: list[dict], files: list[str], out: str, commit: str, wall
             elif s == "killed":
                 c["killed"] += 1
                 c["killed_c" if r["killer"].startswith("c:") else "killed_py"] += 1
-            elif (f, r["line"], r["mutant"]) in eq_listed:
+            elif is_listed(eq_listed, r):
                 c["equivalent_listed"] += 1
             else:
                 c["survived"] += 1
@@ -556,7 +585,7 @@ def main(argv=None) -> int:
         for j in js:
             old = results.get((f, j["id"]))
             # a survivor listed as equivalent is not run again (it can only survive)
-            if old and old["status"] == "survived" and (f, old["line"], old["mutant"]) in eq_listed \
+            if old and old["status"] == "survived" and is_listed(eq_listed, old) \
                     and old.get("mutant_sha") == j["mutant_sha"]:
                 continue
             # survivors are always run again: the tests may have changed since
