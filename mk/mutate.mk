@@ -13,6 +13,8 @@
 #   MUTATE_FRESH=1                discard earlier results (default: resume; survivors re-run)
 #   MUTATE_FOCUS=ijc_rls.c=155-167+365-398   plus MUTATE_FOCUS_N (60) mutants from these lines
 #                                 (the sample weighted toward the step/update code)
+#   MUTATE_ONLY=ijc_rls.c=3356+3357   run just these mutants again (universalmutator ids, as in
+#                                 survivors.txt), whatever the sample; the other results are kept
 #   MUTATE_REPORT_ONLY=1          no run: rewrite the summary and the table from the results kept
 #   MUTATE_PYTEST=0               C drivers only (a first quick pass; the score counts only with
 #                                 the pytest stage, the default, which re-runs the survivors)
@@ -29,6 +31,7 @@ MUTATE_PYTEST ?= 1
 MUTATE_FOCUS  ?=
 MUTATE_REPORT_ONLY ?=
 MUTATE_FOCUS_N ?= 60
+MUTATE_ONLY   ?=
 MUTATE_NICE   ?= 15
 MUTATE_JOBS   ?= $(or $(patsubst -j%,%,$(filter -j%,$(MAKEFLAGS))),1)
 MUT_STAMP     := $(VENV)/.mutation-tools
@@ -49,7 +52,7 @@ mutate-c: $(MUT_STAMP)  ## mutation score of csrc/*.c (universalmutator; long): 
 	  --files "$(MUTATE_FILES)" -j $(MUTATE_JOBS) --sample $(MUTATE_SAMPLE) --out $(MUT_OUT)/c \
 	  $(if $(MUTATE_FRESH),--fresh) $(if $(filter 0,$(MUTATE_PYTEST)),--no-pytest) \
 	  $(if $(MUTATE_FOCUS),--focus "$(MUTATE_FOCUS)" --focus-n $(MUTATE_FOCUS_N)) \
-	  $(if $(MUTATE_REPORT_ONLY),--report-only)
+	  $(if $(MUTATE_REPORT_ONLY),--report-only) $(if $(MUTATE_ONLY),--only "$(MUTATE_ONLY)")
 	$(PY) tools/mutation/readme.py
 
 mutate-py: $(MUT_STAMP)  ## mutation score of the claim-holding Python modules (mutmut; long): out/mutation/py/, tests/README.md

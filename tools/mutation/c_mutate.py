@@ -520,6 +520,16 @@ def focus_ranges(spec: str, f: str) -> list[tuple[int, int]]:
     return out
 
 
+def only_ids(spec: str, f: str) -> set[int]:
+    """file=ID+ID,... -> the ids given for file f."""
+    out: set[int] = set()
+    for part in spec.split(","):
+        name, _, ids = part.strip().partition("=")
+        if name and os.path.basename(name.strip()) == f:
+            out |= {int(i) for i in ids.split("+") if i.strip()}
+    return out
+
+
 def main(argv=None) -> int:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--files", default="", help="space-separated csrc/*.c (default: all)")
@@ -537,6 +547,9 @@ def main(argv=None) -> int:
                     help="file=A-B+C-D,...: an extra sample of --focus-n mutants drawn (same seed scheme) "
                          "only from these line ranges, on top of --sample (e.g. the U-D update)")
     ap.add_argument("--focus-n", type=int, default=60)
+    ap.add_argument("--only", default="",
+                    help="file=ID+ID,...: run just these mutants (by universalmutator id) again, whatever the "
+                         "sample; the other results are kept (e.g. the survivors after a new test)")
     ap.add_argument("--fresh", action="store_true", help="discard earlier results of these files")
     ap.add_argument("--report-only", action="store_true")
     args = ap.parse_args(argv)
@@ -571,8 +584,11 @@ def main(argv=None) -> int:
         cur_sha = js[0]["source_sha"] if js else None
         for k in [k for k in results if k[0] == f and results[k].get("source_sha") != cur_sha]:
             results.pop(k)
+        only = only_ids(args.only, f)
         n = sample_size(args.sample, f)
-        if n and len(js) > n:
+        if args.only:
+            js = [j for j in js if j["id"] in only]
+        elif n and len(js) > n:
             import random
             pool = js
             js = random.Random(f).sample(pool, n)
@@ -591,7 +607,7 @@ def main(argv=None) -> int:
             # survivors are always run again: the tests may have changed since
             if args.report_only:
                 continue
-            if args.fresh or not old or old.get("source_sha") != j["source_sha"] \
+            if args.fresh or args.only or not old or old.get("source_sha") != j["source_sha"] \
                     or old.get("mutant_sha") != j["mutant_sha"] or old["status"] == "survived" \
                     or "timeout" in old.get("killer", ""):
                 results.pop((f, j["id"]), None)
