@@ -74,8 +74,8 @@ static void test_exp_accuracy(void)
  * e^x correctly rounded to the precision, computed with mpmath at 300 bits (e^x of a nonzero
  * rational is transcendental, so never a rounding tie).  Measured over 9 119 arguments
  * (x = i/64 and 4 000 uniform float x, |x| <= 40), the unmutated ijc_exp is correctly rounded at
- * 90 % (double 8 227, float 8 157) and never off by more than 1 ulp (test_exp_accuracy); every
- * argument below is one of those.  Kills, each in both precisions unless said:
+ * 90 % (double 8 227, float 8 157), its largest error there 0.98 ulp (double) / 1.05 ulp (float)
+ * of the exact value; every argument below is one where it is correctly rounded.  Kills, each in both precisions unless said:
  *   k = round(x / ln2) with +0.5 -> +0.0 or +0.1 (positive x reduced to r in [0, ln2) or
  *     [-0.1 ln2, 0.9 ln2): x = 2.5);  -0.5 -> -0.0 or -0.1 (negative x: x = -0.375, -2.0);
  *   the Taylor/Horner start e = 1 -> 0 (one term fewer, < 0.01 ulp: x = -21.78125 in double,

@@ -2,8 +2,8 @@
  * tests/c/test_mutants_servo.c -- named cases for csrc/ijc_servo.c, written because mutants of it
  * survived the other drivers and the pytest oracle (`make mutate-c`, tools/mutation/).  The
  * comment above each case names the behaviour it pins and the mutant(s) it kills (by what they
- * change, not by line: the file is being reorganised).  Several are reachable from C only: the
- * Python binding refuses the input before the C call.
+ * change, not by line: the file is being reorganised).  The cases call the C API directly
+ * (a servo left unconfigured by a failed re-init, reset(NULL): no binding in between).
  *
  * The numbers are exact in both precisions (small dyadic values); the bound thresholds are
  * crossed by factors 1.25 / 0.8, far from any rounding.
