@@ -394,6 +394,42 @@ static void test_adapt_crude_branches(void)
     }
 }
 
+/* (1 - e^-x) / x, the crude model's b0 / (alpha T), within 4 ulps of long double libm
+ * (-expm1l(-x) / x, independent of ijc_exp) on 2 000 log-spaced x from 1e-9 to 30, both
+ * sides of the series / closed-form switch at 1/2 included (ulp = DBL_ / FLT_EPSILON).
+ * Measured: 1.24 ulps (double), 1.17 (float).  The old switch at 1e-4 left the closed
+ * form's cancellation just above it (about eps / (2x): 2 400 ulps at x = 1.0002e-4 in both
+ * precisions). */
+static void test_adapt_crude_accuracy(void)
+{
+    ijc_adapt_cfg_t c;
+    const double eps = sizeof(real_t) == sizeof(float) ? (double)FLT_EPSILON : DBL_EPSILON;
+    double worst = 0.0, wx = 0.0;
+    int i;
+    ijc_adapt_cfg_default(&c);
+    c.K_t = c.K_B = c.R_m = c.J = (real_t)1.0;
+    c.B_v = (real_t)0.0;
+    for (i = 0; i <= 2000; ++i) {
+        const real_t x = (real_t)pow(10.0, -9.0 + 10.4771212547 * i / 2000.0);   /* to 30 */
+        real_t b0 = (real_t)0.0;
+        long double ref, rel;
+        ijc_adapt_crude(&c, x, NULL, &b0);          /* alpha = beta = 1: b0 = x f(x) */
+        ref = -expm1l(-(long double)x);
+        rel = fabsl(((long double)b0 - ref) / ref);
+        if ((double)rel > worst) { worst = (double)rel; wx = (double)x; }
+    }
+    CHECK(worst <= 4.0 * eps, "crude b0: worst relative error %.3g = %.2f ulps at x = %.9g", worst,
+          worst / eps, wx);
+    {   /* at the switch itself, both branches: the series at x = 0.5 - 1 ulp, closed form at 0.5 */
+        real_t lo = (real_t)(0.5 - 0.25 * eps), b_lo = (real_t)0.0, b_hi = (real_t)0.0;
+        ijc_adapt_crude(&c, lo, NULL, &b_lo);
+        ijc_adapt_crude(&c, (real_t)0.5, NULL, &b_hi);
+        CHECK(fabsl((long double)b_lo + expm1l(-(long double)lo)) <= 4.0L * eps * (long double)b_lo &&
+              fabsl((long double)b_hi + expm1l(-0.5L)) <= 4.0L * eps * (long double)b_hi,
+              "crude b0 at the switch: %.17g / %.17g", (double)b_lo, (double)b_hi);
+    }
+}
+
 /* validation at the bounds of joint and learn_amp (kills the dropped `joint >= n_joints` and
  * the dropped learn_amp test) */
 static void test_adapt_validate_bounds(void)
@@ -1010,6 +1046,7 @@ int main(void)
     test_rls_null_args();
     test_adapt_defaults();
     test_adapt_crude_branches();
+    test_adapt_crude_accuracy();
     test_adapt_validate_bounds();
     test_adapt_init_zero();
     test_adapt_init_drive();
