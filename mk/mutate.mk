@@ -43,6 +43,10 @@ MUT_OUT       := $(OUT)/mutation
 $(MUT_STAMP): $(STAMP) pyproject.toml
 	$(PY) -c "import tomllib; print('\n'.join(tomllib.load(open('pyproject.toml','rb'))['project']['optional-dependencies']['mutation']))" \
 	  | xargs $(PIP) install -q --disable-pip-version-check
+	@# comby (a universalmutator dependency) pulls the PyPI `typing` backport: on Python 3 it
+	@# shadows the standard library's typing for anything that puts site-packages first on
+	@# PYTHONPATH (tests/test_installed_wheel.py does), and comby works without it
+	@$(PIP) uninstall -y -q typing >/dev/null 2>&1 || true
 	@touch $@
 
 mutation-tools: $(MUT_STAMP)  ## (internal) install the [mutation] extra (universalmutator, mutmut)

@@ -59,9 +59,12 @@ def test_pinned_regions(swept):
     for k, grid in PINNED_MAP.items():
         assert cm[k]["codes"].tolist() == grid, k
     # the two findings of issue 20 the map must keep showing: σ = 1e-4 confirms 5.2-best at the files' λ,
-    # and 5.4.1-disc holds over most of the grid
+    # and 5.4.1-disc holds over most of the grid (34 cells until session 4; the crude model's
+    # (1 - e^-x)/x made accurate to an ulp flipped λ 0.8, σ 1e4 to "not confirmed": a cell of a
+    # speckled region, docs/decisions.md "the crude model's (1 − e^{−x})/x")
     assert cm["5.2-best"]["codes"][lams.index(0.98), sigmas.index("1e-4")] == 1
-    assert (cm["5.4.1-disc"]["codes"] == 1).sum() == 34
+    assert (cm["5.4.1-disc"]["codes"] == 1).sum() == 33
+    assert cm["5.4.1-disc"]["codes"][lams.index(0.8), sigmas.index("1e4")] == 0
     # the counts docs/decisions.md quotes ("Thesis experiments: claims not confirmed")
     confirmed = {k: int((d["codes"] == 1).sum()) for k, d in cm.items()}
     assert {k: confirmed[k] for k in ("5.2-best", "5.4.2-best", "5.5-model3", "5.3-recovery", "5.2-general")} == \
