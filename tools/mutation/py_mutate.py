@@ -13,7 +13,10 @@ copies, so an interrupted run resumes (``--fresh`` starts over).
 ``--sample N`` tests at most N mutants per module, drawn with a fixed seed (the module path),
 so that a resumed run draws the same ones.  Afterwards ``OUT/summary.json`` holds killed /
 survived / equivalent per file and ``OUT/survivors.txt`` the diff of every survivor that
-``tools/mutation/equivalent_py.txt`` does not explain.  A mutant that no selected test reaches
+``tools/mutation/equivalent_py.txt`` does not explain.  A module with no result in this checkout
+(its mutants directory was never made here, or holds no checked mutant) keeps its row of the earlier
+``OUT/summary.json``, marked ``carried`` with the date and commit it was measured at (the table
+says so), so that measuring a subset does not drop the other modules.  A mutant that no selected test reaches
 ("no tests") counts as a survivor; one that exceeds mutmut's CPU-time limit (a timeout) counts
 as killed.
 Exit status: 0 done, 2 bad input, 1 mutmut failed (its clean run of the tests failed, say).
@@ -182,6 +185,24 @@ def _run_group(group: str, files: list[str], args, mdir: str, log) -> int:
     return 0
 
 
+def carry_over(path: str, per: dict[str, dict], configured: set[str]) -> list[str]:
+    """Add to ``per`` the rows of the earlier summary at ``path`` for configured modules without a
+    result now (each marked ``carried`` with its own measurement date and commit); their names."""
+    if not os.path.exists(path):
+        return []
+    with open(path, encoding="utf-8") as fh:
+        prev = json.load(fh)
+    got = []
+    for rel, c in prev.get("files", {}).items():
+        if rel in per or rel not in configured:
+            continue
+        c = dict(c)
+        c.setdefault("carried", {"date": prev.get("date", "?"), "commit": prev.get("commit", "?")})
+        per[rel] = c
+        got.append(rel)
+    return got
+
+
 def main(argv=None) -> int:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--files", default="", help="space-separated module paths or folders (default: all configured)")
@@ -257,13 +278,14 @@ def main(argv=None) -> int:
         c["score"] = round(100.0 * c["killed"] / c["non_equivalent"], 1) if c["non_equivalent"] else None
         c["group"] = owner[rel]
         per[rel] = c
+    carried = carry_over(os.path.join(args.out, "summary.json"), per, set(owner))
     tot = {k: sum(c[k] for c in per.values()) for k in
            ("tested", "killed", "survived", "no_tests", "not_checked", "equivalent_listed", "non_equivalent")}
     tot["score"] = round(100.0 * tot["killed"] / tot["non_equivalent"], 1) if tot["non_equivalent"] else None
     summ = {"tool": "mutmut", "commit": git_commit(),
             "date": _dt.datetime.now(_dt.timezone.utc).strftime("%Y-%m-%d %H:%M UTC"),
             "wall_seconds": round(wall, 1), "load": open("/proc/loadavg").read().split()[:3],
-            "files": per, "total": tot, "stale_equivalents": stale}
+            "files": per, "total": tot, "stale_equivalents": stale, "carried": carried}
     with open(os.path.join(args.out, "summary.json"), "w") as fh:
         json.dump(summ, fh, indent=1)
     with open(os.path.join(args.out, "survivors.txt"), "w") as fh:
@@ -273,7 +295,11 @@ def main(argv=None) -> int:
             if names:
                 p = subprocess.run(mutmut_cmd(g) + ["show-many", *names], cwd=ROOT, capture_output=True, text=True)
                 fh.write(p.stdout + "\n")
-    for f, c in per.items():
+    for f, c in sorted(per.items()):
+        if "carried" in c:
+            print(f"  {f:34s} (carried: measured {c['carried']['date']}, commit {c['carried']['commit'][:12]}) "
+                  f"score {c['score']} %")
+            continue
         print(f"  {f:34s} killed {c['killed']:4d} / non-equivalent {c['non_equivalent']:4d}  "
               f"(equivalent listed {c['equivalent_listed']}, survived {c['survived']}, of which "
               f"no tests {c['no_tests']}; not checked {c['not_checked']})  score {c['score']} %")

@@ -36,6 +36,8 @@ def table(summ: dict, kind: str) -> str:
         total = c.get("generated_by_tool") or (c["tested"] + c.get("not_checked", 0))
         if total > c["tested"]:
             sampled = f" (sample: {c['tested']} of {total})"
+        if "carried" in c:      # not measured in this run: the row of an earlier one, with its date
+            sampled += f" (measured {c['carried']['date']}, code of `{c['carried']['commit'][:12]}`)"
         auto = c.get("equivalent_tce", 0)
         lines.append(f"| `{f}`{sampled} | {c['killed']} | {c['non_equivalent']} | {score} | "
                      f"{auto} + {c['equivalent_listed']} | {c['survived']} | {c.get('invalid', 0)} |")
