@@ -640,7 +640,8 @@ def test_cartesian_max_err_of_a_diverged_pose_in_the_window_is_nan(stanford):
     pos = np.repeat(pos, 2, axis=1)
     pos[2, 1, 1] = np.inf
     m = np.ones((N, 2), bool)
-    got = B.cartesian_max_err(arm, pos, gear, q_d, m)
+    with np.errstate(invalid="ignore"):                  # cos(inf) of the diverged pose: NaN, as intended
+        got = B.cartesian_max_err(arm, pos, gear, q_d, m)
     assert np.isfinite(got[0]) and math.isnan(got[1])
 
 
