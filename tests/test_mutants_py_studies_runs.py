@@ -309,7 +309,10 @@ def test_demo_plot_panels_lines_and_labels(figures, tmp_path):
     names = ["scheme1", "pi", "scheme2", "pid", "scheme3", "pidd2"]
     log = fake_demo_log(names)
     s = D.DemoSetup()
-    D.plot_demo(log, names, s, str(tmp_path / "d.png"))
+    import warnings
+    with warnings.catch_warnings():
+        warnings.simplefilter("error")              # the figure is drawn without a warning
+        D.plot_demo(log, names, s, str(tmp_path / "d.png"))
     (fig,) = figures
     ax = np.array(fig.axes).reshape(3, 2)
     assert png_size(tmp_path / "d.png") == (1300, 1000)
@@ -822,7 +825,9 @@ def test_ideal_setup_and_config():
     assert (s.T, s.load, s.dist, s.encoder_cpr, s.dac, s.duration, s.dist_time) == (0.002, 0.0, 0.0, None, None, 2.0, 2.0)
     assert s.svf_wn == 0.9 * math.pi / 0.002
     assert CI.ideal_setup(0.01).duration == 1.6
-    assert CI.ideal_config(s, 1, True, "svf") == CL.config_for(s, "scheme1", True)     # no velocity loop to feed
+    for v in ("tach", "svf"):                 # scheme 1 has no velocity loop to feed: its config as designed
+        assert CI.ideal_config(s, 1, True, v) == CL.config_for(s, "scheme1", True)
+    assert CL.config_for(s, "scheme1", True).vel_source != "tach"
     for k in (2, 3):
         c = CI.ideal_config(s, k, False, "svf")
         assert c.vel_source == "svf" and c.ff_mode == "none" and CI.ideal_config(s, k, True).vel_source == "tach"
