@@ -55,7 +55,7 @@ mutate-c: $(MUT_STAMP)  ## mutation score of csrc/*.c (universalmutator; long): 
 mutate-py: $(MUT_STAMP)  ## mutation score of the claim-holding Python modules (mutmut; long): out/mutation/py/, tests/README.md
 	PATH="$(abspath $(VENV))/bin:$$PATH" nice -n $(MUTATE_NICE) $(PY) tools/mutation/py_mutate.py \
 	  --files "$(MUTATE_FILES)" -j $(MUTATE_JOBS) --sample $(MUTATE_SAMPLE) --out $(MUT_OUT)/py \
-	  $(if $(MUTATE_FRESH),--fresh)
+	  $(if $(MUTATE_FRESH),--fresh) $(if $(MUTATE_REPORT_ONLY),--report-only)
 	$(PY) tools/mutation/readme.py
 
 mutate: mutate-c mutate-py  ## both mutation runs
