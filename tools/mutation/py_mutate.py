@@ -285,7 +285,8 @@ def main(argv=None) -> int:
     summ = {"tool": "mutmut", "commit": git_commit(),
             "date": _dt.datetime.now(_dt.timezone.utc).strftime("%Y-%m-%d %H:%M UTC"),
             "wall_seconds": round(wall, 1), "load": open("/proc/loadavg").read().split()[:3],
-            "files": per, "total": tot, "stale_equivalents": stale, "carried": carried}
+            "files": per, "total": tot, "stale_equivalents": stale, "carried": carried,
+            "report_only": bool(args.report_only)}
     with open(os.path.join(args.out, "summary.json"), "w") as fh:
         json.dump(summ, fh, indent=1)
     with open(os.path.join(args.out, "survivors.txt"), "w") as fh:

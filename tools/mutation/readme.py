@@ -23,8 +23,10 @@ def table(summ: dict, kind: str) -> str:
     tool = summ.get("tool", kind)
     lines = [f"<!-- part:{kind} -->",
              f"**{'C core, `make mutate-c`' if kind == 'c' else 'Python, `make mutate-py`'}** "
-             f"({tool}; measured {summ['date']}, code of commit(s) `{' '.join(c[:12] for c in summ['commit'].split())}`, "
-             f"{summ['wall_seconds']:.0f} s wall for the last run, load {' '.join(summ['load'])}"
+             f"({tool}; {'summary of ' + summ['date'] + ' from the kept results (no run)' if summ.get('report_only') else 'measured ' + summ['date']}, "
+             f"code of commit(s) `{' '.join(c[:12] for c in summ['commit'].split())}`"
+             + ("" if summ.get("report_only") else
+                f", {summ['wall_seconds']:.0f} s wall for the last run, load {' '.join(summ['load'])}")
              + (f"; survivors decided by: {', '.join(summ['survivor_oracle'])}" if "survivor_oracle" in summ else "")
              + "):",
              "",
