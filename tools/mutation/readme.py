@@ -23,8 +23,10 @@ def table(summ: dict, kind: str) -> str:
     tool = summ.get("tool", kind)
     lines = [f"<!-- part:{kind} -->",
              f"**{'C core, `make mutate-c`' if kind == 'c' else 'Python, `make mutate-py`'}** "
-             f"({tool}; measured {summ['date']}, code of commit(s) `{' '.join(c[:12] for c in summ['commit'].split())}`, "
-             f"{summ['wall_seconds']:.0f} s wall for the last run, load {' '.join(summ['load'])}"
+             f"({tool}; {'summary of ' + summ['date'] + ' from the kept results (no run)' if summ.get('report_only') else 'measured ' + summ['date']}, "
+             f"code of commit(s) `{' '.join(c[:12] for c in summ['commit'].split())}`"
+             + ("" if summ.get("report_only") else
+                f", {summ['wall_seconds']:.0f} s wall for the last run, load {' '.join(summ['load'])}")
              + (f"; survivors decided by: {', '.join(summ['survivor_oracle'])}" if "survivor_oracle" in summ else "")
              + "):",
              "",
@@ -36,6 +38,8 @@ def table(summ: dict, kind: str) -> str:
         total = c.get("generated_by_tool") or (c["tested"] + c.get("not_checked", 0))
         if total > c["tested"]:
             sampled = f" (sample: {c['tested']} of {total})"
+        if "carried" in c:      # not measured in this run: the row of an earlier one, with its date
+            sampled += f" (measured {c['carried']['date']}, code of `{c['carried']['commit'][:12]}`)"
         auto = c.get("equivalent_tce", 0)
         lines.append(f"| `{f}`{sampled} | {c['killed']} | {c['non_equivalent']} | {score} | "
                      f"{auto} + {c['equivalent_listed']} | {c['survived']} | {c.get('invalid', 0)} |")
