@@ -47,9 +47,11 @@ IJC_COLD uint32_t ijc_adapt_nparams(ijc_ad_model_t model, uint32_t N, uint32_t j
 /* (1 - e^{-x}) / x for x >= 0, within a few ulps everywhere.  Below 1/2 the
  * closed form loses digits to the cancellation in 1 - e^{-x} (relative error
  * about eps / (2x): 3e-4 at x = 1e-4 in float), so there the series
- * sum_k (-x)^k / (k + 1)! = 1 - x/2 (1 - x/3 (1 - x/4 (...))), 15 terms: the
- * first one left out is below 0.5^15 / 16! = 1.5e-18 (alternating, decreasing
- * terms).  From 1/2 on, 1 - e^{-x} >= 0.39 and the closed form is accurate.
+ * sum_k (-x)^k / (k + 1)! = 1 - x/2 (1 - x/3 (1 - x/4 (...))), 20 terms: the
+ * first one left out is below 0.5^20 / 21! = 2e-26 (alternating, decreasing
+ * terms), and the last one kept, 0.5^19 / 20! = 8e-25, is 7e-9 of a double
+ * ulp: whether it is added or subtracted no longer moves the rounded result
+ * (15 terms did, for 0.17 % of the double arguments).  From 1/2 on, 1 - e^{-x} >= 0.39 and the closed form is accurate.
  * The exponentials of the crude model use ijc_exp (+ - * / only), so that the
  * firmware's estimate is bit-identical to the host float build's (libm expf
  * differs in the last bit); so does the series. */
@@ -58,7 +60,7 @@ static real_t one_minus_exp_over(real_t x)
     if (x < R(0.5)) {
         real_t r = R(1.0);
         int k;
-        for (k = 16; k >= 2; --k) r = R(1.0) - x * r / (real_t)k;
+        for (k = 20; k >= 2; --k) r = R(1.0) - x * r / (real_t)k;
         return r;
     }
     return (R(1.0) - ijc_exp(-x)) / x;

@@ -1002,6 +1002,38 @@ static void test_servo_benign_bound_scheme1(void)
     CHECK(e == IJC_E_COEFF, "scheme 1, k_tp = SIG_MAX: %d", (int)e);
 }
 
+/* NULL arguments of the adaptive period: ijc_adapt_output with no estimator (or no bus) returns
+ * 0 and a cleared update record (flags 0: no LEARNING / OPEN bit for a caller that reads it);
+ * ijc_adapt_commit with no record returns 0 and leaves the estimator as it was (kills
+ * `upd->flags = 1` on the early return and `!a && !upd`, which would read a NULL record) */
+static void test_adapt_null_arguments(void)
+{
+    static ijc_adapt_t a;
+    static ijc_adapt_upd_t upd;
+    ijc_adapt_cfg_t c;
+    real_t bus[IJC_MAX_JOINTS] = {0};
+    uint32_t fl = 7u;
+    ijc_adapt_cfg_default(&c);
+    CHECK(ijc_adapt_init(&a, &c, (real_t)0.001) == IJC_OK, "init");
+    memset(&upd, 0xA5, sizeof upd);
+    CHECK(ijc_adapt_output(NULL, &upd, (real_t)0.0, (real_t)1.0, bus, bus, (real_t)1.0, &fl) ==
+              (real_t)0.0 && fl == 0u, "output(NULL adapt): 0, flags 0");
+    CHECK(upd.flags == 0u && upd.rls.flags == 0u && upd.rls.eps == (real_t)0.0,
+          "output(NULL adapt): record cleared (flags %u, rls.flags %u)", (unsigned)upd.flags,
+          (unsigned)upd.rls.flags);
+    memset(&upd, 0xA5, sizeof upd);
+    CHECK(ijc_adapt_output(&a, &upd, (real_t)0.0, (real_t)1.0, NULL, bus, (real_t)1.0, NULL) ==
+              (real_t)0.0 && upd.flags == 0u, "output(NULL bus_pos): 0, flags 0");
+    {
+        ijc_adapt_state_t st0 = a.st;
+        ijc_rls_state_t r0 = a.rls.st;
+        CHECK(ijc_adapt_commit(&a, NULL, (real_t)1.0) == 0u, "commit(NULL record): 0");
+        CHECK(memcmp(&st0, &a.st, sizeof st0) == 0 && memcmp(&r0, &a.rls.st, sizeof r0) == 0,
+              "commit(NULL record): state untouched");
+        CHECK(ijc_adapt_commit(NULL, &upd, (real_t)1.0) == 0u, "commit(NULL adapt): 0");
+    }
+}
+
 /* ijc_adapt_state_finite: true for a fresh state; false for NULL arguments and for one
  * non-finite entry of theta, phi, the last covariance entry, a history or w_prev (kills the
  * dropped NULL test, the inverted entry tests and the always-false history test) */
@@ -1055,6 +1087,7 @@ int main(void)
     test_adapt_commit_histories();
     test_adapt_learning_signal();
     test_adapt_state_finite();
+    test_adapt_null_arguments();
     test_servo_s2_s3_first_step();
     test_servo_fault_outputs();
     test_servo_reset_at_input_max();
