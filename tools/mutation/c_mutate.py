@@ -85,6 +85,7 @@ C_FIRST = {
     "ijc_adaptive.c": ["test_mutants_adaptive"],
     "ijc_servo.c": ["test_mutants_servo"],
     "ijc_pi.c": ["test_mutants_pi"],
+    "ijc_host.c": ["test_mutants_host", "test_mutants_rls"],
 }
 
 
