@@ -430,6 +430,11 @@ def load_equivalents(path: str) -> dict[tuple[str, int, str], str]:
 
 _SRC_LINES: dict[str, list[str]] = {}
 _MOVED_WARNED: set[tuple[str, int, int]] = set()
+# (file, line, mutated text) of every mutant generated from the current source of each file
+# generated in this run (main fills it): an entry whose own line still yields its text has not
+# moved, so it is not matched by text to another line ("if (0==1) return u->flags;" is the
+# mutant of many lines)
+_CURRENT: set[tuple[str, int, str]] = set()
 
 
 def is_listed(eq: dict[tuple[str, int, str], str], r: dict) -> bool:
@@ -443,6 +448,8 @@ def is_listed(eq: dict[tuple[str, int, str], str], r: dict) -> bool:
         return True
     lines = [k[1] for k in eq if k[0] == f and k[2] == mut]
     if len(lines) != 1:
+        return False
+    if (f, lines[0], mut) in _CURRENT:
         return False
     if f not in _SRC_LINES:
         src = os.path.join(ROOT, "csrc", f)
@@ -582,6 +589,7 @@ def main(argv=None) -> int:
     for f in files:
         js = generate(f, os.path.join(args.out, "mutants", f[:-2]))
         ids = {j["id"] for j in js}
+        _CURRENT.update((f, j["line"], j["mutant"]) for j in js)
         gen_counts[f] = len(js)
         # results of another version of the file are dropped (a sample that leaves an id out
         # would otherwise keep its verdict on the old source in the summary)
