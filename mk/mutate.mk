@@ -43,6 +43,10 @@ MUT_OUT       := $(OUT)/mutation
 $(MUT_STAMP): $(STAMP) pyproject.toml
 	$(PY) -c "import tomllib; print('\n'.join(tomllib.load(open('pyproject.toml','rb'))['project']['optional-dependencies']['mutation']))" \
 	  | xargs $(PIP) install -q --disable-pip-version-check
+	@# comby (a universalmutator dependency) pulls the PyPI `typing` backport: on Python 3 it
+	@# shadows the standard library's typing for anything that puts site-packages first on
+	@# PYTHONPATH (tests/test_installed_wheel.py does), and comby works without it
+	@$(PIP) uninstall -y -q typing >/dev/null 2>&1 || true
 	@touch $@
 
 mutation-tools: $(MUT_STAMP)  ## (internal) install the [mutation] extra (universalmutator, mutmut)
@@ -58,7 +62,7 @@ mutate-c: $(MUT_STAMP)  ## mutation score of csrc/*.c (universalmutator; long): 
 mutate-py: $(MUT_STAMP)  ## mutation score of the claim-holding Python modules (mutmut; long): out/mutation/py/, tests/README.md
 	PATH="$(abspath $(VENV))/bin:$$PATH" nice -n $(MUTATE_NICE) $(PY) tools/mutation/py_mutate.py \
 	  --files "$(MUTATE_FILES)" -j $(MUTATE_JOBS) --sample $(MUTATE_SAMPLE) --out $(MUT_OUT)/py \
-	  $(if $(MUTATE_FRESH),--fresh)
+	  $(if $(MUTATE_FRESH),--fresh) $(if $(MUTATE_REPORT_ONLY),--report-only)
 	$(PY) tools/mutation/readme.py
 
 mutate: mutate-c mutate-py  ## both mutation runs
