@@ -537,6 +537,43 @@ static void test_adapt_first_sample_model2(void)
           "lfsr 0x%x prbs %.9g wd %.9g", (unsigned)upd.lfsr, (double)upd.prbs, (double)upd.wd);
 }
 
+/* the second sample of model 2 (primed): the control law of T4.3.10 solves theta(k)^T phi(k) =
+ * C_R wd(k+1) with the estimate updated in this very sample (the a posteriori theta of the
+ * prepared record, docs/theory.md section 7), not the one of the sample before: u = (wd +
+ * c_R1 wd_prev - th1 w - th2) / th0 with th = upd.rls.th, and th differs from the stored
+ * theta (a nonzero a priori error, no dead zone; kills the dropped `theta = upd->rls.th`) */
+static void test_adapt_law_uses_the_updated_estimate(void)
+{
+    static ijc_adapt_t a;
+    ijc_adapt_cfg_t c;
+    ijc_adapt_upd_t upd;
+    const real_t bus[1] = {(real_t)0.0};
+    volatile real_t num;
+    real_t u, ux, uold;
+    ijc_adapt_cfg_default(&c);
+    c.c_R1 = (real_t)0.25;
+    c.learn_amp = (real_t)0.0;
+    c.rls.dead_zone = (real_t)0.0;
+    CHECK(ijc_adapt_init(&a, &c, (real_t)0.001) == IJC_OK, "init");
+    u = ijc_adapt_output(&a, &upd, (real_t)0.0, (real_t)2.0, bus, bus, (real_t)3.0, NULL);
+    (void)ijc_adapt_commit(&a, &upd, u);
+    CHECK(a.st.primed, "primed after the first committed sample");
+    u = ijc_adapt_output(&a, &upd, (real_t)0.0, (real_t)1.5, bus, bus, (real_t)4.0, NULL);
+    CHECK(upd.rls.flags & IJC_RLS_UPDATED, "second sample updates (flags 0x%x)", (unsigned)upd.rls.flags);
+    CHECK(upd.rls.th[0] != a.rls.st.theta[0] || upd.rls.th[1] != a.rls.st.theta[1] ||
+              upd.rls.th[2] != a.rls.st.theta[2], "the update moves theta");
+    num = (real_t)4.0 + (real_t)0.25 * (real_t)3.0;
+    num = num - upd.rls.th[1] * (real_t)1.5;
+    num = num - upd.rls.th[2] * (real_t)1.0;
+    ux = num / upd.rls.th[0];
+    num = (real_t)4.0 + (real_t)0.25 * (real_t)3.0;
+    num = num - a.rls.st.theta[1] * (real_t)1.5;
+    num = num - a.rls.st.theta[2] * (real_t)1.0;
+    uold = num / a.rls.st.theta[0];
+    CHECK(u == ux && u != uold, "u %.9g = law with theta(k) %.9g (theta(k-1) gives %.9g)", (double)u,
+          (double)ux, (double)uold);
+}
+
 /* model 3, two joints, own index 0: phi = (0, w, w1, w1 (history = current before the first
  * sample), 1) (kills the dropped history entry of model 3) */
 static void test_adapt_first_sample_model3(void)
@@ -1083,6 +1120,7 @@ int main(void)
     test_adapt_init_zero();
     test_adapt_init_drive();
     test_adapt_first_sample_model2();
+    test_adapt_law_uses_the_updated_estimate();
     test_adapt_first_sample_model3();
     test_adapt_commit_histories();
     test_adapt_learning_signal();
