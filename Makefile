@@ -57,25 +57,26 @@ lint-c:  ## compile csrc/ strictly (-Werror -pedantic, no FMA) in double and flo
 	  $(CC) $(CSTRICT) $$p -c $$f -o /dev/null || exit 1; done; done
 	@echo "lint-c: csrc/ clean with $(CSTRICT) (double and float)"
 
-sanitize:  ## C test driver under AddressSanitizer + UndefinedBehaviorSanitizer (double and float)
-	@mkdir -p build
+# csrc/ compiled once per precision under ASan + UBSan; every C driver links these objects
+SAN_FLAGS := -std=c99 -Wall -Wextra -Werror -ffp-contract=off -g -O1 \
+             -fsanitize=address,undefined -fno-sanitize-recover=all -fno-omit-frame-pointer -Icsrc
+SAN_OBJ_double := $(patsubst csrc/%.c,build/san/double/%.o,$(CSRC))
+SAN_OBJ_float  := $(patsubst csrc/%.c,build/san/float/%.o,$(CSRC))
+SAN_OBJ := $(SAN_OBJ_double) $(SAN_OBJ_float)
+build/san/double/%.o: csrc/%.c $(CHDR)
+	@mkdir -p $(@D)
+	@$(CC) $(SAN_FLAGS) -c $< -o $@
+build/san/float/%.o: csrc/%.c $(CHDR)
+	@mkdir -p $(@D)
+	@$(CC) $(SAN_FLAGS) -DIJC_REAL_FLOAT -c $< -o $@
+
+sanitize: $(SAN_OBJ)  ## C test driver under AddressSanitizer + UndefinedBehaviorSanitizer (double and float)
 	@for p in double float; do \
 	  d=""; [ $$p = float ] && d="-DIJC_REAL_FLOAT"; \
-	  $(CC) -std=c99 -Wall -Wextra -Werror -ffp-contract=off -g -O1 $$d \
-	    -fsanitize=address,undefined -fno-sanitize-recover=all -fno-omit-frame-pointer \
-	    -Icsrc tests/c/test_core.c $(CSRC) -lm -o build/test_core_$$p || exit 1; \
+	  for t in test_core test_vsa test_relay; do \
+	  $(CC) $(SAN_FLAGS) $$d tests/c/$$t.c $$([ $$p = float ] && echo '$(SAN_OBJ_float)' || echo '$(SAN_OBJ_double)') -lm -o build/$${t}_$$p || exit 1; \
 	  ASAN_OPTIONS=detect_leaks=1:abort_on_error=1 UBSAN_OPTIONS=print_stacktrace=1 \
-	    ./build/test_core_$$p || exit 1; \
-	  $(CC) -std=c99 -Wall -Wextra -Werror -ffp-contract=off -g -O1 $$d \
-	    -fsanitize=address,undefined -fno-sanitize-recover=all -fno-omit-frame-pointer \
-	    -Icsrc tests/c/test_vsa.c $(CSRC) -lm -o build/test_vsa_$$p || exit 1; \
-	  ASAN_OPTIONS=detect_leaks=1:abort_on_error=1 UBSAN_OPTIONS=print_stacktrace=1 \
-	    ./build/test_vsa_$$p || exit 1; \
-	  $(CC) -std=c99 -Wall -Wextra -Werror -ffp-contract=off -g -O1 $$d \
-	    -fsanitize=address,undefined -fno-sanitize-recover=all -fno-omit-frame-pointer \
-	    -Icsrc tests/c/test_relay.c $(CSRC) -lm -o build/test_relay_$$p || exit 1; \
-	  ASAN_OPTIONS=detect_leaks=1:abort_on_error=1 UBSAN_OPTIONS=print_stacktrace=1 \
-	    ./build/test_relay_$$p || exit 1; done
+	    ./build/$${t}_$$p || exit 1; done; done
 
 test-c: lint-c sanitize  ## the C-level checks
 

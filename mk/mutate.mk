@@ -71,13 +71,10 @@ mutate: mutate-c mutate-py  ## both mutation runs
 # tests/c/test_mutants_<block>.c) run with the other C drivers
 MUT_DRIVERS := $(wildcard tests/c/test_mutants*.c)
 sanitize: sanitize-mutants
-sanitize-mutants:
-	@mkdir -p build
+sanitize-mutants: $(SAN_OBJ)
 	@for p in double float; do \
 	  d=""; [ $$p = float ] && d="-DIJC_REAL_FLOAT"; \
 	  for t in $(MUT_DRIVERS); do n=$$(basename $$t .c); \
-	  $(CC) -std=c99 -Wall -Wextra -Werror -ffp-contract=off -g -O1 $$d \
-	    -fsanitize=address,undefined -fno-sanitize-recover=all -fno-omit-frame-pointer \
-	    -Icsrc $$t $(CSRC) -lm -o build/$${n}_$$p || exit 1; \
+	  $(CC) $(SAN_FLAGS) $$d $$t $$([ $$p = float ] && echo '$(SAN_OBJ_float)' || echo '$(SAN_OBJ_double)') -lm -o build/$${n}_$$p || exit 1; \
 	  ASAN_OPTIONS=detect_leaks=1:abort_on_error=1 UBSAN_OPTIONS=print_stacktrace=1 \
 	    ./build/$${n}_$$p || exit 1; done; done
